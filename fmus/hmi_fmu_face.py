@@ -1,0 +1,100 @@
+"""Thin FMI 2.0 face (pythonfmu) over a plain-Python component.
+
+Bundled unchanged into every FMU of this project.  An FMU script defines a
+class that derives *directly* from ``Fmi2Slave`` (pythonfmu 0.7.0 finds the
+model class of a second instance in the same process only then) and calls the
+three functions below:
+
+* :func:`attach` registers one FMI variable per :class:`interface.Signal` of
+  the component's table; until initialisation the values live on a staging
+  namespace that holds the start values;
+* :func:`exit_initialization_mode` builds the component from the parameters
+  (it validates them) and hands it the inputs set so far;
+* :func:`do_step` forwards the step.
+
+Bad input never corrupts the state.  pythonfmu 0.7.0 maps a ``do_step`` that
+returns False to fmi2Discard and a raised exception to fmi2Fatal; it has no
+path to fmi2Error.  Hence: a NaN/inf input logs an error-level message naming
+the variable and value and the step is refused (fmi2Discard, state untouched,
+the master may correct the input and retry); an invalid parameter logs the
+same kind of message and initialisation is refused (fmi2Fatal).
+"""
+from __future__ import annotations
+
+import types
+
+from pythonfmu import Fmi2Causality, Fmi2Variability
+from pythonfmu.default_experiment import DefaultExperiment
+from pythonfmu.enums import Fmi2Status
+from pythonfmu.variables import Boolean, Integer, Real, String
+
+from interface import ComponentError
+
+_TYPES = {"Real": Real, "Integer": Integer, "Boolean": Boolean, "String": String}
+
+
+def attach(slave, component, description: str, step_size: float, stop_time: float) -> None:
+    """Register the component's signals as the slave's FMI variables.
+
+    Parameters
+    ----------
+    slave : pythonfmu.Fmi2Slave
+        The FMU instance being constructed.
+    component : type
+        A subclass of :class:`interface.Component`.
+    description : str
+        The FMU's description (modelDescription ``description``).
+    step_size, stop_time : float
+        The DefaultExperiment, s.
+    """
+    slave._component = component
+    slave.description = description
+    slave.default_experiment = DefaultExperiment(start_time=0.0, stop_time=stop_time, step_size=step_size)
+    slave._m = types.SimpleNamespace(**{s.name: s.start for s in component.SIGNALS})
+    for s in component.SIGNALS:
+        slave.register_variable(_variable(slave, s))
+
+
+def _variable(slave, s):
+    name = s.name
+
+    def getter():
+        return getattr(slave._m, name)
+
+    def setter(value):
+        setattr(slave._m, name, value)
+
+    return _TYPES[s.type](name, causality=getattr(Fmi2Causality, s.causality),
+                          description=s.description,
+                          variability=getattr(Fmi2Variability, s.variability),
+                          getter=getter, setter=setter)
+
+
+def _log_error(slave, err: Exception) -> None:
+    slave.log(f"{type(slave).__name__} '{slave.instance_name}': {err}", Fmi2Status.error)
+
+
+def exit_initialization_mode(slave) -> None:
+    """Build the component from the staged parameters; refuse invalid ones."""
+    staged = slave._m
+    signals = slave._component.SIGNALS
+    params = {s.name: getattr(staged, s.name) for s in signals if s.causality == "parameter"}
+    try:
+        model = slave._component(**params)
+    except ComponentError as err:
+        _log_error(slave, err)
+        raise
+    for s in signals:
+        if s.causality == "input":
+            setattr(model, s.name, getattr(staged, s.name))
+    slave._m = model
+
+
+def do_step(slave, current_time: float, step_size: float) -> bool:
+    """Advance the component; False (fmi2Discard, logged as error) on bad input."""
+    try:
+        slave._m.do_step(current_time, step_size)
+    except ComponentError as err:
+        _log_error(slave, err)
+        return False
+    return True

@@ -1,0 +1,281 @@
+"""Admittance controller of the haptic manipulator (Sec. III.A, eq. 1).
+
+The admittance model
+
+    F_ref - F_H = M_m x'' + D_m x' + K_m x,      x = x_E_ref - x_anchor      (1)
+
+turns the measured hand force ``F_H`` (the force of the handle on the hand,
+i.e. minus the user's push; assumption A1 of docs/design.md) and the
+target-environment force ``F_ref`` into the end-effector reference
+``x_E_ref``.  A computed-torque position controller on the 12 kg moving mass
+makes the end-effector follow it.
+"""
+from __future__ import annotations
+
+import math
+from typing import Dict, Tuple
+
+import numpy as np
+import scipy.linalg
+
+from interface import Component, ParameterError
+
+from .admittance_signals import SIGNALS
+
+Coeffs = Tuple[float, float, float, float, float, float]
+
+
+def zoh_discretise(M: float, D: float, K: float, dt: float) -> Coeffs:
+    """Exact zero-order-hold discretisation of one axis of eq. (1).
+
+    Parameters
+    ----------
+    M, D, K : float
+        Virtual mass (kg, > 0), damping (N s/m), stiffness (N/m).
+    dt : float
+        Step size, s.
+
+    Returns
+    -------
+    p00, p01, p10, p11, g0, g1 : float
+        ``[x, v](t+dt) = [[p00, p01], [p10, p11]] [x, v](t) + [g0, g1] u`` for a
+        force ``u = F_ref - F_H`` held constant over the step.
+
+    Notes
+    -----
+    State space ``z' = A z + B u`` with ``A = [[0, 1], [-K/M, -D/M]]``,
+    ``B = [0, 1/M]``; ``expm([[A, B], [0, 0]] dt) = [[Phi, Gamma], [0, 1]]``
+    (Van Loan), valid also for the singular ``A`` of K = 0 and for D = 0.
+    Exact for piecewise-constant force at any ``dt``, hence unconditionally
+    stable for a stable (M > 0, D, K >= 0) admittance.
+    """
+    aug = np.zeros((3, 3))
+    aug[0, 1] = 1.0
+    aug[1, 0] = -K / M
+    aug[1, 1] = -D / M
+    aug[1, 2] = 1.0 / M
+    E = scipy.linalg.expm(aug * dt)
+    return (float(E[0, 0]), float(E[0, 1]), float(E[1, 0]), float(E[1, 1]),
+            float(E[0, 2]), float(E[1, 2]))
+
+
+def position_loop_spectral_radius(m_E: float, Kp: float, Kd: float, dt: float) -> float:
+    """Spectral radius of the sampled position loop on a point mass (one axis).
+
+    Parameters
+    ----------
+    m_E : float
+        Moving mass, kg.
+    Kp, Kd : float
+        Position-controller gains, N/m and N s/m.
+    dt : float
+        Communication step, s.
+
+    Returns
+    -------
+    float
+        Largest eigenvalue modulus; < 1 means the loop is stable.
+
+    Notes
+    -----
+    Models a Jacobi co-simulation: the force applied during ``[t_k, t_k+1]``
+    was computed from the measurement at ``t_k-1`` (one step of delay), with
+    the position predicted by ``x + v dt`` as the controller does.  Force
+    clipping and feedforward are left out (they do not change stability of the
+    linear loop).
+    """
+    a = dt * dt / (2.0 * m_E)
+    b = dt / m_E
+    # F_k = -Kp x_{k-1} - (Kp dt + Kd) v_{k-1}
+    fx, fv = -Kp, -(Kp * dt + Kd)
+    A = np.array([[1.0, dt, a * fx, a * fv],
+                  [0.0, 1.0, b * fx, b * fv],
+                  [1.0, 0.0, 0.0, 0.0],
+                  [0.0, 1.0, 0.0, 0.0]])
+    return float(max(abs(np.linalg.eigvals(A))))
+
+
+class AdmittanceController(Component):
+    """Admittance model eq. (1) plus computed-torque end-effector position control.
+
+    Parameters
+    ----------
+    **params
+        See :data:`controller.admittance_signals.SIGNALS`.
+
+    Notes
+    -----
+    Per step ``t -> t+dt`` (inputs held, no feed-through), per axis with the
+    isotropic M_m, D_m, K_m:
+
+    1. ``u = F_ref - F_H``; the admittance state ``(x, v)`` is advanced with
+       the exact ZOH discretisation of eq. (1) (:func:`zoh_discretise`).
+    2. Limits saturate the state: the change of ``v`` is limited to
+       ``a_E_max dt`` (vector norm), then ``|v + w| <= v_E_max``, where
+       ``w = k_drift * e_drift`` is the drift feedforward velocity (Sec.
+       III.A).  When a limit acts, ``x`` is re-integrated with the trapezoidal
+       rule from the limited velocities.
+    3. ``x += w dt`` (the reference moves toward the proxy).
+    4. Anti-windup: ``x_E_ref`` is kept within ``e_track_max`` of the predicted
+       end-effector position ``x_E + v_E dt``; the outward velocity
+       component is removed when it is clamped.
+    5. ``a_ref`` = acceleration of eq. (1) at the new state (outward
+       components removed when clamped, ``|a_ref| <= a_E_max``).
+    6. ``F_E_cmd = m_E a_ref + Kp_E (x_E_ref - x_E - v_E dt)
+       + Kd_E (v_E_ref - v_E) + F_H`` (the last term cancels the user's push
+       ``-F_H`` acting on the end-effector), clipped to ``|F| <= F_E_max``.
+    """
+
+    SIGNALS = SIGNALS
+
+    def validate(self) -> None:
+        """Refuse non-physical combinations (strictly positive mass, stable position loop)."""
+        if not self.M_m > 0.0:
+            raise ParameterError("M_m", self.M_m, "the virtual mass of eq. (1) must be positive")
+        if self.D_m < 0.0 or self.K_m < 0.0:
+            raise ParameterError("D_m, K_m", (self.D_m, self.K_m),
+                                 "damping and stiffness of eq. (1) must be non-negative")
+        rho = position_loop_spectral_radius(self.m_E, self.Kp_E, self.Kd_E, self.dt_nominal)
+        if not rho < 1.0:
+            raise ParameterError("Kp_E, Kd_E, m_E, dt_nominal",
+                                 (self.Kp_E, self.Kd_E, self.m_E, self.dt_nominal),
+                                 f"the sampled position loop is unstable at dt_nominal "
+                                 f"(spectral radius {rho:.4f} >= 1): lower the gains or the step")
+
+    def initialize(self) -> None:
+        """Precompute the discretisation and set x_E_ref(0) = x_E0, v = 0."""
+        if self.anchor_at_start:
+            self._ox, self._oy = self.x_E0_x, self.x_E0_y
+        else:
+            self._ox, self._oy = self.x_anchor_x, self.x_anchor_y
+        self._cache: Dict[float, Coeffs] = {}
+        self._coeffs(self.dt_nominal)
+        self._x = self.x_E0_x - self._ox
+        self._y = self.x_E0_y - self._oy
+        self._vx = self._vy = 0.0
+        self._invM = 1.0 / self.M_m
+        self.x_E_ref_x, self.x_E_ref_y = self.x_E0_x, self.x_E0_y
+        self.v_E_ref_x = self.v_E_ref_y = 0.0
+        ax, ay = _clip((0.0 - self.K_m * self._x) * self._invM, (0.0 - self.K_m * self._y) * self._invM,
+                       self.a_E_max)
+        self.a_E_ref_x, self.a_E_ref_y = ax, ay
+        fx, fy = _clip(self.m_E * ax, self.m_E * ay, self.F_E_max)
+        self.F_E_cmd_x, self.F_E_cmd_y = fx, fy
+        self.ref_limited = False
+        self.F_E_saturated = False
+
+    def _coeffs(self, dt: float) -> Coeffs:
+        c = self._cache.get(dt)
+        if c is None:
+            if len(self._cache) > 32:   # variable step sizes: do not grow without bound
+                self._cache.clear()
+            c = self._cache[dt] = zoh_discretise(self.M_m, self.D_m, self.K_m, dt)
+        return c
+
+    def step(self, t: float, dt: float) -> None:
+        """Advance the admittance and compute the force command valid at ``t + dt``."""
+        p00, p01, p10, p11, g0, g1 = self._coeffs(dt)
+        ux = self.F_ref_x - self.F_H_x
+        uy = self.F_ref_y - self.F_H_y
+        x0, y0, vx0, vy0 = self._x, self._y, self._vx, self._vy
+        # 1. exact ZOH step of eq. (1)
+        x = p00 * x0 + p01 * vx0 + g0 * ux
+        y = p00 * y0 + p01 * vy0 + g0 * uy
+        vx = p10 * x0 + p11 * vx0 + g1 * ux
+        vy = p10 * y0 + p11 * vy0 + g1 * uy
+        # 2. acceleration and speed limits on the state
+        limited = False
+        dvx, dvy = vx - vx0, vy - vy0
+        dvn = math.hypot(dvx, dvy)
+        dv_max = self.a_E_max * dt
+        if dvn > dv_max:
+            k = dv_max / dvn
+            vx, vy = vx0 + k * dvx, vy0 + k * dvy
+            limited = True
+        k_drift = self.k_drift
+        if k_drift != 0.0:
+            wx, wy = k_drift * self.e_drift_x, k_drift * self.e_drift_y
+        else:
+            wx = wy = 0.0
+        vtx, vty = vx + wx, vy + wy
+        vn = math.hypot(vtx, vty)
+        vmax = self.v_E_max
+        speed_limited = vn > vmax
+        if speed_limited:
+            k = vmax / vn
+            vtx, vty = k * vtx, k * vty
+            vx, vy = vtx - wx, vty - wy
+            limited = True
+        if limited:
+            x = x0 + 0.5 * dt * (vx0 + vx)
+            y = y0 + 0.5 * dt * (vy0 + vy)
+        # 3. drift feedforward moves the reference toward the proxy
+        x += wx * dt
+        y += wy * dt
+        # 4. anti-windup around the predicted end-effector position
+        xpx = self.x_E_x + self.v_E_x * dt
+        xpy = self.x_E_y + self.v_E_y * dt
+        rx, ry = self._ox + x, self._oy + y
+        ex, ey = rx - xpx, ry - xpy
+        en = math.hypot(ex, ey)
+        emax = self.e_track_max
+        clamped = en > emax
+        if clamped:
+            nx, ny = ex / en, ey / en
+            rx, ry = xpx + emax * nx, xpy + emax * ny
+            x, y = rx - self._ox, ry - self._oy
+            vout = vtx * nx + vty * ny
+            if vout > 0.0:
+                vx -= vout * nx
+                vy -= vout * ny
+                vtx -= vout * nx
+                vty -= vout * ny
+            limited = True
+        self._x, self._y, self._vx, self._vy = x, y, vx, vy
+        # 5. reference acceleration at the new state
+        iM = self._invM
+        ax = (ux - self.D_m * vx - self.K_m * x) * iM
+        ay = (uy - self.D_m * vy - self.K_m * y) * iM
+        if speed_limited:
+            ax, ay = _drop_outward(ax, ay, vtx, vty)
+        if clamped:
+            ax, ay = _drop_outward(ax, ay, nx, ny)
+        ax, ay = _clip(ax, ay, self.a_E_max)
+        # 6. computed-torque position controller
+        m = self.m_E
+        fx = m * ax + self.Kp_E * (rx - xpx) + self.Kd_E * (vtx - self.v_E_x)
+        fy = m * ay + self.Kp_E * (ry - xpy) + self.Kd_E * (vty - self.v_E_y)
+        if self.compensate_F_H:
+            fx += self.F_H_x
+            fy += self.F_H_y
+        fn = math.hypot(fx, fy)
+        fmax = self.F_E_max
+        sat = fn > fmax
+        if sat:
+            k = fmax / fn
+            fx, fy = k * fx, k * fy
+        self.x_E_ref_x, self.x_E_ref_y = rx, ry
+        self.v_E_ref_x, self.v_E_ref_y = vtx, vty
+        self.a_E_ref_x, self.a_E_ref_y = ax, ay
+        self.F_E_cmd_x, self.F_E_cmd_y = fx, fy
+        self.ref_limited = limited
+        self.F_E_saturated = sat
+
+
+def _clip(ax: float, ay: float, lim: float) -> Tuple[float, float]:
+    n = math.hypot(ax, ay)
+    if n > lim:
+        k = lim / n
+        return ax * k, ay * k
+    return ax, ay
+
+
+def _drop_outward(ax: float, ay: float, nx: float, ny: float) -> Tuple[float, float]:
+    """Remove the component of (ax, ay) along +(nx, ny) (need not be unit) if it is positive."""
+    nn = nx * nx + ny * ny
+    if nn <= 0.0:
+        return ax, ay
+    p = (ax * nx + ay * ny) / nn
+    if p > 0.0:
+        return ax - p * nx, ay - p * ny
+    return ax, ay

@@ -1,0 +1,152 @@
+"""The signal table of the PPU prepositioner (paper Secs. III.A-D, IV.B, eqs. 2-9).
+
+Frame: the user environment (floor corner origin).  Angles in rad; the head
+angle kappa is measured counter-clockwise at the head from the rope (head ->
+tail) to the arm (head -> hand): pi walking straight, > pi on a left curve.
+"""
+from __future__ import annotations
+
+import math
+
+from interface import geometry as g
+from interface.signals import I, O, P, flatten, vec
+
+_XL0 = (2.0, 2.0)
+_XE0 = (_XL0[0] - g.R_OPT_PAPER, _XL0[1])          # (1.195, 2.0)
+_HEAD0 = (_XE0[0] - 0.45, _XE0[1])                 # (0.745, 2.0), facing +x
+_FMAX = max(g.FLOOR_X, g.FLOOR_Y)
+_LO, _HI = -10.0, _FMAX + 10.0                      # generous ranges for positions
+
+SIGNALS = flatten(
+    # ------------------------------------------------------------ method
+    P("method", "Integer", "", 2,
+      "Prepositioning method: 0 = maximum distance (rope length 0, measured head), "
+      "1 = 5 m tail rope on the measured head (Sec. III.C), 2 = virtual head on the hand "
+      "(no head measurement, Sec. III.D), 3 = measured and virtual head fused (gated filter).",
+      0, 3),
+    P("startup", "Integer", "", 2,
+      "Start-up of the tail rope (not in the paper): 0 = taut rope straight behind the initial "
+      "facing; 1 = tail starts at the head with a slack rope, lambda blended from pi over "
+      "L_blend; 2 = tail held taut straight behind the head (kappa = pi) until the head has "
+      "moved s_release from its start, then released.", 0, 2),
+    P("s_release", "Real", "m", 0.5,
+      "Start-up 2: head displacement from its start after which the tail rope is released.",
+      0.0, 10.0),
+    # ------------------------------------------------------------ geometry
+    P("r_opt", "Real", "m", g.R_OPT_PAPER,
+      "Distance of the PPU reference from the end-effector (eq. 3, Sec. III.B/IV.B: 0.805 m); "
+      "must lie in (l2 - l1, l1 + l2).", 0.0, 2.0),
+    P("l1", "Real", "m", g.L1,
+      "Inner link length of the SCARA, used only to check r_opt against r_i, r_e (Sec. IV.A).",
+      0.0, 2.0),
+    P("l2", "Real", "m", g.L2,
+      "Outer link length of the SCARA, used only to check r_opt against r_i, r_e (Sec. IV.A).",
+      0.0, 2.0),
+    P("L_tail", "Real", "m", 5.0,
+      "Length of the virtual rope from the (virtual) head to the tail (Sec. IV.B: 5 m); "
+      "must be positive for methods 1-3.", 0.0, 100.0),
+    P("L_head", "Real", "m", 0.5,
+      "Length of the virtual rope from the hand to the virtual head (Sec. IV.B: 0.5 m).",
+      0.0, 5.0),
+    P("r_safety", "Real", "m", 0.3,
+      "Radius of the safety region around the virtual head; inside it virtual head and tail "
+      "move parallel to the hand (Sec. IV.B: 0.3 m); must be below L_head.", 0.0, 5.0),
+    P("kappa_min", "Real", "rad", 2.0 * math.pi / 3.0,
+      "Lower bound of the head angle kappa, applied to the rope state (Sec. IV.B: 2 pi/3).",
+      0.0, 2.0 * math.pi),
+    P("kappa_max", "Real", "rad", 4.0 * math.pi / 3.0,
+      "Upper bound of the head angle kappa, applied to the rope state (Sec. IV.B: 4 pi/3).",
+      0.0, 2.0 * math.pi),
+    P("L_blend", "Real", "m", 1.0,
+      "Start-up blend: lambda = pi + w (kappa - pi) with w the smoothstep of |head - tail| / "
+      "L_blend (startup 1 only; 0 = no blend).", 0.0, 100.0),
+    P("omega_ref_max", "Real", "rad/s", 0.0,
+      "Rate limit of the direction hand -> PPU reference (0 = off).", 0.0, 100.0),
+    # ------------------------------------------------------------ PPU box
+    P("x_L_min", "Real", "m", g.BOX_X_MIN,
+      "Lower x limit of the PPU box to which x_L_ref is clipped (Sec. IV.B).", 0.0, _FMAX),
+    P("x_L_max", "Real", "m", g.BOX_X_MAX,
+      "Upper x limit of the PPU box to which x_L_ref is clipped (Sec. IV.B).", 0.0, _FMAX),
+    P("y_L_min", "Real", "m", g.BOX_Y_MIN,
+      "Lower y limit of the PPU box to which x_L_ref is clipped (Sec. IV.B).", 0.0, _FMAX),
+    P("y_L_max", "Real", "m", g.BOX_Y_MAX,
+      "Upper y limit of the PPU box to which x_L_ref is clipped (Sec. IV.B).", 0.0, _FMAX),
+    P("box_margin", "Real", "m", 0.0,
+      "Margin kept inside the PPU box by the clipped reference.", 0.0, 0.5),
+    # ------------------------------------------------------------ PD and reference
+    P("Kp_L", "Real", "N/m", 16000.0,
+      "Proportional gain of the PPU position PD per axis (Sec. IV.B: high-gain linear PD; "
+      "about 2 Hz with 60-120 kg).", 0.0, 1.0e7),
+    P("Kd_L", "Real", "N.s/m", 2400.0,
+      "Derivative gain of the PPU position PD per axis (damping ratio 0.9-1.2 for 60-120 kg).",
+      0.0, 1.0e6),
+    P("F_L_max", "Real", "N", 1000.0,
+      "Per-axis clip of the PPU force command F_L_cmd.", 0.0, 1.0e6),
+    P("v_L_ref_max", "Real", "m/s", 1.5,
+      "Maximum speed of the PPU reference x_L_ref (rate limit; large value = off).",
+      1.0e-3, 1.0e3),
+    P("tau_v_ref", "Real", "s", 0.02,
+      "Time constant of the low-pass on the reference velocity v_L_ref used by the PD.",
+      0.0, 10.0),
+    P("tau_head_meas", "Real", "s", 0.0,
+      "Time constant of an optional low-pass on the measured head for methods 0-1 "
+      "(0 = raw measurement, as in the paper).", 0.0, 10.0),
+    # ------------------------------------------------------------ fusion (method 3)
+    P("gate", "Real", "m", 0.3,
+      "Gate radius: a head measurement farther than this from the prediction is rejected "
+      "(method 3).", 1.0e-3, 10.0),
+    P("tau_fusion", "Real", "s", 0.05,
+      "Time constant of the correction of the fused head towards accepted measurements "
+      "(method 3).", 1.0e-4, 10.0),
+    P("t_hold", "Real", "s", 0.5,
+      "Measurement age after which the fused head is predicted by the virtual-head rope "
+      "instead of keeping its offset to the hand (method 3).", 0.0, 60.0),
+    P("t_reacq", "Real", "s", 0.3,
+      "Time of consistent out-of-gate measurements after which the fused head re-acquires "
+      "them (method 3).", 1.0e-3, 60.0),
+    # ------------------------------------------------------------ initial state
+    vec(P, "x_E0", "m", _XE0,
+        "Initial end-effector position, floor frame (must match the plant's)", 0.0, _FMAX),
+    vec(P, "x_L0", "m", _XL0,
+        "Initial PPU position, floor frame; start of the reference and its rate limit",
+        0.0, _FMAX),
+    vec(P, "x_head0", "m", _HEAD0,
+        "Initial guess of the head position, floor frame (methods 0, 1, 3)", 0.0, _FMAX),
+    # ------------------------------------------------------------ inputs
+    vec(I, "x_E", "m", _XE0, "End-effector (hand) position D, floor frame (eq. 2)", _LO, _HI),
+    vec(I, "v_E", "m/s", (0.0, 0.0), "End-effector velocity, floor frame", -10.0, 10.0),
+    vec(I, "x_head_meas", "m", _HEAD0,
+        "Measured head position E from the tracker, floor frame", _LO, _HI),
+    I("head_valid", "Boolean", "", True,
+      "False while the tracker has no measurement (dropout); x_head_meas is then ignored."),
+    vec(I, "x_L", "m", _XL0, "PPU position, floor frame", _LO, _HI),
+    vec(I, "v_L", "m/s", (0.0, 0.0), "PPU velocity, floor frame", -10.0, 10.0),
+    # ------------------------------------------------------------ outputs
+    vec(O, "x_L_ref", "m", _XL0,
+        "PPU reference x_E - x_S,opt at distance r_opt from the hand, clipped to the box and "
+        "rate limited (eqs. 2-3)", _LO, _HI),
+    vec(O, "v_L_ref", "m/s", (0.0, 0.0),
+        "Low-passed rate of the PPU reference, used by the PD", -1.0e3, 1.0e3),
+    vec(O, "F_L_cmd", "N", (0.0, 0.0),
+        "PPU force command Kp (x_L_ref - x_L) + Kd (v_L_ref - v_L), clipped per axis to "
+        "F_L_max", -1.0e6, 1.0e6),
+    O("kappa", "Real", "rad", math.pi,
+      "Head angle at the (virtual) head from the rope to the hand, bounded on the rope state "
+      "(eqs. 5-9; pi = straight, > pi left curve).", 0.0, 2.0 * math.pi),
+    O("lambda_hand", "Real", "rad", math.pi,
+      "Hand angle lambda used for the PPU direction: kappa, blended from pi during start-up "
+      "(Sec. III.C: lambda = kappa).", 0.0, 2.0 * math.pi),
+    vec(O, "x_tail", "m", _HEAD0,
+        "Tail position F of the virtual rope, floor frame (the head itself for method 0)",
+        _LO, _HI),
+    vec(O, "x_head_est", "m", _HEAD0,
+        "Head position used: measured (0, 1), virtual (2) or fused (3), floor frame", _LO, _HI),
+    O("rope_slack", "Boolean", "", True,
+      "True while the tail rope is slack (|head - tail| < L_tail), e.g. during start-up."),
+    O("ref_clipped", "Boolean", "", False,
+      "True when the unclipped reference lay outside the PPU box (minus margin)."),
+    O("head_accepted", "Boolean", "", False,
+      "True when a head measurement was used in the last step (gate passed for method 3)."),
+    O("kappa_bounded", "Boolean", "", False,
+      "True when the kappa bound moved the tail in the last step."),
+)

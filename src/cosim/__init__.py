@@ -1,0 +1,1 @@
+"""Co-simulation of the semi-mobile haptic interface: SSP I/O, masters, metrics, plots, CLI."""

@@ -1,0 +1,68 @@
+"""The paper's two experiments (Sec. IV.B) x the four prepositioning methods, as parameter sets.
+
+``ssp/params/<name>.ssv`` is generated from :func:`scenario_parameters` (``python -m cosim generate``).
+Start positions are made consistent across components from the user model's
+:func:`user_model.user.initial_state`: the end-effector starts at the hand goal, the
+PPU ``r_opt`` ahead of it (clipped into the box), and every controller is told so.
+
+S1  A 20 m straight target path walked on a circle of radius 1.5 m around the
+    floor centre (Motion Compression, counter-clockwise), hand held ahead.
+S2  The hand follows two virtual walls that meet at an outside corner while
+    the user walks around it (identity mapping: the walls live in the user frame).
+"""
+from __future__ import annotations
+
+from typing import Dict
+
+from user_model.scenarios import NOISY_TRACKING, S1, S2_OUTSIDE
+from user_model.user import initial_state
+
+METHODS = {"maxdist": 0, "rope": 1, "virtual": 2, "fused": 3}
+METHOD_TITLES = {"maxdist": "maximum distance (L = 0)", "rope": "rope, measured head",
+                 "virtual": "virtual head, no head measurement", "fused": "measured + virtual head, noisy tracking"}
+
+#: S2 walls (user frame = target frame): the block's bottom face y = 1.15 and right face x = 2.65,
+#: i.e. 0.35 m to the left of the user's path, 5 cm inside the hand goal, so the hand presses on them.
+#: Each segment's normal (left of x1 -> x2) points out of the block, towards the user.
+S2_WALLS = "2.65,3.7,2.65,1.15;2.65,1.15,0.3,1.15"
+
+BASE = {
+    "S1": dict(user=S1, target=dict(mapping=1, R=S1["R"], c_x=S1["c_x"], c_y=S1["c_y"],
+                                    direction=S1["direction"], phi0=S1["phi0"]),
+               stop_time=32.0, description="S1: 20 m straight target path on a 1.5 m circle"),
+    "S2": dict(user=S2_OUTSIDE, target=dict(mapping=0, walls=S2_WALLS),
+               stop_time=16.0, description="S2: the hand follows two virtual walls around an outside corner"),
+}
+
+SCENARIOS: Dict[str, dict] = {
+    f"{base.lower()}_{method}": dict(base=base, method=method, stop_time=BASE[base]["stop_time"],
+                                     step_size=1e-3,
+                                     description=f"{BASE[base]['description']}; {METHOD_TITLES[method]}")
+    for base in BASE for method in METHODS
+}
+
+
+def scenario_parameters(name: str) -> Dict[str, object]:
+    """Every parameter a scenario sets, by SSP hierarchical name ``Component.parameter``."""
+    sc = SCENARIOS[name]
+    base = BASE[sc["base"]]
+    user = dict(base["user"])
+    if sc["method"] == "fused":
+        user.update(NOISY_TRACKING)
+    user["seed"] = 1
+    init = initial_state(user)
+    e0 = (init["x_E_x"], init["x_E_y"])
+    l0 = (init["x_L_x"], init["x_L_y"])
+    head0 = (init["x_head_x"], init["x_head_y"])
+    params: Dict[str, object] = {}
+    params.update({f"UserModel.{k}": v for k, v in user.items()})
+    params.update({"Plant.x_E0_x": e0[0], "Plant.x_E0_y": e0[1], "Plant.x_L0_x": l0[0], "Plant.x_L0_y": l0[1],
+                   "Plant.seed": 2})
+    params.update({"Admittance.x_E0_x": e0[0], "Admittance.x_E0_y": e0[1]})
+    params.update({"Prepositioner.method": METHODS[sc["method"]],
+                   "Prepositioner.x_E0_x": e0[0], "Prepositioner.x_E0_y": e0[1],
+                   "Prepositioner.x_L0_x": l0[0], "Prepositioner.x_L0_y": l0[1],
+                   "Prepositioner.x_head0_x": head0[0], "Prepositioner.x_head0_y": head0[1]})
+    params.update({f"Target.{k}": v for k, v in base["target"].items()})
+    params.update({"Target.x_E0_x": e0[0], "Target.x_E0_y": e0[1]})
+    return params

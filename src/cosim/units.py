@@ -1,0 +1,215 @@
+"""The two kinds of simulation unit a master steps: an FMU (through fmpy) or a component in-process.
+
+Both expose the same small interface so that one master loop drives either:
+``output_names``/``input_names`` (with FMI types), :meth:`outputs` (all
+outputs, in order), :meth:`set_inputs`, :meth:`step`, :meth:`terminate`.
+The FMU unit makes one ``fmi2GetReal``/``fmi2GetBoolean``/... call per type
+and step, with value-reference arrays and ctypes buffers built once.
+"""
+from __future__ import annotations
+
+import ctypes
+from pathlib import Path
+from typing import Dict, List, Sequence, Tuple
+
+from .errors import SimulationError
+
+TYPES = ("Real", "Integer", "Boolean")
+# What a value looks like after a round trip through FMI (a C double, int or fmi2Boolean).
+_CONVERT = {"Real": float, "Integer": int, "Boolean": bool}
+
+
+class DirectUnit:
+    """A plain-Python component stepped in-process (no FMI).
+
+    Parameters
+    ----------
+    name : str
+        Instance name.
+    cls : type
+        A subclass of :class:`interface.Component`.
+    parameters : dict
+        Parameter values; the rest keep their start values.
+    """
+
+    def __init__(self, name: str, cls, parameters: Dict[str, object]):
+        from interface import ComponentError
+
+        self.name = name
+        signals = cls.SIGNALS
+        self.output_names = [(s.name, s.type) for s in signals if s.causality == "output" and s.type in TYPES]
+        self.input_names = [(s.name, s.type) for s in signals if s.causality == "input" and s.type in TYPES]
+        self.units = {s.name: s.unit for s in signals}
+        try:
+            self.model = cls(**parameters)
+        except ComponentError as err:
+            raise SimulationError(f"{name}: initialisation refused: {err}") from None
+        self._out_conv = [(n, _CONVERT[t]) for n, t in self.output_names]
+        self._in = [n for n, _ in self.input_names]
+
+    def outputs(self) -> List:
+        m = self.model
+        return [conv(getattr(m, n)) for n, conv in self._out_conv]
+
+    def bind_inputs(self, positions: Sequence[int]) -> None:
+        """Fix which inputs :meth:`set_inputs` receives (positions in ``input_names``), once."""
+        self._bound = [self._in[p] for p in positions]
+
+    def set_inputs(self, values: Sequence) -> None:
+        m = self.model
+        for n, v in zip(self._bound, values):
+            setattr(m, n, v)
+
+    def step(self, t: float, dt: float) -> None:
+        from interface import ComponentError
+
+        try:
+            self.model.do_step(t, dt)
+        except ComponentError as err:
+            raise SimulationError(f"{self.name}: step at t={t!r} refused: {err}") from None
+
+    def terminate(self) -> None:
+        pass
+
+
+class FMUUnit:
+    """An FMI 2.0 co-simulation FMU loaded by fmpy.
+
+    Parameters
+    ----------
+    name : str
+        Instance name.
+    fmu_path : path-like
+        The ``.fmu`` file.
+    parameters : dict
+        Parameter values set before initialisation.
+    unzip_dir : path-like
+        Where to extract the FMU.
+    start_time, stop_time : float
+        For ``fmi2SetupExperiment``.
+    """
+
+    def __init__(self, name: str, fmu_path, parameters: Dict[str, object], unzip_dir, start_time: float,
+                 stop_time: float):
+        from fmpy import extract, read_model_description
+        from fmpy.fmi2 import FMU2Slave, fmi2CallbackFunctions, fmi2CallbackLoggerTYPE, \
+            fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE, calloc, free
+
+        self.name = name
+        self.messages: List[str] = []
+        md = read_model_description(str(fmu_path), validate=False)
+        self.md = md
+        variables = {v.name: v for v in md.modelVariables}
+        self.units = {v.name: (v.unit or (v.declaredType.unit if v.declaredType else "") or "")
+                      for v in md.modelVariables}
+        self.output_names = [(v.name, v.type) for v in md.modelVariables
+                             if v.causality == "output" and v.type in TYPES]
+        self.input_names = [(v.name, v.type) for v in md.modelVariables
+                            if v.causality == "input" and v.type in TYPES]
+        directory = extract(str(fmu_path), unzipdir=str(Path(unzip_dir) / name))
+        self.fmu = FMU2Slave(guid=md.guid, unzipDirectory=directory,
+                             modelIdentifier=md.coSimulation.modelIdentifier, instanceName=name)
+
+        def log(env, instance, status, category, message):
+            text = message.decode("utf-8", "replace") if isinstance(message, bytes) else str(message)
+            self.messages.append(text)
+
+        callbacks = fmi2CallbackFunctions()
+        callbacks.logger = fmi2CallbackLoggerTYPE(log)
+        callbacks.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
+        callbacks.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
+        self._callbacks = callbacks  # keep alive
+        self._call("instantiate", lambda: self.fmu.instantiate(callbacks=callbacks, loggingOn=True))
+        self._call("setupExperiment", lambda: self.fmu.setupExperiment(startTime=start_time))
+        for pname, value in parameters.items():
+            v = variables[pname]
+            self._call(f"set parameter {pname}={value!r}", lambda v=v, value=value: self._set_one(v, value))
+        self._call("enterInitializationMode", self.fmu.enterInitializationMode)
+        self._call("exitInitializationMode", self.fmu.exitInitializationMode)
+        self._out_arrays = self._arrays(self.output_names, variables)
+        self._in_vr = [variables[n].valueReference for n, _ in self.input_names]
+        self._in_type = [t for _, t in self.input_names]
+        self._in_groups = []
+
+    def _set_one(self, v, value):
+        if v.type == "Real":
+            self.fmu.setReal([v.valueReference], [float(value)])
+        elif v.type == "Integer":
+            self.fmu.setInteger([v.valueReference], [int(value)])
+        elif v.type == "Boolean":
+            self.fmu.setBoolean([v.valueReference], [bool(value)])
+        else:
+            self.fmu.setString([v.valueReference], [str(value)])
+
+    def _arrays(self, names: List[Tuple[str, str]], variables):
+        groups = []
+        for t, ctype in (("Real", ctypes.c_double), ("Integer", ctypes.c_int), ("Boolean", ctypes.c_int)):
+            vrs = [variables[n].valueReference for n, tt in names if tt == t]
+            if vrs:
+                getter = {"Real": self.fmu.fmi2GetReal, "Integer": self.fmu.fmi2GetInteger,
+                          "Boolean": self.fmu.fmi2GetBoolean}[t]
+                groups.append((t, getter, (ctypes.c_uint * len(vrs))(*vrs), (ctype * len(vrs))(), len(vrs)))
+        # positions: outputs are returned in declaration order, grouped reads are scattered back
+        order = []
+        for t, *_ in groups:
+            order += [i for i, (_, tt) in enumerate(names) if tt == t]
+        self._scatter = order
+        return groups
+
+    def _call(self, what: str, fn):
+        try:
+            return fn()
+        except Exception as err:
+            detail = "; ".join(m for m in self.messages[-3:]) or str(err)
+            raise SimulationError(f"{self.name}: {what} failed: {detail}") from None
+
+    def outputs(self) -> List:
+        values = []
+        comp = self.fmu.component
+        for t, getter, vr, buf, n in self._out_arrays:
+            getter(comp, vr, n, buf)
+            values += [bool(x) for x in buf] if t == "Boolean" else buf[:]
+        out = [None] * len(values)
+        for pos, v in zip(self._scatter, values):
+            out[pos] = v
+        return out
+
+    def bind_inputs(self, positions: Sequence[int]) -> None:
+        """Fix which inputs :meth:`set_inputs` receives (positions in ``input_names``), once."""
+        self._in_groups = []
+        for t, ctype in (("Real", ctypes.c_double), ("Integer", ctypes.c_int), ("Boolean", ctypes.c_int)):
+            idx = [k for k, p in enumerate(positions) if self._in_type[p] == t]
+            if idx:
+                setter = {"Real": self.fmu.fmi2SetReal, "Integer": self.fmu.fmi2SetInteger,
+                          "Boolean": self.fmu.fmi2SetBoolean}[t]
+                vr = (ctypes.c_uint * len(idx))(*[self._in_vr[positions[k]] for k in idx])
+                self._in_groups.append((t, setter, idx, vr, (ctype * len(idx))(), len(idx)))
+
+    def set_inputs(self, values: Sequence) -> None:
+        """Set the bound inputs, one FMI call per type."""
+        comp = self.fmu.component
+        for t, setter, idx, vr, buf, n in self._in_groups:
+            if t == "Real":
+                for j, k in enumerate(idx):
+                    buf[j] = values[k]
+            else:
+                for j, k in enumerate(idx):
+                    buf[j] = int(values[k])
+            try:
+                setter(comp, vr, n, buf)
+            except Exception as err:
+                detail = "; ".join(self.messages[-3:]) or str(err)
+                raise SimulationError(f"{self.name}: setting inputs failed: {detail}") from None
+
+    def step(self, t: float, dt: float) -> None:
+        try:
+            self.fmu.fmi2DoStep(self.fmu.component, t, dt, 1)
+        except Exception as err:
+            detail = "; ".join(self.messages[-3:]) or str(err)
+            raise SimulationError(f"{self.name}: step at t={t!r} refused: {detail}") from None
+
+    def terminate(self) -> None:
+        try:
+            self.fmu.terminate()
+        finally:
+            self.fmu.freeInstance()

@@ -1,0 +1,115 @@
+"""Base class of the plain-Python components (no FMI in here).
+
+A component is built from its parameters, then stepped::
+
+    c = Plant(l1=0.285)          # defaults from SIGNALS; validates; initialises
+    c.F_E_cmd_x = 3.0            # inputs are plain attributes
+    c.do_step(t, dt)             # checks inputs, advances to t+dt
+    c.x_E_x                      # outputs are plain attributes
+
+Every signal of ``SIGNALS`` is an attribute of the instance with the signal's
+name.  The FMU faces in ``fmus/`` read and write exactly those attributes, so
+a direct run and an FMU run perform the same floating-point operations.
+"""
+from __future__ import annotations
+
+import math
+from typing import Dict, Tuple
+
+from .errors import InputError, ParameterError
+from .signals import Signal, by_causality
+
+
+class Component:
+    """Base of every component.
+
+    Subclasses set ``SIGNALS`` and implement :meth:`validate` (raise
+    :class:`ParameterError`), :meth:`initialize` (build the state and set the
+    initial outputs) and :meth:`step` (advance by ``dt``).
+
+    Parameters
+    ----------
+    **params
+        Parameter values by signal name; missing ones take their start value.
+
+    Raises
+    ------
+    ParameterError
+        For an unknown parameter name, a value outside [min, max] or of the
+        wrong type, or an inconsistent combination (from :meth:`validate`).
+    """
+
+    SIGNALS: Tuple[Signal, ...] = ()
+
+    def __init__(self, **params):
+        cls = type(self)
+        table = {s.name: s for s in cls.SIGNALS}
+        for s in cls.SIGNALS:
+            setattr(self, s.name, s.start)
+        for name, value in params.items():
+            s = table.get(name)
+            if s is None or s.causality != "parameter":
+                raise ParameterError(name, value, f"{cls.__name__} has no parameter of this name")
+            setattr(self, name, _coerce(s, value))
+        for s in by_causality(cls.SIGNALS, "parameter"):
+            value = getattr(self, s.name)
+            if not s.in_range(value):
+                raise ParameterError(s.name, value, f"must lie in [{s.min}, {s.max}] and be finite")
+        self._inputs = tuple(s.name for s in by_causality(cls.SIGNALS, "input") if s.type == "Real")
+        self.validate()
+        self.initialize()
+
+    # -- to be provided by subclasses -------------------------------------
+    def validate(self) -> None:
+        """Check combinations of parameters; raise :class:`ParameterError`."""
+
+    def initialize(self) -> None:
+        """Build the internal state and set the initial outputs."""
+
+    def step(self, t: float, dt: float) -> None:
+        """Advance the state from ``t`` to ``t + dt`` with the current inputs."""
+        raise NotImplementedError
+
+    # -- shared machinery --------------------------------------------------
+    def check_inputs(self) -> None:
+        """Raise :class:`InputError` naming the first Real input that is NaN or inf."""
+        for name in self._inputs:
+            v = getattr(self, name)
+            if not math.isfinite(v):
+                raise InputError(name, v)
+
+    def do_step(self, t: float, dt: float) -> None:
+        """Check the inputs, then :meth:`step`.
+
+        Parameters
+        ----------
+        t : float
+            Time at the start of the step, s.
+        dt : float
+            Step size, s; must be positive.
+        """
+        if not (dt > 0.0 and math.isfinite(dt)):
+            raise InputError("step_size", dt, "must be positive and finite")
+        self.check_inputs()
+        self.step(t, dt)
+
+    def values(self, causality: str) -> Dict[str, object]:
+        """Current values of all signals of one causality, by name."""
+        return {s.name: getattr(self, s.name) for s in by_causality(type(self).SIGNALS, causality)}
+
+
+def _coerce(s: Signal, value):
+    try:
+        if s.type == "Real":
+            return float(value)
+        if s.type == "Integer":
+            if isinstance(value, float) and not value.is_integer():
+                raise ValueError
+            return int(value)
+        if s.type == "Boolean":
+            if isinstance(value, str):
+                return value.strip().lower() in ("1", "true", "yes")
+            return bool(value)
+        return str(value)
+    except (TypeError, ValueError):
+        raise ParameterError(s.name, value, f"is not a valid {s.type}") from None

@@ -1,0 +1,153 @@
+"""The plant's signal table: every parameter, input and output of :class:`plant.Plant`.
+
+Frame: the user environment (4 x 4 m floor, origin at one corner), SI units.
+Sign of the hand force (design.md, assumption A1): the input ``F_U`` is the force
+the hand applies to the handle, the output ``F_H`` the force the handle exerts on
+the hand, ``F_H = -F_U + noise``.
+"""
+from interface import geometry as g
+from interface.signals import I, O, P, flatten, vec
+
+_FX, _FY = g.FLOOR_X, g.FLOOR_Y
+_R0 = g.R_OPT_PAPER                      # default start radius (paper's r_opt)
+_XL0 = (2.0, 2.0)                        # PPU start: floor centre
+_XE0 = (_XL0[0] - _R0, _XL0[1])          # EE start: r_opt towards -x
+
+PARAMETERS = flatten(
+    # -- manipulator (Sec. IV.A) -------------------------------------------
+    P("l1", "Real", "m", g.L1,
+      "Inner link length of the coaxial parallel SCARA (Sec. IV.A); must be shorter than l2.",
+      0.01, 2.0),
+    P("l2", "Real", "m", g.L2,
+      "Outer link length of the coaxial parallel SCARA (Sec. IV.A); workspace r in [l2-l1, l1+l2].",
+      0.01, 3.0),
+    P("m_E", "Real", "kg", g.M_E,
+      "Moving mass of the manipulator lumped at the end-effector (Sec. IV.A: about 12 kg).",
+      0.0, 1000.0),
+    P("c_E", "Real", "N.s/m", 0.0,
+      "Viscous friction of the end-effector relative to the floor frame (0: ideal, friction "
+      "compensated by the device controller).", 0.0, 1.0e4),
+    P("F_E_max", "Real", "N", g.F_E_MAX,
+      "Limit of the norm of the manipulator actuator force (Sec. IV.A: 150 N); F_E_cmd is clipped to it.",
+      0.0, 1.0e5),
+    # -- PPU gantry (Secs. II, IV.A-B) ---------------------------------------
+    P("m_Lx", "Real", "kg", 120.0,
+      "Mass moved by the PPU x axis (bridge + carriage + manipulator base); must exceed m_Ly.",
+      0.0, 1.0e5),
+    P("m_Ly", "Real", "kg", 60.0,
+      "Mass moved by the PPU y axis (carriage + manipulator base).", 0.0, 1.0e5),
+    P("c_Lx", "Real", "N.s/m", 200.0,
+      "Viscous friction of the PPU x axis.", 0.0, 1.0e6),
+    P("c_Ly", "Real", "N.s/m", 100.0,
+      "Viscous friction of the PPU y axis.", 0.0, 1.0e6),
+    P("F_L_max_x", "Real", "N", 1000.0,
+      "Actuator force limit of the PPU x axis; F_L_cmd_x is clipped to +-F_L_max_x.", 0.0, 1.0e6),
+    P("F_L_max_y", "Real", "N", 1000.0,
+      "Actuator force limit of the PPU y axis; F_L_cmd_y is clipped to +-F_L_max_y.", 0.0, 1.0e6),
+    P("x_L_min", "Real", "m", g.BOX_X_MIN,
+      "Lower x end stop of the PPU box in the floor frame (Sec. IV.B: 2.5 x 3.5 m box).", 0.0, _FX),
+    P("x_L_max", "Real", "m", g.BOX_X_MAX,
+      "Upper x end stop of the PPU box in the floor frame (Sec. IV.B).", 0.0, _FX),
+    P("y_L_min", "Real", "m", g.BOX_Y_MIN,
+      "Lower y end stop of the PPU box in the floor frame (Sec. IV.B).", 0.0, _FY),
+    P("y_L_max", "Real", "m", g.BOX_Y_MAX,
+      "Upper y end stop of the PPU box in the floor frame (Sec. IV.B).", 0.0, _FY),
+    # -- initial state -------------------------------------------------------
+    vec(P, "x_L0", "m", _XL0,
+        "Initial PPU position in the floor frame; must lie inside the PPU box", 0.0, max(_FX, _FY)),
+    vec(P, "x_E0", "m", _XE0,
+        "Initial end-effector position in the floor frame; r = |x_E0 - x_L0| must lie in [l2-l1, l1+l2]",
+        -3.0, max(_FX, _FY) + 3.0),
+    # -- sensors (Sec. IV.A) -------------------------------------------------
+    P("encoder_resolution", "Real", "m", 1.0e-4,
+      "Quantum of the position encoders of PPU and end-effector (Sec. IV.A: 0.1 mm); 0 = ideal.",
+      0.0, 0.01),
+    P("velocity_resolution", "Real", "m/s", 1.0e-3,
+      "Quantum of the velocity outputs (the true velocity is rounded to it); 0 = ideal.",
+      0.0, 0.1),
+    P("force_noise_std", "Real", "N", 0.1,
+      "Standard deviation of the white Gaussian noise of each force-sensor axis.", 0.0, 100.0),
+    P("seed", "Integer", "", 0,
+      "Seed of numpy.random.default_rng for the force-sensor noise.", 0, 2**31 - 1),
+    # -- user's body for the clearance sensor --------------------------------
+    P("r_body", "Real", "m", 0.25,
+      "Radius of the circle modelling the user's body (top view), centred at x_head.", 0.0, 1.0),
+    P("r_ppu_body", "Real", "m", 0.15,
+      "Radius of the circle modelling the PPU carriage and manipulator base (top view).", 0.0, 1.0),
+    P("r_link", "Real", "m", 0.02,
+      "Half width of the manipulator links (segments PPU-elbow-EE) for the clearance.", 0.0, 0.2),
+    # -- flags -----------------------------------------------------------------
+    P("stop_tol", "Real", "m", 1.0e-3,
+      "Distance of r from r_i or r_e below which at_inner_stop / at_outer_stop is set.", 0.0, 0.1),
+    P("limit_tol", "Real", "m", 5.0e-4,
+      "Distance of the PPU from a box end stop below which ppu_at_limit is set.", 0.0, 0.1),
+    # -- solver ----------------------------------------------------------------
+    P("dt_sub_max", "Real", "s", 1.0e-3,
+      "Largest pymunk sub-step; each communication step is split into ceil(dt/dt_sub_max) equal sub-steps.",
+      1.0e-5, 0.01),
+    P("solver_iterations", "Integer", "", 10,
+      "Iterations of the pymunk constraint solver per sub-step.", 1, 200),
+    P("stop_correction", "Real", "1", 0.1,
+      "Fraction of an end-stop penetration removed per sub-step by the pymunk constraint bias.",
+      0.0, 0.9),
+)
+
+INPUTS = flatten(
+    vec(I, "F_L_cmd", "N", (0.0, 0.0),
+        "PPU actuator force command per axis in the floor frame, clipped to +-F_L_max", -1.0e5, 1.0e5),
+    vec(I, "F_E_cmd", "N", (0.0, 0.0),
+        "Manipulator actuator force command on the end-effector in the floor frame (eq. 1 controller), "
+        "norm clipped to F_E_max, reaction applied to the PPU", -1.0e5, 1.0e5),
+    vec(I, "F_U", "N", (0.0, 0.0),
+        "Force the user's hand applies to the handle in the floor frame (F_H = -F_U, assumption A1)",
+        -1.0e5, 1.0e5),
+    vec(I, "x_head", "m", (0.7, 2.0),
+        "True position of the user's head (body centre) in the floor frame, for the clearance",
+        -10.0, 14.0),
+)
+
+OUTPUTS = flatten(
+    vec(O, "x_L", "m", _XL0, "PPU position as the encoders report it, floor frame", -1.0, 5.0),
+    vec(O, "v_L", "m/s", (0.0, 0.0), "PPU velocity (quantised), floor frame", -100.0, 100.0),
+    vec(O, "x_E", "m", _XE0,
+        "End-effector position as the encoders report it, floor frame (eq. 2: x_E = x_L + x_S)",
+        -5.0, 9.0),
+    vec(O, "v_E", "m/s", (0.0, 0.0), "End-effector velocity (quantised), floor frame", -100.0, 100.0),
+    vec(O, "F_H", "N", (0.0, 0.0),
+        "Force the handle exerts on the hand as the force sensor reports it, -F_U + noise (eq. 1)",
+        -1.0e5, 1.0e5),
+    vec(O, "F_E_act", "N", (0.0, 0.0),
+        "Manipulator actuator force actually applied to the end-effector after clipping, floor frame",
+        -1.0e5, 1.0e5),
+    vec(O, "F_L_act", "N", (0.0, 0.0),
+        "PPU actuator force actually applied after clipping, floor frame", -1.0e6, 1.0e6),
+    O("r", "Real", "m", _R0,
+      "Radial distance |x_E - x_L| from the quantised positions (Sec. III.B; workspace [r_i, r_e]).",
+      0.0, 10.0),
+    O("w_rel", "Real", "1", 0.0,
+      "Yoshikawa manipulability |det J| at the current r divided by its maximum at r_opt_computed "
+      "(Sec. III.B, eq. 4); 1 at the optimum, 0 at r_i and r_e.", 0.0, 1.0),
+    O("r_opt_computed", "Real", "m", 0.8193,
+      "Radius maximising Yoshikawa's manipulability for l1, l2 (eq. 4; constant, set at initialisation).",
+      0.0, 5.0),
+    O("at_inner_stop", "Boolean", "", False,
+      "True when r is within stop_tol of the inner workspace radius r_i = l2 - l1."),
+    O("at_outer_stop", "Boolean", "", False,
+      "True when r is within stop_tol of the outer workspace radius r_e = l1 + l2."),
+    O("ppu_at_limit", "Boolean", "", False,
+      "True when the PPU is within limit_tol of one of its four box end stops (Sec. IV.B)."),
+    O("clearance_ppu", "Real", "m", 1.0,
+      "Distance between the user's body circle and the PPU carriage circle (negative: overlap).",
+      -10.0, 20.0),
+    O("clearance_links", "Real", "m", 1.0,
+      "Distance between the user's body circle and the manipulator links (negative: overlap).",
+      -10.0, 20.0),
+    O("clearance_user", "Real", "m", 1.0,
+      "Smallest distance between the user's body circle and the PPU or the manipulator links.",
+      -10.0, 20.0),
+    O("user_contact", "Boolean", "", False,
+      "True when clearance_user <= 0, i.e. the user's body touches the PPU or a link."),
+)
+
+#: The plant's complete signal table.
+SIGNALS = flatten(PARAMETERS, INPUTS, OUTPUTS)

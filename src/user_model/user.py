@@ -1,0 +1,201 @@
+"""The walking user: path + speed profile + hand impedance + head tracker.
+
+One :class:`UserModel` is the human in the closed loop of Fig. 3: it walks a
+user path (S1 circle or a waypoint polyline, Sec. IV.B), holds its hand goal
+ahead of (or beside) the body, pushes the handle through an arm impedance
+(``F_U``), and is seen by a head tracker with noise, outliers and dropouts.
+"""
+from __future__ import annotations
+
+import math
+from typing import Dict, Mapping, Optional
+
+from interface import Component, ParameterError
+from interface.geometry import BOX_X_MAX, BOX_X_MIN, BOX_Y_MAX, BOX_Y_MIN, FLOOR_X, FLOOR_Y, R_OPT_PAPER
+
+from .hand import HandGoal, arm_force
+from .paths import Path, circle_path, parse_waypoints, waypoint_path
+from .signals import SIGNALS
+from .speed_profile import SpeedProfile
+from .tracker import HeadTracker
+
+
+def build_path(m) -> Path:
+    """The user path described by the parameters of ``m``.
+
+    Parameters
+    ----------
+    m : object
+        Anything with the path parameters as attributes (a :class:`UserModel`).
+
+    Returns
+    -------
+    Path
+
+    Raises
+    ------
+    ParameterError
+        Bad ``direction``, malformed ``waypoints``, too big ``r_turn``, or a
+        path that with ``r_body`` leaves the floor.
+    """
+    if m.path_kind == 0:
+        if m.direction not in (1, -1):
+            raise ParameterError("direction", m.direction, "must be +1 (CCW) or -1 (CW)")
+        path = circle_path(m.path_length, m.R, m.c_x, m.c_y, m.direction, m.phi0)
+        path.check_fits(m.r_body, FLOOR_X, FLOOR_Y, "R, c_x, c_y, r_body",
+                        (m.R, m.c_x, m.c_y, m.r_body))
+    else:
+        pts = parse_waypoints(m.waypoints)
+        path = waypoint_path(pts, m.r_turn, m.waypoints)
+        path.check_fits(m.r_body, FLOOR_X, FLOOR_Y, "waypoints, r_body",
+                        (m.waypoints, m.r_body))
+    return path
+
+
+class UserModel(Component):
+    """The walking user with hand on the handle (paper Secs. I.A, III.D, IV.B).
+
+    Parameters
+    ----------
+    **params
+        Any parameter of :data:`user_model.signals.SIGNALS` by name.
+
+    Notes
+    -----
+    Per step ``t -> t + dt``:
+
+    1. walking clock ``tau``: ``tau = t + dt`` (``yield_mode`` 0), or
+       ``tau += g dt`` with ``g`` falling from 1 at ``held_back_dist`` to 0 at
+       ``yield_dist`` of the hand-goal-to-handle distance at ``t`` (1);
+    2. ``s, v`` from the speed profile at ``tau``; head, heading, curvature
+       from the path at ``s``; ``psi_dot = v k`` (eq. 6);
+    3. hand goal and its velocity at ``t + dt``;
+    4. ``F_U = K_arm (x_goal - x_E) + D_arm (v_goal - v_E)`` with the inputs
+       held during the step (no direct feed-through), saturated at
+       ``F_U_max``;
+    5. tracker samples due up to ``t + dt``.
+    """
+
+    SIGNALS = SIGNALS
+
+    def validate(self) -> None:
+        """Check parameter combinations; build the path (it checks the floor fit)."""
+        if self.yield_mode == 1 and not self.yield_dist > self.held_back_dist:
+            raise ParameterError("yield_dist, held_back_dist", (self.yield_dist, self.held_back_dist),
+                                 "yield_mode 1 needs yield_dist > held_back_dist")
+        self._path = build_path(self)
+
+    def initialize(self) -> None:
+        """Build the state and set the t = 0 outputs from the parameters."""
+        self._path._i = 0
+        self._prof = SpeedProfile(self._path.length, self.v_walk, self.t_acc, self.t_stand0)
+        self._hand = HandGoal(self.hand_reach, self.hand_lateral, self.wander_lat_amp,
+                              self.wander_lat_freq, self.wander_fa_amp, self.wander_fa_freq)
+        self._tracker = HeadTracker(self.seed, self.sigma_meas, self.p_outlier, self.outlier_size,
+                                    self.dropout_rate, self.dropout_duration, self.tracker_rate)
+        self._tau = 0.0
+        self._update_walk(0.0, 0.0, 1.0)
+        # At t = 0 the hand holds the handle at the hand goal, at rest (the
+        # system places the EE there, see initial_state): only damping acts.
+        self.e_hand = 0.0
+        self.held_back = False
+        self.F_U_x, self.F_U_y = arm_force(
+            self.x_hand_goal_x, self.x_hand_goal_y, self.v_hand_goal_x, self.v_hand_goal_y,
+            self.x_hand_goal_x, self.x_hand_goal_y, 0.0, 0.0, self.K_arm, self.D_arm, self.F_U_max)
+        tr = self._tracker
+        tr.start(self.x_head_x, self.x_head_y)
+        self.x_head_meas_x, self.x_head_meas_y, self.head_valid = tr.x, tr.y, tr.valid
+
+    def _update_walk(self, t: float, tau: float, g: float) -> None:
+        s, v = self._prof.at(tau)
+        v *= g
+        x, y, psi, k = self._path.at(s)
+        psi_dot = v * k
+        self.s_walked, self.v_walk_now, self.psi, self.psi_dot = s, v, psi, psi_dot
+        self.x_head_x, self.x_head_y = x, y
+        self.walking_done = self._prof.done(tau)
+        (self.x_hand_goal_x, self.x_hand_goal_y,
+         self.v_hand_goal_x, self.v_hand_goal_y) = self._hand.at(t, x, y, psi, v, psi_dot)
+
+    def step(self, t: float, dt: float) -> None:
+        """Advance the user from ``t`` to ``t + dt`` with the handle state held as input."""
+        ex, ey = self.x_E_x, self.x_E_y
+        t1 = t + dt
+        if self.yield_mode == 1:
+            e0 = math.hypot(self.x_hand_goal_x - ex, self.x_hand_goal_y - ey)
+            h, y1 = self.held_back_dist, self.yield_dist
+            g = 1.0 if e0 <= h else (0.0 if e0 >= y1 else (y1 - e0) / (y1 - h))
+            self._tau += g * dt
+        else:
+            g = 1.0
+            self._tau = t1
+        self._update_walk(t1, self._tau, g)
+        gx, gy = self.x_hand_goal_x, self.x_hand_goal_y
+        self.F_U_x, self.F_U_y = arm_force(gx, gy, self.v_hand_goal_x, self.v_hand_goal_y,
+                                           ex, ey, self.v_E_x, self.v_E_y,
+                                           self.K_arm, self.D_arm, self.F_U_max)
+        e = math.hypot(gx - ex, gy - ey)
+        self.e_hand = e
+        self.held_back = e > self.held_back_dist
+        tr = self._tracker
+        tr.update(t1, self.x_head_x, self.x_head_y)
+        self.x_head_meas_x, self.x_head_meas_y, self.head_valid = tr.x, tr.y, tr.valid
+
+    # -- conveniences ------------------------------------------------------
+    @property
+    def path(self) -> Path:
+        """The user path (arc-length geometry)."""
+        return self._path
+
+    @property
+    def profile(self) -> SpeedProfile:
+        """The speed profile (``t_end`` is when the walk ends)."""
+        return self._prof
+
+
+def initial_state(params: Optional[Mapping[str, object]] = None,
+                  r_opt: float = R_OPT_PAPER) -> Dict[str, float]:
+    """Start positions implied by the user-model parameters (no simulation).
+
+    Parameters
+    ----------
+    params : mapping, optional
+        User-model parameters by name; missing ones take their defaults.
+    r_opt : float, optional
+        Distance of the PPU from the end-effector, m (Sec. IV.B: 0.805 m).
+
+    Returns
+    -------
+    dict
+        ``x_head_x/y`` (true head at t = 0), ``psi`` (heading), ``x_hand_goal_x/y``
+        (hand goal at t = 0), ``x_E_x/y`` (= hand goal: where the plant's
+        end-effector should start), ``x_L_x/y`` (PPU start: ``r_opt`` ahead of the
+        EE along the heading, i.e. ``kappa = pi``, clipped into the PPU box),
+        ``r_L`` (resulting EE-PPU distance) and ``x_L_clipped`` (1.0 if the box
+        clipped the PPU start, else 0.0).
+
+    Raises
+    ------
+    ParameterError
+        As :class:`UserModel` would for the same parameters.
+
+    Notes
+    -----
+    Eq. (3): ``x_L,ref = x_E - x_S,opt`` with ``|x_S,opt| = r_opt``; with the
+    user walking straight the prepositioner's head angle is ``kappa = pi``
+    (Sec. III.C, Fig. 4), i.e. head, hand and PPU are collinear, PPU ahead.
+    """
+    m = UserModel(**dict(params or {}))
+    c, s = math.cos(m.psi), math.sin(m.psi)
+    ex, ey = m.x_hand_goal_x, m.x_hand_goal_y
+    lx, ly = ex + r_opt * c, ey + r_opt * s
+    cx = min(max(lx, BOX_X_MIN), BOX_X_MAX)
+    cy = min(max(ly, BOX_Y_MIN), BOX_Y_MAX)
+    return {
+        "x_head_x": m.x_head_x, "x_head_y": m.x_head_y, "psi": m.psi,
+        "x_hand_goal_x": ex, "x_hand_goal_y": ey,
+        "x_E_x": ex, "x_E_y": ey,
+        "x_L_x": cx, "x_L_y": cy,
+        "r_L": math.hypot(cx - ex, cy - ey),
+        "x_L_clipped": 0.0 if (cx == lx and cy == ly) else 1.0,
+    }
