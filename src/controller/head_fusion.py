@@ -4,10 +4,11 @@ The paper only says that the virtual head "can easily be merged with the
 actual position of the user"; this module is our design of that merge, a
 gated complementary filter whose process model is the hand motion:
 
-* **Predict** with the hand displacement ``dD``.  While measurements are
-  recent (age < ``t_hold``) the head is assumed to keep its offset from the
-  hand (``h += dD``: exact while the user walks with the hand held still in
-  front of the body).  After a dropout longer than ``t_hold`` the estimate
+* **Predict** from the hand motion.  While measurements are recent
+  (age < ``t_hold``) the head is assumed to keep its distance from the hand,
+  dragged (or pushed) by it like on a rigid rod: ``h = D + |h - D_old|
+  unit(h - D)``.  The offset thus turns with the walking direction, which a
+  pure translation ``h += dD`` would not do on a curve.  After a dropout longer than ``t_hold`` the estimate
   becomes a virtual head: it is dragged by the hand on the ``L_head`` rope and
   pushed by the ``r_safety`` region (:func:`controller.rope.virtual_head_step`),
   so that it turns with the walking direction like method 2.
@@ -110,8 +111,17 @@ class HeadFusion:
             self.hx, self.hy, sx, sy = virtual_head_step(
                 self.hx, self.hy, self.dx, self.dy, dx, dy, self.length, self.r_safety)
         else:
-            self.hx += ddx
-            self.hy += ddy
+            # keep the current hand-head distance: the head is dragged (or pushed) by the
+            # hand on a rigid rod, so the offset turns with the walking direction
+            vx, vy = self.hx - self.dx, self.hy - self.dy
+            d_old = math.sqrt(vx * vx + vy * vy)
+            wx, wy = self.hx - dx, self.hy - dy
+            d_new = math.sqrt(wx * wx + wy * wy)
+            if d_new > 1e-9:
+                self.hx, self.hy = dx + wx * d_old / d_new, dy + wy * d_old / d_new
+            else:
+                self.hx += ddx
+                self.hy += ddy
         self.dx, self.dy = dx, dy
         self.accepted = False
         if self.cand:

@@ -29,7 +29,7 @@ SIGNALS = flatten(
       "facing; 1 = tail starts at the head with a slack rope, lambda blended from pi over "
       "L_blend; 2 = tail held taut straight behind the head (kappa = pi) until the head has "
       "moved s_release from its start, then released.", 0, 2),
-    P("s_release", "Real", "m", 0.5,
+    P("s_release", "Real", "m", 0.2,
       "Start-up 2: head displacement from its start after which the tail rope is released.",
       0.0, 10.0),
     # ------------------------------------------------------------ geometry

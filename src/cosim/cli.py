@@ -25,6 +25,14 @@ def _progress_bar(total_steps: int, enabled: bool):
     return bar.update, bar.close
 
 
+_STOP = {"requested": False}
+
+
+def _request_stop(*_):
+    """SIGINT/SIGTERM: ask the master to stop between steps (an FMU call is never interrupted)."""
+    _STOP["requested"] = True
+
+
 def _run_one(ssp, out_dir: Path, args, label=None) -> dict:
     from . import master, metrics
 
@@ -47,7 +55,7 @@ def _run_one(ssp, out_dir: Path, args, label=None) -> dict:
         res = master.simulate(ssp, csv, backend=args.backend, algorithm=args.algorithm, stop_time=args.stop_time,
                               step_size=args.step_size, overrides=args.param, parameter_set=args.param_set,
                               workdir=out_dir, progress=lambda n: info["update"] and info["update"](n),
-                              on_description=on_desc)
+                              on_description=on_desc, should_stop=lambda: _STOP["requested"])
     finally:
         if "close" in info:
             info["close"]()
@@ -268,7 +276,8 @@ def parser() -> argparse.ArgumentParser:
 
 def main(argv=None) -> int:
     args = parser().parse_args(argv)
-    signal.signal(signal.SIGTERM, lambda *_: (_ for _ in ()).throw(KeyboardInterrupt()))
+    signal.signal(signal.SIGTERM, _request_stop)
+    signal.signal(signal.SIGINT, _request_stop)
     try:
         return args.func(args)
     except CosimError as err:

@@ -35,6 +35,14 @@ from .ssp_read import SystemDescription, open_ssp
 ALGORITHMS = ("jacobi", "gauss-seidel")
 
 
+class Interrupted(KeyboardInterrupt):
+    """The run was asked to stop; ``steps`` complete steps are in the results."""
+
+    def __init__(self, steps: int):
+        super().__init__(steps)
+        self.steps = steps
+
+
 @dataclass
 class RunResult:
     csv: Path
@@ -137,8 +145,13 @@ class Master:
         return vals
 
     def run(self, t0: float, stop_time: float, step_size: float, recorder: Optional[CSVRecorder] = None,
-            progress: Optional[Callable[[int], None]] = None, max_steps: Optional[int] = None) -> int:
-        """Step from ``t0`` to ``stop_time``; returns the number of steps taken."""
+            progress: Optional[Callable[[int], None]] = None, max_steps: Optional[int] = None,
+            should_stop: Optional[Callable[[], bool]] = None) -> int:
+        """Step from ``t0`` to ``stop_time``; returns the number of steps taken.
+
+        ``should_stop`` is polled between steps (never inside an FMU call); when it
+        returns True the run ends with :class:`Interrupted` after the last complete step.
+        """
         units = [self.units[n] for n in self.names]
         index = {n: i for i, n in enumerate(self.names)}
         outs = [u.outputs() for u in units]
@@ -164,8 +177,11 @@ class Master:
                 outs = [u.outputs() for u in units]
             if recorder:
                 recorder.write(t0 + (k + 1) * step_size, [v for o in outs for v in o])
-            if progress and (k + 1) % 1000 == 0:
-                progress(1000)
+            if (k + 1) % 1000 == 0:
+                if progress:
+                    progress(1000)
+            if should_stop is not None and should_stop():
+                raise Interrupted(k + 1)
         return n_steps
 
     def terminate(self) -> None:
@@ -199,7 +215,8 @@ def build_units(desc: SystemDescription, backend: str, workdir: Path) -> Dict[st
 def simulate(ssp, out_csv, backend: str = "fmu", algorithm: str = "jacobi", stop_time: Optional[float] = None,
              step_size: Optional[float] = None, overrides=None, parameter_set: Optional[str] = None,
              workdir=None, progress: Optional[Callable[[int], None]] = None,
-             on_description: Optional[Callable[[SystemDescription], None]] = None) -> RunResult:
+             on_description: Optional[Callable[[SystemDescription], None]] = None,
+             should_stop: Optional[Callable[[], bool]] = None) -> RunResult:
     """Run an .ssp end to end and write its CSV.
 
     Parameters
@@ -242,13 +259,11 @@ def simulate(ssp, out_csv, backend: str = "fmu", algorithm: str = "jacobi", stop
         try:
             master = Master(units, desc.connections, algorithm)
             recorder = CSVRecorder(out_csv, master.columns, master.column_units)
-            steps = master.run(desc.start_time, t_end, h, recorder, progress)
+            steps = master.run(desc.start_time, t_end, h, recorder, progress, should_stop=should_stop)
         finally:
             if recorder:
                 recorder.close()
             for u in units.values():
-                try:
+                if not getattr(u, "failed", False):  # after fmi2Fatal only freeing would be allowed
                     u.terminate()
-                except Exception:
-                    pass
         return RunResult(out_csv, steps, t_end, h, True)

@@ -201,10 +201,13 @@ class FMUUnit:
                 detail = "; ".join(self.messages[-3:]) or str(err)
                 raise SimulationError(f"{self.name}: setting inputs failed: {detail}") from None
 
+    failed = False
+
     def step(self, t: float, dt: float) -> None:
         try:
             self.fmu.fmi2DoStep(self.fmu.component, t, dt, 1)
         except Exception as err:
+            self.failed = "fatal" in str(err)
             detail = "; ".join(self.messages[-3:]) or str(err)
             raise SimulationError(f"{self.name}: step at t={t!r} refused: {detail}") from None
 

@@ -1,0 +1,95 @@
+"""SSP archives: they validate, ssp/ is in sync with the code, and hostile archives get one clear error."""
+from __future__ import annotations
+
+import subprocess
+import sys
+import zipfile
+from pathlib import Path
+
+import pytest
+from fmpy.ssp.ssd import read_ssd
+
+from conftest import ROOT
+from cosim.scenarios import SCENARIOS
+from cosim.ssp_read import open_ssp
+from cosim.ssp_write import signal_types, ssd_tree, ssv_tree, to_bytes
+
+
+@pytest.mark.parametrize("name", sorted(SCENARIOS))
+def test_every_ssp_validates_and_binds_its_parameters(ssp_dir, tmp_path, name):
+    path = ssp_dir / f"{name}.ssp"
+    ssd = read_ssd(str(path), validate=True)  # schema validation of SSD and every referenced SSV
+    assert {c.name for c in ssd.system.elements} == {"UserModel", "Plant", "Admittance", "Prepositioner", "Target"}
+    desc = open_ssp(path, tmp_path)
+    assert desc.step_size == SCENARIOS[name]["step_size"]
+    assert desc.stop_time == SCENARIOS[name]["stop_time"]
+    assert desc.parameter_sets == [name]
+    assert not desc.warnings
+    method = {"maxdist": 0, "rope": 1, "virtual": 2, "fused": 3}[SCENARIOS[name]["method"]]
+    assert desc.components["Prepositioner"].parameters["method"] == method
+
+
+def test_ssp_sources_are_in_sync_with_the_code(tmp_path):
+    from cosim.scenarios import scenario_parameters
+
+    assert (ROOT / "ssp" / "SystemStructure.ssd").read_bytes() == to_bytes(ssd_tree(stop_time=30.0))
+    types = signal_types()
+    for name in SCENARIOS:
+        expected = to_bytes(ssv_tree(name, scenario_parameters(name), types))
+        assert (ROOT / "ssp" / "params" / f"{name}.ssv").read_bytes() == expected, \
+            f"ssp/params/{name}.ssv is stale: run 'python -m cosim generate'"
+
+
+def _rewrite(src: Path, dst: Path, edit=None, drop=(), extra=()):
+    with zipfile.ZipFile(src) as zin, zipfile.ZipFile(dst, "w") as zout:
+        for item in zin.infolist():
+            if item.filename in drop:
+                continue
+            data = zin.read(item.filename)
+            if edit and item.filename == "SystemStructure.ssd":
+                data = edit(data)
+            zout.writestr(item, data)
+        for name, data in extra:
+            zout.writestr(name, data)
+    return dst
+
+
+def _cli(*args, cwd):
+    return subprocess.run([sys.executable, "-m", "cosim", *args], capture_output=True, text=True, cwd=cwd,
+                          timeout=300)
+
+
+HOSTILE = {
+    "missing_fmu": (dict(drop=("resources/HmiPlant.fmu",)), "missing"),
+    "bad_xml": (dict(edit=lambda d: d.replace(b"</ssd:System>", b"</ssd:Sys>")), "not well-formed"),
+    "schema": (dict(edit=lambda d: d.replace(b'kind="output"', b'kind="sideways"', 1)), "does not validate"),
+    "unknown_connector": (dict(edit=lambda d: d.replace(b'endConnector="F_U_x"', b'endConnector="F_Q_x"', 1)),
+                          "no connector 'F_Q_x'"),
+    "traversal": (dict(extra=(("../../escaped.txt", b"gotcha"),)), "path traversal"),
+    "absolute": (dict(extra=(("/tmp/hmi_escaped_abs.txt", b"gotcha"),)), "path traversal"),
+}
+
+
+@pytest.mark.parametrize("case", sorted(HOSTILE))
+def test_hostile_ssp_gives_one_readable_error(ssp_dir, tmp_path, case):
+    kwargs, needle = HOSTILE[case]
+    bad = _rewrite(ssp_dir / "s1_rope.ssp", tmp_path / f"{case}.ssp", **kwargs)
+    out = tmp_path / "out"
+    proc = _cli("run", str(bad), "--out", str(out), "--stop-time", "0.01", "--no-progress", cwd=tmp_path)
+    assert proc.returncode == 2, proc.stderr
+    lines = [ln for ln in proc.stderr.strip().splitlines() if ln]
+    assert len(lines) == 1 and lines[0].startswith("error:"), proc.stderr
+    assert needle in lines[0]
+    assert "Traceback" not in proc.stderr
+    # nothing written outside the output folder
+    assert sorted(p.name for p in tmp_path.iterdir()) == sorted(["out", f"{case}.ssp"]) or \
+        sorted(p.name for p in tmp_path.iterdir()) == [f"{case}.ssp"]
+    assert not Path("/tmp/hmi_escaped_abs.txt").exists()
+    assert not (tmp_path.parent.parent / "escaped.txt").exists()
+
+
+def test_not_a_zip_and_missing_file(tmp_path):
+    (tmp_path / "x.ssp").write_text("hello")
+    for arg, needle in ((str(tmp_path / "x.ssp"), "not a zip"), (str(tmp_path / "nope.ssp"), "no such file")):
+        proc = _cli("run", arg, "--out", str(tmp_path / "o"), cwd=tmp_path)
+        assert proc.returncode == 2 and needle in proc.stderr and "Traceback" not in proc.stderr

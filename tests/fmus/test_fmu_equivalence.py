@@ -1,0 +1,97 @@
+"""Each FMU run through fmpy equals its component called directly, to the last bit; bad input is refused."""
+from __future__ import annotations
+
+import math
+import sys
+
+import pytest
+
+from conftest import FMU_NAMES, ROOT
+from cosim.errors import SimulationError
+from cosim.units import DirectUnit, FMUUnit
+
+sys.path.insert(0, str(ROOT / "fmus"))
+from build import component_class  # noqa: E402
+
+AMPLITUDE = {"m": 0.05, "m/s": 0.2, "N": 5.0}
+
+
+def _inputs(unit, k, dt):
+    vals = []
+    for i, (name, type_) in enumerate(unit.input_names):
+        if type_ == "Boolean":
+            vals.append(k % 97 > 10)
+            continue
+        start = next(s.start for s in unit.signals if s.name == name)
+        amp = AMPLITUDE.get(unit.units[name], 0.0)
+        vals.append(start + amp * math.sin(2 * math.pi * (0.7 + 0.3 * i) * k * dt + i))
+    return vals
+
+
+def _drive(unit, steps, dt=1e-3):
+    unit.bind_inputs(list(range(len(unit.input_names))))
+    trace = [unit.outputs()]
+    for k in range(steps):
+        unit.set_inputs(_inputs(unit, k, dt))
+        unit.step(k * dt, dt)
+        trace.append(unit.outputs())
+    return trace
+
+
+@pytest.mark.parametrize("name", FMU_NAMES)
+def test_fmu_equals_component(fmu_dir, tmp_path, name):
+    cls = component_class(name)
+    fmu = FMUUnit(name, fmu_dir / f"{name}.fmu", {}, tmp_path, 0.0, 1.0)
+    direct = DirectUnit(name, cls, {})
+    for u in (fmu, direct):
+        u.signals = cls.SIGNALS
+    try:
+        a = _drive(fmu, 300)
+    finally:
+        fmu.terminate()
+    b = _drive(direct, 300)
+    assert fmu.output_names == direct.output_names
+    assert a == b  # exact equality, every output, every step
+
+
+def _bad_real_input(cls):
+    return next(s.name for s in cls.SIGNALS if s.causality == "input" and s.type == "Real")
+
+
+@pytest.mark.parametrize("name", FMU_NAMES)
+def test_nan_input_is_refused_and_named(fmu_dir, tmp_path, name):
+    cls = component_class(name)
+    fmu = FMUUnit(name, fmu_dir / f"{name}.fmu", {}, tmp_path, 0.0, 1.0)
+    bad = _bad_real_input(cls)
+    try:
+        pos = [n for n, _ in fmu.input_names].index(bad)
+        fmu.bind_inputs([pos])
+        before = fmu.outputs()
+        fmu.set_inputs([float("nan")])
+        with pytest.raises(SimulationError) as err:
+            fmu.step(0.0, 1e-3)
+        assert bad in str(err.value) and "nan" in str(err.value)
+        assert fmu.outputs() == before or all(x == x for x in fmu.outputs() if isinstance(x, float))
+        # the state is intact: with a valid input the FMU steps on
+        start = next(s.start for s in cls.SIGNALS if s.name == bad)
+        fmu.set_inputs([start])
+        fmu.step(0.0, 1e-3)
+    finally:
+        fmu.terminate()
+
+
+def _bad_parameter(cls):
+    """A parameter value outside its declared range."""
+    for s in cls.SIGNALS:
+        if s.causality == "parameter" and s.type == "Real" and s.max is not None:
+            return s.name, s.max + 1.0 + abs(s.max)
+    raise AssertionError("no bounded Real parameter")
+
+
+@pytest.mark.parametrize("name", FMU_NAMES)
+def test_out_of_range_parameter_is_refused_at_initialisation(fmu_dir, tmp_path, name):
+    cls = component_class(name)
+    pname, value = _bad_parameter(cls)
+    with pytest.raises(SimulationError) as err:
+        FMUUnit(name, fmu_dir / f"{name}.fmu", {pname: value}, tmp_path, 0.0, 1.0)
+    assert pname in str(err.value) and "exitInitializationMode" in str(err.value)
