@@ -30,7 +30,7 @@ $(STAMP): pyproject.toml constraints.txt
 	  echo "python3 -m venv failed; installing Debian's python3-venv"; \
 	  rm -rf $(VENV); apt-get update -qq && apt-get install -y -qq python3-venv && $(PYTHON) -m venv $(VENV); }
 	$(PY) -m pip install -q --upgrade "pip==26.3"
-	$(PY) -m pip install -q -c constraints.txt -e '.[test]'
+	$(PY) -m pip install -q -c constraints.txt -e '.[test,study]'
 	@touch $@
 
 fmus: $(FMUS)

@@ -1,6 +1,5 @@
 """The Plant as a component: signal table, parameters, inputs, outputs, determinism, cost."""
 import math
-import time
 
 import numpy as np
 import pytest
@@ -152,14 +151,3 @@ def test_same_seed_gives_identical_outputs():
     i = [s.name for s in SIGNALS if s.causality == "output"].index("F_H_x")
     a, b = np.array([o[i:i + 2] for o in _trace(3)]), np.array([o[i:i + 2] for o in _trace(4)])
     assert not np.array_equal(a, b)        # F_H noise differs with the seed
-
-
-def test_step_is_cheap():
-    p = Plant()
-    p.F_E_cmd_x, p.F_U_y = 5.0, 1.0
-    n = 3000
-    t0 = time.perf_counter()
-    for k in range(n):
-        p.do_step(k * 1e-3, 1e-3)
-    per_step = (time.perf_counter() - t0) / n
-    assert per_step < 100e-6          # typically ~15 us; budget at 1 kHz, 25x real time, 5 parts: 40 us

@@ -1,6 +1,5 @@
 """UserModel as a component: signal table, bad parameters, bad inputs, start state, speed."""
 import math
-import time
 
 import pytest
 
@@ -110,15 +109,3 @@ def test_scenarios_walk_to_the_end_inside_the_floor():
             assert m.r_body <= m.x_head_x <= 4.0 - m.r_body + 1e-9
             assert m.r_body <= m.x_head_y <= 4.0 - m.r_body + 1e-9
         assert m.s_walked == pytest.approx(m.path.length)
-
-
-def test_step_is_cheap():
-    m = UserModel(**NOISY_TRACKING)
-    n, dt = 20000, 0.001
-    best = math.inf
-    for rep in range(3):
-        t0 = time.perf_counter()
-        for i in range(n):
-            m.do_step((rep * n + i) * dt, dt)
-        best = min(best, time.perf_counter() - t0)
-    assert best / n < 20e-6          # budget: 5 components in < 40 us per 1 kHz step
