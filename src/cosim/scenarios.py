@@ -66,3 +66,66 @@ def scenario_parameters(name: str) -> Dict[str, object]:
     params.update({f"Target.{k}": v for k, v in base["target"].items()})
     params.update({"Target.x_E0_x": e0[0], "Target.x_E0_y": e0[1]})
     return params
+
+
+#: Target parameters that describe the Motion Compression circle; with ``Target.mapping == 1`` they
+#: must equal the user path's (the user walks the circle the target path is mapped onto).
+_MC_CIRCLE = ("R", "c_x", "c_y", "direction", "phi0")
+
+
+def consistent_parameters(name: str, overrides=None) -> Dict[str, object]:
+    """Scenario ``name`` with ``overrides`` applied and every dependent parameter recomputed.
+
+    Parameters
+    ----------
+    name : str
+        A scenario of :data:`SCENARIOS` (the base the overrides modify).
+    overrides : mapping, optional
+        ``"Component.parameter"`` -> value, e.g. ``{"UserModel.R": 1.2, "Prepositioner.r_opt": 0.75}``.
+
+    Returns
+    -------
+    dict
+        Every parameter the scenario sets plus the overrides, by ``Component.parameter``, with the
+        dependent ones derived as :func:`scenario_parameters` derives them: the end-effector start
+        (plant, admittance, prepositioner, target) at the hand goal of
+        :func:`user_model.user.initial_state`, the PPU start ``Prepositioner.r_opt`` ahead of it
+        (clipped into the box), the prepositioner's initial head guess at the true head, and, for
+        a Motion Compression target (``Target.mapping == 1``), the target circle
+        (``R, c_x, c_y, direction, phi0``) equal to the user's path circle.
+
+    Raises
+    ------
+    ValueError
+        If an override sets a dependent parameter to something else than its derived value.
+    interface.ParameterError
+        If the user-model parameters are refused (e.g. a path that leaves the floor).
+    """
+    from user_model.user import UserModel
+
+    from interface.geometry import R_OPT_PAPER
+
+    ov = dict(overrides or {})
+    params = scenario_parameters(name)
+    params.update(ov)
+    user = {k.split(".", 1)[1]: v for k, v in params.items() if k.startswith("UserModel.")}
+    r_opt = float(params.get("Prepositioner.r_opt", R_OPT_PAPER))
+    init = initial_state(user, r_opt=r_opt)
+    e0 = (init["x_E_x"], init["x_E_y"])
+    l0 = (init["x_L_x"], init["x_L_y"])
+    head0 = (init["x_head_x"], init["x_head_y"])
+    derived: Dict[str, object] = {}
+    for comp in ("Plant", "Admittance", "Prepositioner", "Target"):
+        derived[f"{comp}.x_E0_x"], derived[f"{comp}.x_E0_y"] = e0
+    for comp in ("Plant", "Prepositioner"):
+        derived[f"{comp}.x_L0_x"], derived[f"{comp}.x_L0_y"] = l0
+    derived["Prepositioner.x_head0_x"], derived["Prepositioner.x_head0_y"] = head0
+    if params.get("Target.mapping") == 1:
+        m = UserModel(**user)
+        for k in _MC_CIRCLE:
+            derived[f"Target.{k}"] = getattr(m, k)
+    for k, v in derived.items():
+        if k in ov and ov[k] != v:
+            raise ValueError(f"{k} = {ov[k]!r} contradicts the value {v!r} derived from the other parameters")
+    params.update(derived)
+    return params
