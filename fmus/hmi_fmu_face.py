@@ -21,6 +21,7 @@ same kind of message and initialisation is refused (fmi2Fatal).
 """
 from __future__ import annotations
 
+import operator
 import types
 
 from pythonfmu import Fmi2Causality, Fmi2Variability
@@ -53,6 +54,64 @@ def attach(slave, component, description: str, step_size: float, stop_time: floa
     slave._m = types.SimpleNamespace(**{s.name: s.start for s in component.SIGNALS})
     for s in component.SIGNALS:
         slave.register_variable(_variable(slave, s))
+    _install_fast_access(slave, component)
+
+
+def _install_fast_access(slave, component) -> None:
+    """Replace pythonfmu's per-variable getter/setter loops by one attrgetter per request.
+
+    pythonfmu's ``get_real`` calls a Python getter per variable and checks its
+    type; a master asks for the same value references every step, so the
+    attribute names are resolved once per distinct request and read in one
+    ``operator.attrgetter`` call.  Values and types are those of the
+    staging namespace or the component; the C++ side converts them exactly as it
+    converts the generic path's results.
+    """
+    names = [s.name for s in component.SIGNALS]
+    types_ = [s.type for s in component.SIGNALS]
+    getters, setters = {}, {}
+
+    def lookup(vrs, want):
+        key = (want, tuple(vrs))
+        g = getters.get(key)
+        if g is None:
+            for vr in vrs:
+                if types_[vr] != want:
+                    raise TypeError(f"Variable with valueReference={vr} is not of type {want}!")
+            g = operator.attrgetter(*[names[vr] for vr in vrs]) if vrs else (lambda m: ())
+            if len(vrs) == 1:
+                g1 = g
+                g = lambda m: (g1(m),)  # noqa: E731
+            getters[key] = g
+        return g
+
+    def make_get(want):
+        # pythonfmu's C++ side converts each item with PyFloat_AsDouble / PyLong_AsLong /
+        # PyObject_IsTrue, so the attribute values are returned as they are.
+        def get(vrs):
+            return list(lookup(vrs, want)(slave._m))
+        return get
+
+    def make_set(want):
+        def set_(vrs, values):
+            key = (want, tuple(vrs))
+            ns = setters.get(key)
+            if ns is None:
+                for vr in vrs:
+                    if types_[vr] != want:
+                        raise TypeError(f"Variable with valueReference={vr} is not of type {want}!")
+                ns = setters[key] = [names[vr] for vr in vrs]
+            m = slave._m
+            for n, v in zip(ns, values):
+                setattr(m, n, v)
+        return set_
+
+    slave.get_real = make_get("Real")
+    slave.get_integer = make_get("Integer")
+    slave.get_boolean = make_get("Boolean")
+    slave.set_real = make_set("Real")
+    slave.set_integer = make_set("Integer")
+    slave.set_boolean = make_set("Boolean")
 
 
 def _variable(slave, s):

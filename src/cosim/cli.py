@@ -47,7 +47,7 @@ def _run_one(ssp, out_dir: Path, args, label=None) -> dict:
             print(f"warning: {w}", file=sys.stderr)
         h = args.step_size or desc.step_size or 1e-3
         t_end = args.stop_time if args.stop_time is not None else desc.stop_time
-        update, close = _progress_bar(int(round((t_end - desc.start_time) / h)), args.progress)
+        update, close = _progress_bar(int(round((t_end - desc.start_time) / h)), args.progress and sys.stderr.isatty())
         info["update"], info["close"] = update, close
 
     t0 = time.perf_counter()

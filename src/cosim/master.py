@@ -134,6 +134,8 @@ class Master:
             units[n].bind_inputs([p for p, *_ in feeds])
         self.columns = [f"{n}.{v}" for n in self.names for v, _ in units[n].output_names]
         self.column_units = [units[n].units.get(v, "") for n in self.names for v, _ in units[n].output_names]
+        self.boolean_columns = [i for i, t in enumerate(t for n in self.names for _, t in units[n].output_names)
+                                if t == "Boolean"]
 
     def _inputs(self, d: int, outs: List[list]) -> list:
         vals = []
@@ -242,6 +244,9 @@ def simulate(ssp, out_csv, backend: str = "fmu", algorithm: str = "jacobi", stop
     RunResult
     """
     out_csv = Path(out_csv)
+    if workdir is not None:
+        workdir = Path(workdir).resolve()
+        workdir.mkdir(parents=True, exist_ok=True)
     with tempfile.TemporaryDirectory(prefix="hmi_run_", dir=workdir) as tmp:
         tmp = Path(tmp)
         desc = open_ssp(ssp, tmp, parameter_set=parameter_set)
@@ -258,7 +263,8 @@ def simulate(ssp, out_csv, backend: str = "fmu", algorithm: str = "jacobi", stop
         steps = 0
         try:
             master = Master(units, desc.connections, algorithm)
-            recorder = CSVRecorder(out_csv, master.columns, master.column_units)
+            recorder = CSVRecorder(out_csv, master.columns, master.column_units,
+                                   boolean_columns=master.boolean_columns)
             steps = master.run(desc.start_time, t_end, h, recorder, progress, should_stop=should_stop)
         finally:
             if recorder:

@@ -7,9 +7,8 @@ the same system gives a byte-identical file.
 from __future__ import annotations
 
 import csv
-import math
 from pathlib import Path
-from typing import Dict, Iterable, List, Sequence
+from typing import Dict, List, Sequence
 
 
 class CSVRecorder:
@@ -27,19 +26,25 @@ class CSVRecorder:
         Rows between flushes to disk.
     """
 
-    def __init__(self, path, columns: Sequence[str], units: Sequence[str], flush_every: int = 500):
+    def __init__(self, path, columns: Sequence[str], units: Sequence[str], flush_every: int = 500,
+                 boolean_columns: Sequence[int] = ()):
         self.path = Path(path)
         self.path.parent.mkdir(parents=True, exist_ok=True)
         self._f = open(self.path, "w", newline="")
-        self._w = csv.writer(self._f)
         header = ["time [s]"] + [f"{c} [{u}]" if u else c for c, u in zip(columns, units)]
-        self._w.writerow(header)
+        csv.writer(self._f).writerow(header)
         self._f.flush()
         self.flush_every = flush_every
+        self._bools = list(boolean_columns)
         self._n = 0
 
-    def write(self, t: float, values: Iterable) -> None:
-        self._w.writerow([repr(t)] + [_fmt(v) for v in values])
+    def write(self, t: float, values: List) -> None:
+        """One row; ``values`` are floats and ints, Booleans at ``boolean_columns`` (written 0/1)."""
+        if self._bools:
+            values = list(values)
+            for i in self._bools:
+                values[i] = 1 if values[i] else 0
+        self._f.write(repr(t) + "," + ",".join(map(repr, values)) + "\n")
         self._n += 1
         if self._n % self.flush_every == 0:
             self._f.flush()
@@ -48,14 +53,6 @@ class CSVRecorder:
         if not self._f.closed:
             self._f.flush()
             self._f.close()
-
-
-def _fmt(v) -> str:
-    if isinstance(v, bool):
-        return "1" if v else "0"
-    if isinstance(v, float):
-        return repr(v)
-    return str(v)
 
 
 def read_csv(path) -> Dict[str, List[float]]:
@@ -70,7 +67,3 @@ def read_csv(path) -> Dict[str, List[float]]:
     body = [r for r in rows[1:] if len(r) == len(header)]
     data = np.array(body, dtype=float) if body else np.zeros((0, len(header)))
     return {h: data[:, i] for i, h in enumerate(header)}
-
-
-def is_finite_row(values: Iterable) -> bool:
-    return all(not isinstance(v, float) or math.isfinite(v) for v in values)

@@ -72,6 +72,26 @@ class DirectUnit:
         pass
 
 
+def _raw_functions(fmu) -> dict:
+    """The FMU's own ctypes entry points for the per-step calls, without fmpy's Python wrapper."""
+    from ctypes import POINTER, c_double, c_int, c_size_t, c_uint, c_void_p
+
+    sig = {
+        "fmi2GetReal": [c_void_p, POINTER(c_uint), c_size_t, POINTER(c_double)],
+        "fmi2GetInteger": [c_void_p, POINTER(c_uint), c_size_t, POINTER(c_int)],
+        "fmi2GetBoolean": [c_void_p, POINTER(c_uint), c_size_t, POINTER(c_int)],
+        "fmi2SetReal": [c_void_p, POINTER(c_uint), c_size_t, POINTER(c_double)],
+        "fmi2SetInteger": [c_void_p, POINTER(c_uint), c_size_t, POINTER(c_int)],
+        "fmi2SetBoolean": [c_void_p, POINTER(c_uint), c_size_t, POINTER(c_int)],
+        "fmi2DoStep": [c_void_p, c_double, c_double, c_int],
+    }
+    out = {}
+    for name, argtypes in sig.items():
+        f = ctypes.CFUNCTYPE(c_int, *argtypes)((name, fmu.dll))
+        out[name] = f
+    return out
+
+
 class FMUUnit:
     """An FMI 2.0 co-simulation FMU loaded by fmpy.
 
@@ -126,6 +146,7 @@ class FMUUnit:
             self._call(f"set parameter {pname}={value!r}", lambda v=v, value=value: self._set_one(v, value))
         self._call("enterInitializationMode", self.fmu.enterInitializationMode)
         self._call("exitInitializationMode", self.fmu.exitInitializationMode)
+        self._raw = _raw_functions(self.fmu)
         self._out_arrays = self._arrays(self.output_names, variables)
         self._in_vr = [variables[n].valueReference for n, _ in self.input_names]
         self._in_type = [t for _, t in self.input_names]
@@ -146,14 +167,14 @@ class FMUUnit:
         for t, ctype in (("Real", ctypes.c_double), ("Integer", ctypes.c_int), ("Boolean", ctypes.c_int)):
             vrs = [variables[n].valueReference for n, tt in names if tt == t]
             if vrs:
-                getter = {"Real": self.fmu.fmi2GetReal, "Integer": self.fmu.fmi2GetInteger,
-                          "Boolean": self.fmu.fmi2GetBoolean}[t]
+                getter = self._raw["fmi2Get" + t]
                 groups.append((t, getter, (ctypes.c_uint * len(vrs))(*vrs), (ctype * len(vrs))(), len(vrs)))
         # positions: outputs are returned in declaration order, grouped reads are scattered back
         order = []
         for t, *_ in groups:
             order += [i for i, (_, tt) in enumerate(names) if tt == t]
         self._scatter = order
+        self._identity_order = order == list(range(len(order)))
         return groups
 
     def _call(self, what: str, fn):
@@ -167,12 +188,19 @@ class FMUUnit:
         values = []
         comp = self.fmu.component
         for t, getter, vr, buf, n in self._out_arrays:
-            getter(comp, vr, n, buf)
-            values += [bool(x) for x in buf] if t == "Boolean" else buf[:]
+            if getter(comp, vr, n, buf) > 1:
+                self._fail_call("fmi2Get" + t)
+            values += [x != 0 for x in buf] if t == "Boolean" else buf[:]
+        if self._identity_order:
+            return values
         out = [None] * len(values)
         for pos, v in zip(self._scatter, values):
             out[pos] = v
         return out
+
+    def _fail_call(self, what: str):
+        detail = "; ".join(self.messages[-3:]) or "no message"
+        raise SimulationError(f"{self.name}: {what} failed: {detail}")
 
     def bind_inputs(self, positions: Sequence[int]) -> None:
         """Fix which inputs :meth:`set_inputs` receives (positions in ``input_names``), once."""
@@ -180,8 +208,7 @@ class FMUUnit:
         for t, ctype in (("Real", ctypes.c_double), ("Integer", ctypes.c_int), ("Boolean", ctypes.c_int)):
             idx = [k for k, p in enumerate(positions) if self._in_type[p] == t]
             if idx:
-                setter = {"Real": self.fmu.fmi2SetReal, "Integer": self.fmu.fmi2SetInteger,
-                          "Boolean": self.fmu.fmi2SetBoolean}[t]
+                setter = self._raw["fmi2Set" + t]
                 vr = (ctypes.c_uint * len(idx))(*[self._in_vr[positions[k]] for k in idx])
                 self._in_groups.append((t, setter, idx, vr, (ctype * len(idx))(), len(idx)))
 
@@ -195,21 +222,17 @@ class FMUUnit:
             else:
                 for j, k in enumerate(idx):
                     buf[j] = int(values[k])
-            try:
-                setter(comp, vr, n, buf)
-            except Exception as err:
-                detail = "; ".join(self.messages[-3:]) or str(err)
-                raise SimulationError(f"{self.name}: setting inputs failed: {detail}") from None
+            if setter(comp, vr, n, buf) > 1:
+                self._fail_call("fmi2Set" + t)
 
     failed = False
 
     def step(self, t: float, dt: float) -> None:
-        try:
-            self.fmu.fmi2DoStep(self.fmu.component, t, dt, 1)
-        except Exception as err:
-            self.failed = "fatal" in str(err)
-            detail = "; ".join(self.messages[-3:]) or str(err)
-            raise SimulationError(f"{self.name}: step at t={t!r} refused: {detail}") from None
+        status = self._raw["fmi2DoStep"](self.fmu.component, t, dt, 1)
+        if status != 0:
+            self.failed = status == 4  # fmi2Fatal
+            detail = "; ".join(self.messages[-3:]) or f"status {status}"
+            raise SimulationError(f"{self.name}: step at t={t!r} refused (status {status}): {detail}")
 
     def terminate(self) -> None:
         try:

@@ -1,0 +1,278 @@
+"""``make bench``: speed of the closed loop in every simulator we have, measured side by side in one run.
+
+Writes ``bench.md`` (tables) and ``bench.json`` into the output folder:
+
+* the full closed loop at a 1 ms communication step, S1 and S2: microseconds
+  per macro step and the real-time factor, in our fmpy-based runner (Jacobi,
+  Gauss-Seidel), the direct in-process runner (the floor of any FMI master),
+  fmpy's own ``simulate_ssp`` (given the parameter set explicitly, since it
+  ignores bindings), libcosim and Ecos on the same ``.ssp`` where available;
+  each repeated, min and median reported, ratios to our Jacobi runner;
+* per FMU: instantiation (+ initialisation), ``doStep``, one ``getReal`` of
+  all outputs, one ``setReal`` of all inputs;
+* peak memory (max RSS) of a whole ``python -m cosim run`` process;
+* a profile of our runner: the share of time in ctypes/FMI transport, the
+  pythonfmu faces, the components' Python code, pymunk, and the master.
+
+No number here is asserted by the tests; they only check that the benchmark
+runs on a short horizon and writes every row.
+"""
+from __future__ import annotations
+
+import cProfile
+import json
+import platform
+import pstats
+import resource
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+from typing import Callable, Dict, List
+
+from . import master
+from .record import CSVRecorder
+from .ssp_read import open_ssp
+
+SCENARIOS = ("s1_rope", "s2_virtual")
+
+
+def _time(fn: Callable[[], None], repeat: int) -> List[float]:
+    out = []
+    for _ in range(repeat):
+        t = time.perf_counter()
+        fn()
+        out.append(time.perf_counter() - t)
+    return out
+
+
+def _ours(ssp: Path, backend: str, algorithm: str, horizon: float, record: bool = True) -> Callable[[], None]:
+    def run():
+        with tempfile.TemporaryDirectory() as tmp:
+            desc = open_ssp(ssp, tmp)
+            units = master.build_units(desc, backend, Path(tmp))
+            m = master.Master(units, desc.connections, algorithm)
+            rec = CSVRecorder(Path(tmp) / "r.csv", m.columns, m.column_units,
+                              boolean_columns=m.boolean_columns) if record else None
+            try:
+                m.run(0.0, horizon, 1e-3, rec)
+            finally:
+                if rec:
+                    rec.close()
+                m.terminate()
+    return run
+
+
+def _fmpy_simulate_ssp(ssp: Path, horizon: float) -> Callable[[], None]:
+    from fmpy.ssp.simulation import simulate_ssp
+    from fmpy.ssp.ssd import Parameter, ParameterSet
+
+    with tempfile.TemporaryDirectory() as tmp:
+        desc = open_ssp(ssp, tmp)
+    pset = ParameterSet(name=ssp.stem)
+    for comp in desc.components.values():
+        for name, value in comp.parameters.items():
+            p = Parameter(name=f"{comp.name}.{name}")
+            p.value = value
+            pset.parameters.append(p)
+
+    def run():
+        simulate_ssp(str(ssp), stop_time=horizon, step_size=1e-3, parameter_set=pset)
+    return run
+
+
+def _peers(ssp: Path, horizon: float) -> Dict[str, Callable[[], None]]:
+    peers = {"fmpy simulate_ssp": _fmpy_simulate_ssp(ssp, horizon)}
+    try:
+        from . import thirdparty
+    except ImportError:
+        return peers
+    for label, fn in (("libcosim", getattr(thirdparty, "run_libcosim", None)),
+                      ("Ecos", getattr(thirdparty, "run_ecos", None))):
+        if fn is not None:
+            peers[label] = (lambda fn=fn: _in_tmp(lambda tmp: fn(ssp, Path(tmp) / "r.csv", stop_time=horizon)))
+    return peers
+
+
+def _in_tmp(fn):
+    with tempfile.TemporaryDirectory() as tmp:
+        fn(tmp)
+
+
+def closed_loop(ssp_dir: Path, horizon: float, repeat: int) -> List[dict]:
+    """Every runner on every scenario, interleaved so machine noise hits all alike."""
+    rows = []
+    for name in SCENARIOS:
+        ssp = ssp_dir / f"{name}.ssp"
+        runners = {
+            "ours, Jacobi (FMUs)": _ours(ssp, "fmu", "jacobi", horizon),
+            "ours, Gauss-Seidel (FMUs)": _ours(ssp, "fmu", "gauss-seidel", horizon),
+            "ours, Jacobi, no recording": _ours(ssp, "fmu", "jacobi", horizon, record=False),
+            "direct (no FMI)": _ours(ssp, "direct", "jacobi", horizon),
+            "direct, no recording": _ours(ssp, "direct", "jacobi", horizon, record=False),
+        }
+        runners.update(_peers(ssp, horizon))
+        times: Dict[str, List[float]] = {k: [] for k in runners}
+        errors: Dict[str, str] = {}
+        for _ in range(repeat):
+            for label, fn in runners.items():
+                if label in errors:
+                    continue
+                try:
+                    times[label] += _time(fn, 1)
+                except Exception as err:  # a peer that cannot run this system is reported, not fatal
+                    errors[label] = f"{type(err).__name__}: {str(err).splitlines()[0][:160]}"
+        steps = int(round(horizon / 1e-3))
+        base = min(times["ours, Jacobi (FMUs)"])
+        for label in runners:
+            if label in errors:
+                rows.append({"scenario": name, "runner": label, "error": errors[label]})
+                continue
+            t = times[label]
+            rows.append({"scenario": name, "runner": label, "repeats": len(t),
+                         "us_per_step_min": min(t) / steps * 1e6,
+                         "us_per_step_median": statistics.median(t) / steps * 1e6,
+                         "real_time_factor_best": horizon / min(t),
+                         "ratio_to_ours_jacobi": min(t) / base})
+    return rows
+
+
+def per_fmu(ssp_dir: Path, n: int = 2000) -> List[dict]:
+    """Cost of instantiation, doStep, one getReal of all outputs and one setReal of all inputs, per FMU."""
+    from .units import FMUUnit
+
+    rows = []
+    with tempfile.TemporaryDirectory() as tmp:
+        desc = open_ssp(ssp_dir / "s1_rope.ssp", tmp)
+        for name, comp in desc.components.items():
+            t = time.perf_counter()
+            u = FMUUnit(name, comp.fmu, comp.parameters, Path(tmp) / "bench", 0.0, 10.0)
+            t_inst = time.perf_counter() - t
+            reals = [k for k, (_, ty) in enumerate(u.input_names) if ty == "Real"]
+            u.bind_inputs(reals)
+            values = [0.0] * len(reals)
+            out = u.outputs()
+            t = time.perf_counter()
+            for _ in range(n):
+                out = u.outputs()
+            t_get = (time.perf_counter() - t) / n
+            t = time.perf_counter()
+            for _ in range(n):
+                u.set_inputs(values)
+            t_set = (time.perf_counter() - t) / n
+            t = time.perf_counter()
+            for k in range(n):
+                u.step(k * 1e-3, 1e-3)
+            t_step = (time.perf_counter() - t) / n
+            u.terminate()
+            rows.append({"fmu": name, "instantiate_ms": t_inst * 1e3, "doStep_us": t_step * 1e6,
+                         "get_outputs_us": t_get * 1e6, "outputs": len(out),
+                         "set_real_inputs_us": t_set * 1e6, "real_inputs": len(reals)})
+    return rows
+
+
+def peak_memory(ssp_dir: Path, horizon: float) -> dict:
+    """Max RSS of a whole ``python -m cosim run`` process (a child, measured by the kernel)."""
+    with tempfile.TemporaryDirectory() as tmp:
+        before = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss
+        proc = subprocess.run([sys.executable, "-m", "cosim", "run", str(ssp_dir / "s1_rope.ssp"), "--out", tmp,
+                               "--stop-time", str(horizon), "--no-progress"], capture_output=True, text=True)
+        after = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss
+    return {"run": f"s1_rope, {horizon} s, FMUs", "max_rss_MiB": max(after, before) / 1024.0,
+            "exit_code": proc.returncode}
+
+
+def profile(ssp_dir: Path, horizon: float) -> dict:
+    """Where our runner's time goes, by category (cProfile self time)."""
+    run = _ours(ssp_dir / "s1_rope.ssp", "fmu", "jacobi", horizon)
+    prof = cProfile.Profile()
+    prof.enable()
+    run()
+    prof.disable()
+    stats = pstats.Stats(prof).stats
+    cats = {"pymunk (physics)": 0.0, "components (plain Python physics/control)": 0.0,
+            "FMU faces (pythonfmu + hmi_fmu_face)": 0.0, "ctypes/FMI transport (C++ wrapper, calls)": 0.0,
+            "master + CSV recording": 0.0, "numpy/scipy": 0.0, "other": 0.0}
+    for (file, _, func), (_, _, tottime, _, _) in stats.items():
+        if "pymunk" in file:
+            key = "pymunk (physics)"
+        elif "pythonfmu" in file or "hmi_fmu_face" in file:
+            key = "FMU faces (pythonfmu + hmi_fmu_face)"
+        elif any(p in file for p in ("/plant/", "/controller/", "/user_model/", "/environment/", "/interface/")):
+            key = "components (plain Python physics/control)"
+        elif "/cosim/" in file:
+            key = "master + CSV recording"
+        elif "numpy" in file or "scipy" in file:
+            key = "numpy/scipy"
+        elif file == "~" and ("CFuncPtr" in func or "ctypes" in func or "built-in method" not in func):
+            key = "ctypes/FMI transport (C++ wrapper, calls)"
+        else:
+            key = "other"
+        cats[key] += tottime
+    total = sum(cats.values()) or 1.0
+    return {k: {"seconds": v, "share": v / total} for k, v in cats.items()}
+
+
+def _table(rows: List[dict], keys: List[str]) -> str:
+    lines = ["| " + " | ".join(keys) + " |", "|" + "---|" * len(keys)]
+    for r in rows:
+        cells = []
+        for k in keys:
+            v = r.get(k, "")
+            cells.append(f"{v:.2f}" if isinstance(v, float) else str(v))
+        lines.append("| " + " | ".join(cells) + " |")
+    return "\n".join(lines)
+
+
+def run_all(ssp_dir: Path, out: Path, horizon: float = 5.0, repeat: int = 3) -> dict:
+    """Run every benchmark and write ``bench.md`` and ``bench.json``."""
+    out.mkdir(parents=True, exist_ok=True)
+    result = {"machine": {"python": sys.version.split()[0], "platform": platform.platform(),
+                          "cpus": __import__("os").cpu_count()},
+              "horizon_s": horizon, "repeat": repeat, "step_size_s": 1e-3}
+    result["closed_loop"] = closed_loop(ssp_dir, horizon, repeat)
+    result["per_fmu"] = per_fmu(ssp_dir)
+    result["memory"] = peak_memory(ssp_dir, horizon)
+    result["profile"] = profile(ssp_dir, min(horizon, 2.0))
+    extra = _extra_rows(ssp_dir)
+    if extra:
+        result["study"] = extra
+    (out / "bench.json").write_text(json.dumps(result, indent=2) + "\n")
+    md = [f"# Benchmarks\n\nPython {result['machine']['python']}, {result['machine']['cpus']} CPUs, "
+          f"{result['machine']['platform']}; closed loop at a 1 ms step over {horizon} s, {repeat} repeats "
+          "(whole runs: opening the .ssp, instantiating, stepping, recording).\n",
+          "## Closed loop\n", _table(result["closed_loop"], ["scenario", "runner", "us_per_step_min",
+                                                            "us_per_step_median", "real_time_factor_best",
+                                                            "ratio_to_ours_jacobi", "error"]),
+          "\n## Per FMU (1 ms steps, s1_rope parameters)\n",
+          _table(result["per_fmu"], ["fmu", "instantiate_ms", "doStep_us", "get_outputs_us", "outputs",
+                                     "set_real_inputs_us", "real_inputs"]),
+          "\n## Memory\n", _table([result["memory"]], ["run", "max_rss_MiB", "exit_code"]),
+          "\n## Where our runner's time goes (cProfile self time, s1_rope)\n",
+          _table([{"category": k, "share": v["share"], "seconds": v["seconds"]}
+                  for k, v in result["profile"].items()], ["category", "share", "seconds"])]
+    if extra:
+        md += ["\n## Studies\n", _table(extra, list(extra[0].keys()))]
+    (out / "bench.md").write_text("\n".join(md) + "\n")
+    return result
+
+
+def _extra_rows(ssp_dir: Path):
+    try:
+        from .study import bench_study
+    except ImportError:
+        return None
+    try:
+        rows = bench_study()
+    except Exception as err:
+        return [{"error": f"{type(err).__name__}: {err}"}]
+    return rows if isinstance(rows, list) else [rows]
+
+
+def main(args) -> int:
+    res = run_all(Path(args.ssp_dir), Path(args.out), args.horizon, args.repeat)
+    print((Path(args.out) / "bench.md").read_text())
+    print(f"wrote {Path(args.out) / 'bench.md'} and bench.json ({len(res['closed_loop'])} closed-loop rows)")
+    return 0
