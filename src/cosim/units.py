@@ -205,6 +205,7 @@ class FMUUnit:
     def bind_inputs(self, positions: Sequence[int]) -> None:
         """Fix which inputs :meth:`set_inputs` receives (positions in ``input_names``), once."""
         self._in_groups = []
+        self._discrete_set = False
         for t, ctype in (("Real", ctypes.c_double), ("Integer", ctypes.c_int), ("Boolean", ctypes.c_int)):
             idx = [k for k, p in enumerate(positions) if self._in_type[p] == t]
             if idx:
@@ -213,17 +214,26 @@ class FMUUnit:
                 self._in_groups.append((t, setter, idx, vr, (ctype * len(idx))(), len(idx)))
 
     def set_inputs(self, values: Sequence) -> None:
-        """Set the bound inputs, one FMI call per type."""
+        """Set the bound inputs, one FMI call per type.
+
+        Integer and Boolean inputs rarely change (a tracker's valid flag); their
+        call is skipped while the values equal those already set, which the FMU
+        holds (FMI 2.0: an input keeps its value until set again).
+        """
         comp = self.fmu.component
         for t, setter, idx, vr, buf, n in self._in_groups:
             if t == "Real":
                 for j, k in enumerate(idx):
                     buf[j] = values[k]
             else:
-                for j, k in enumerate(idx):
-                    buf[j] = int(values[k])
+                new = [int(values[k]) for k in idx]
+                if new == buf[:] and self._discrete_set:
+                    continue
+                for j, v in enumerate(new):
+                    buf[j] = v
             if setter(comp, vr, n, buf) > 1:
                 self._fail_call("fmi2Set" + t)
+        self._discrete_set = True
 
     failed = False
 

@@ -93,3 +93,54 @@ def test_not_a_zip_and_missing_file(tmp_path):
     for arg, needle in ((str(tmp_path / "x.ssp"), "not a zip"), (str(tmp_path / "nope.ssp"), "no such file")):
         proc = _cli("run", arg, "--out", str(tmp_path / "o"), cwd=tmp_path)
         assert proc.returncode == 2 and needle in proc.stderr and "Traceback" not in proc.stderr
+
+
+def test_signal_doc_is_in_sync_with_the_code():
+    from cosim.docs import signal_doc
+
+    assert (ROOT / "docs" / "signals.md").read_text() == signal_doc(), "docs/signals.md is stale: run 'make docs'"
+
+
+def _ssd_with(ssp: Path, dst: Path, transform) -> Path:
+    from lxml import etree
+
+    with zipfile.ZipFile(ssp) as z:
+        root = etree.fromstring(z.read("SystemStructure.ssd"))
+    transform(root)
+    return _rewrite(ssp, dst, edit=lambda _: etree.tostring(root, xml_declaration=True, encoding="UTF-8"))
+
+
+def test_inline_and_system_level_bindings_are_applied(ssp_dir, tmp_path):
+    """SSP allows inline ParameterValues and system-level bindings with hierarchical names; both are applied."""
+    from lxml import etree
+
+    from cosim.ssp_write import NS
+
+    def transform(root):
+        comp = root.find(".//ssd:Component[@name='Plant']", NS)
+        pbs = comp.find("ssd:ParameterBindings", NS)
+        pb = etree.SubElement(pbs, f"{{{NS['ssd']}}}ParameterBinding")
+        pv = etree.SubElement(pb, f"{{{NS['ssd']}}}ParameterValues")
+        ps = etree.SubElement(pv, f"{{{NS['ssv']}}}ParameterSet", version="1.0", name="inline")
+        params = etree.SubElement(ps, f"{{{NS['ssv']}}}Parameters")
+        p = etree.SubElement(params, f"{{{NS['ssv']}}}Parameter", name="m_E")
+        etree.SubElement(p, f"{{{NS['ssv']}}}Real", value="13.5")
+        system = root.find("ssd:System", NS)
+        spbs = etree.Element(f"{{{NS['ssd']}}}ParameterBindings")
+        system.insert(list(system).index(system.find("ssd:Elements", NS)), spbs)  # before Elements (schema order)
+        spb = etree.SubElement(spbs, f"{{{NS['ssd']}}}ParameterBinding")
+        spv = etree.SubElement(spb, f"{{{NS['ssd']}}}ParameterValues")
+        sps = etree.SubElement(spv, f"{{{NS['ssv']}}}ParameterSet", version="1.0", name="system")
+        sparams = etree.SubElement(sps, f"{{{NS['ssv']}}}Parameters")
+        sp = etree.SubElement(sparams, f"{{{NS['ssv']}}}Parameter", name="Prepositioner.L_tail")
+        etree.SubElement(sp, f"{{{NS['ssv']}}}Real", value="3.25")
+
+    bad = _ssd_with(ssp_dir / "s1_rope.ssp", tmp_path / "bind.ssp", transform)
+    read_ssd(str(bad), validate=True)
+    desc = open_ssp(bad, tmp_path)
+    assert desc.components["Plant"].parameters["m_E"] == 13.5                 # inline, after the .ssv
+    assert desc.components["Plant"].parameters["x_E0_x"] == \
+        open_ssp(ssp_dir / "s1_rope.ssp", tmp_path / "ref").components["Plant"].parameters["x_E0_x"]
+    assert desc.components["Prepositioner"].parameters["L_tail"] == 3.25     # system level, hierarchical name
+    only = open_ssp(bad, tmp_path / "only", parameter_set="inline")
+    assert only.components["Plant"].parameters == {"m_E": 13.5}

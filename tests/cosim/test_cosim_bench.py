@@ -1,0 +1,26 @@
+"""`make bench` runs on a short horizon and writes every row (no timing is asserted)."""
+from __future__ import annotations
+
+import json
+
+from cosim import bench
+
+
+def test_bench_writes_every_row(ssp_dir, tmp_path):
+    res = bench.run_all(ssp_dir, tmp_path, horizon=0.2, repeat=1)
+    data = json.loads((tmp_path / "bench.json").read_text())
+    assert data["closed_loop"] == json.loads(json.dumps(res["closed_loop"]))
+    runners = {"ours, Jacobi (FMUs)", "ours, Gauss-Seidel (FMUs)", "direct (no FMI)", "fmpy simulate_ssp"}
+    for scenario in bench.SCENARIOS:
+        rows = {r["runner"]: r for r in data["closed_loop"] if r["scenario"] == scenario}
+        assert runners <= set(rows)
+        for label in ("ours, Jacobi (FMUs)", "ours, Gauss-Seidel (FMUs)", "direct (no FMI)"):
+            assert rows[label]["us_per_step_min"] > 0 and rows[label]["real_time_factor_best"] > 0
+        for r in rows.values():
+            assert "us_per_step_min" in r or r.get("error")
+    assert {r["fmu"] for r in data["per_fmu"]} == {"UserModel", "Plant", "Admittance", "Prepositioner", "Target"}
+    assert data["memory"]["exit_code"] == 0 and data["memory"]["max_rss_MiB"] > 10
+    shares = [v["share"] for v in data["profile"].values()]
+    assert abs(sum(shares) - 1.0) < 1e-9
+    md = (tmp_path / "bench.md").read_text()
+    assert "## Closed loop" in md and "## Per FMU" in md and "## Where our runner's time goes" in md
