@@ -139,10 +139,11 @@ def animate(d: Dict[str, np.ndarray], out, fps: int = 10, speedup: float = 2.0,
     ppu, = ax.plot([], [], "s", color="tab:red", ms=8)
     ee, = ax.plot([], [], "o", color="tab:blue", ms=5)
     arm, = ax.plot([], [], "-", color="tab:blue", lw=1)
-    tail, = ax.plot([], [], "x", color="tab:purple", ms=7)
+    tail, = ax.plot([], [], "x", color="tab:purple", ms=7, label="tail")
     rope, = ax.plot([], [], ":", color="tab:purple", lw=1)
+    head_est, = ax.plot([], [], "+", color="tab:olive", ms=9, label="head used by the prepositioner")
     label = ax.text(0.02, 0.97, "", transform=ax.transAxes, va="top", fontsize=8)
-    has_tail = "Prepositioner.x_tail_x" in d
+    has_tail = "Prepositioner.x_tail_x" in d and "Prepositioner.x_head_est_x" in d
     has_head = "UserModel.x_head_x" in d
 
     def draw(i):
@@ -155,13 +156,18 @@ def animate(d: Dict[str, np.ndarray], out, fps: int = 10, speedup: float = 2.0,
         if has_head:
             hx, hy = d["UserModel.x_head_x"][i], d["UserModel.x_head_y"][i]
             body.center = (hx, hy)
-            if has_tail:
-                tx, ty = d["Prepositioner.x_tail_x"][i], d["Prepositioner.x_tail_y"][i]
-                tail.set_data([tx], [ty])
-                rope.set_data([tx, hx], [ty, hy])
+        if has_tail:
+            tx, ty = d["Prepositioner.x_tail_x"][i], d["Prepositioner.x_tail_y"][i]
+            ex, ey = d["Prepositioner.x_head_est_x"][i], d["Prepositioner.x_head_est_y"][i]
+            tail.set_data([tx], [ty])
+            head_est.set_data([ex], [ey])
+            rope.set_data([tx, ex], [ty, ey])
         label.set_text(f"t = {t[i]:.1f} s")
-        return ppu, ee, arm, ring_o, ring_i, body, tail, rope, label
+        return ppu, ee, arm, ring_o, ring_i, body, tail, rope, head_est, label
 
+    ax.legend(handles=[body, ppu, ee, head_est, tail], labels=["user", "PPU (ring: r_i, r_e)", "end-effector",
+                                                             "head used", "tail (virtual rope)"],
+              loc="upper right", fontsize=6)
     anim = FuncAnimation(fig, draw, frames=frames, blit=False)
     out = Path(out)
     out.parent.mkdir(parents=True, exist_ok=True)
