@@ -236,7 +236,7 @@ def run_all(ssp_dir: Path, out: Path, horizon: float = 5.0, repeat: int = 3) -> 
     result["per_fmu"] = per_fmu(ssp_dir)
     result["memory"] = peak_memory(ssp_dir, horizon)
     result["profile"] = profile(ssp_dir, min(horizon, 2.0))
-    extra = _extra_rows(ssp_dir)
+    extra = _study_rows(ssp_dir, horizon)
     if extra:
         result["study"] = extra
     (out / "bench.json").write_text(json.dumps(result, indent=2) + "\n")
@@ -254,21 +254,28 @@ def run_all(ssp_dir: Path, out: Path, horizon: float = 5.0, repeat: int = 3) -> 
           _table([{"category": k, "share": v["share"], "seconds": v["seconds"]}
                   for k, v in result["profile"].items()], ["category", "share", "seconds"])]
     if extra:
-        md += ["\n## Studies\n", _table(extra, list(extra[0].keys()))]
+        md += ["\n## Studies (runs per minute, 1 vs 2 workers)\n", _table(extra, list(extra[0].keys()))]
     (out / "bench.md").write_text("\n".join(md) + "\n")
     return result
 
 
-def _extra_rows(ssp_dir: Path):
+def _study_rows(ssp_dir: Path, horizon: float):
+    """Runs per minute of a study with 1 and 2 workers, locally and on a Dask LocalCluster."""
+    from .study import bench_study
+
+    h = min(3.0, horizon)
     try:
-        from .study import bench_study
-    except ImportError:
-        return None
-    try:
-        rows = bench_study()
-    except Exception as err:
-        return [{"error": f"{type(err).__name__}: {err}"}]
-    return rows if isinstance(rows, list) else [rows]
+        res = bench_study(ssp=ssp_dir / "s1_rope.ssp", horizon=h, runs=8 if h >= 3.0 else 2)
+    except Exception as err:  # reported, not fatal: the closed-loop rows stand on their own
+        return [{"executor": "error", "error": f"{type(err).__name__}: {err}"}]
+    rows = []
+    for where in ("local", "dask"):
+        r = res.get(where)
+        if r:
+            rows.append({"executor": where, "horizon_s": h, "runs": res.get("runs"),
+                         "runs_per_min_1_worker": r["1"], "runs_per_min_2_workers": r["2"],
+                         "ratio_2_to_1": r["ratio"]})
+    return rows
 
 
 def main(args) -> int:

@@ -271,6 +271,10 @@ def parser() -> argparse.ArgumentParser:
     p.add_argument("--horizon", type=float, default=5.0, help="simulated seconds per measurement")
     p.add_argument("--repeat", type=int, default=3)
     p.set_defaults(func=cmd_bench)
+
+    from .study import add_parser as add_study_parser
+
+    add_study_parser(sub)   # study run FILE --out DIR [--workers N] [--scheduler ADDR] | recommend | bench
     return ap
 
 

@@ -22,5 +22,8 @@ def test_bench_writes_every_row(ssp_dir, tmp_path):
     assert data["memory"]["exit_code"] == 0 and data["memory"]["max_rss_MiB"] > 10
     shares = [v["share"] for v in data["profile"].values()]
     assert abs(sum(shares) - 1.0) < 1e-9
+    assert {r["executor"] for r in data["study"]} == {"local", "dask"}
+    for r in data["study"]:
+        assert r["runs_per_min_1_worker"] > 0 and r["runs_per_min_2_workers"] > 0
     md = (tmp_path / "bench.md").read_text()
     assert "## Closed loop" in md and "## Per FMU" in md and "## Where our runner's time goes" in md
