@@ -8,7 +8,7 @@ PYTHON       ?= $(shell command -v python3.11 || command -v python3)
 VENV         := .venv
 PY           := $(VENV)/bin/python
 STAMP        := $(VENV)/.installed
-FMU_NAMES    := HmiPlant HmiAdmittance HmiPrepositioner HmiUser HmiTarget
+FMU_NAMES    := HmiPlant HmiAdmittance HmiPrepositioner HmiUser HmiTarget HmiUserReplay
 FMUS         := $(FMU_NAMES:%=build/fmus/%.fmu)
 SSP_STAMP    := build/ssp/.packed
 export PYTHONPATH := $(CURDIR)/src:$(CURDIR)/fmus

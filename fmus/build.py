@@ -54,6 +54,8 @@ CATALOG: Dict[str, dict] = {
                     requires=["numpy"]),
     "HmiTarget": dict(component="environment.environment:TargetEnvironment",
                       packages=["interface", "environment"], requires=["numpy"]),
+    "HmiUserReplay": dict(component="user_model.replay:ReplayUser", packages=["interface", "user_model"],
+                          requires=["numpy"]),
 }
 
 FMI_TYPES = ("Real", "Integer", "Boolean", "String")

@@ -149,10 +149,26 @@ def exit_initialization_mode(slave) -> None:
     slave._m = model
 
 
+def on_grid(value: float, h: float) -> float:
+    """``value`` snapped to the nearest multiple of ``h`` when it is within 1e-6 h of it.
+
+    Masters represent time differently: libcosim counts integer nanoseconds,
+    Ecos accumulates ``t += h``, ours computes ``t0 + k h``.  The components use
+    ``t`` and ``dt`` (speed profile, tracker sample times, hand wander), so a
+    last-bit difference in the clock would grow, through the loop's quantisers
+    and saturations, into visibly different runs.  Snapping makes every master
+    that steps on the grid drive the components with the same doubles; times
+    that are not near the grid pass unchanged.
+    """
+    n = round(value / h)
+    return n * h if abs(value - n * h) <= 1e-6 * h else value
+
+
 def do_step(slave, current_time: float, step_size: float) -> bool:
     """Advance the component; False (fmi2Discard, logged as error) on bad input."""
+    h = on_grid(step_size, slave.default_experiment.step_size)
     try:
-        slave._m.do_step(current_time, step_size)
+        slave._m.do_step(on_grid(current_time, h), h)
     except ComponentError as err:
         _log_error(slave, err)
         return False

@@ -7,10 +7,7 @@ from pathlib import Path
 
 import pytest
 
-ROOT = Path(__file__).resolve().parent.parent
-FMU_DIR = ROOT / "build" / "fmus"
-SSP_DIR = ROOT / "build" / "ssp"
-FMU_NAMES = ("HmiPlant", "HmiAdmittance", "HmiPrepositioner", "HmiUser", "HmiTarget")
+from project_paths import FMU_DIR, FMU_NAMES, ROOT, SSP_DIR  # noqa: F401
 
 
 @pytest.fixture(scope="session")

@@ -9,7 +9,7 @@ from pathlib import Path
 import pytest
 from fmpy.ssp.ssd import read_ssd
 
-from conftest import ROOT
+from project_paths import ROOT
 from cosim.scenarios import SCENARIOS
 from cosim.ssp_read import open_ssp
 from cosim.ssp_write import signal_types, ssd_tree, ssv_tree, to_bytes

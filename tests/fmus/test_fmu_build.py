@@ -13,7 +13,7 @@ import pytest
 from fmpy import read_model_description
 from fmpy.validation import validate_fmu
 
-from conftest import FMU_NAMES, ROOT
+from project_paths import FMU_NAMES, ROOT
 
 
 @pytest.mark.parametrize("name", FMU_NAMES)

@@ -6,7 +6,7 @@ import sys
 
 import pytest
 
-from conftest import FMU_NAMES, ROOT
+from project_paths import FMU_NAMES, ROOT
 from cosim.errors import SimulationError
 from cosim.units import DirectUnit, FMUUnit
 

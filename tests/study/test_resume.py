@@ -13,7 +13,7 @@ import pytest
 from cosim.errors import CosimError
 from cosim.study import read_journal, run_study
 
-from conftest import strip_wall
+from study_common import strip_wall
 
 
 def _journal_ids(path):

@@ -10,7 +10,7 @@ from cosim import master, metrics
 from cosim.study import load_study, read_journal, read_table, run_overrides, run_study
 from interface import geometry as g
 
-from conftest import strip_wall
+from study_common import strip_wall
 
 
 def test_table_has_every_run_varied_parameter_metric_and_error(small_reference):
