@@ -15,7 +15,10 @@ For each FMU of :data:`CATALOG` this
    ``ModelStructure`` with ``Outputs`` (no direct feed-through) and
    ``InitialUnknowns``, a deterministic GUID derived from the bundled sources;
 4. adds ``documentation/index.html`` (the signal table) and
-   ``documentation/externalDependencies.txt``.
+   ``documentation/externalDependencies.txt``;
+5. makes the binary loadable by hosts that are not Python (libpython as a
+   needed library, a helper that makes its symbols global, the exit fix):
+   :func:`native_loader.make_native_loadable`, ``docs/native-hosts.md``.
 
 pythonfmu writes none of the units, ranges or ``InitialUnknowns``; without
 step 3 its FMUs fail ``fmpy validate``.
@@ -28,6 +31,7 @@ import html
 import importlib
 import shutil
 import sys
+import sysconfig
 import tempfile
 import uuid
 import zipfile
@@ -41,6 +45,7 @@ FMUS = ROOT / "fmus"
 sys.path.insert(0, str(SRC))
 
 from interface.signals import UNITS, Signal  # noqa: E402
+from native_loader import make_native_loadable  # noqa: E402
 
 #: name -> (component import path, bundled src packages, third-party packages imported)
 CATALOG: Dict[str, dict] = {
@@ -69,7 +74,8 @@ def component_class(name: str):
 
 def bundled_sources(name: str) -> List[Path]:
     """Every file whose change requires rebuilding FMU ``name``."""
-    files = [FMUS / f"{name}.py", FMUS / "hmi_fmu_face.py", FMUS / "build.py", ROOT / "constraints.txt"]
+    files = [FMUS / f"{name}.py", FMUS / "hmi_fmu_face.py", FMUS / "build.py", ROOT / "constraints.txt",
+             FMUS / "native_loader.py", FMUS / "native" / "pyglobal.c"]
     for pkg in CATALOG[name]["packages"]:
         files += sorted(p for p in (SRC / pkg).rglob("*.py") if "__pycache__" not in p.parts)
     return files
@@ -199,6 +205,11 @@ def build(name: str, out: Path) -> Path:
                 info.compress_type = zipfile.ZIP_DEFLATED
                 info.external_attr = item.external_attr
                 zout.writestr(info, data)
+        if sysconfig.get_config_var("Py_ENABLE_SHARED"):
+            make_native_loadable(tmp_fmu)  # loadable by non-Python hosts: docs/native-hosts.md
+        else:
+            print(f"warning: {name}: this Python has no shared libpython; the FMU loads in Python hosts "
+                  "only (docs/native-hosts.md)", file=sys.stderr)
         shutil.move(tmp_fmu, target)
     return target
 

@@ -71,14 +71,17 @@ def _install_fast_access(slave, component) -> None:
     types_ = [s.type for s in component.SIGNALS]
     getters, setters = {}, {}
 
+    def names_of(vrs, want):
+        for vr in vrs:
+            if types_[vr] != want:
+                raise TypeError(f"Variable with valueReference={vr} is not of type {want}!")
+        return [names[vr] for vr in vrs]
+
     def lookup(vrs, want):
         key = (want, tuple(vrs))
         g = getters.get(key)
         if g is None:
-            for vr in vrs:
-                if types_[vr] != want:
-                    raise TypeError(f"Variable with valueReference={vr} is not of type {want}!")
-            g = operator.attrgetter(*[names[vr] for vr in vrs]) if vrs else (lambda m: ())
+            g = operator.attrgetter(*names_of(vrs, want)) if vrs else (lambda m: ())
             if len(vrs) == 1:
                 g1 = g
                 g = lambda m: (g1(m),)  # noqa: E731
@@ -97,10 +100,7 @@ def _install_fast_access(slave, component) -> None:
             key = (want, tuple(vrs))
             ns = setters.get(key)
             if ns is None:
-                for vr in vrs:
-                    if types_[vr] != want:
-                        raise TypeError(f"Variable with valueReference={vr} is not of type {want}!")
-                ns = setters[key] = [names[vr] for vr in vrs]
+                ns = setters[key] = names_of(vrs, want)
             m = slave._m
             for n, v in zip(ns, values):
                 setattr(m, n, v)

@@ -23,6 +23,7 @@ from interface import Component, ParameterError
 from .admittance_signals import SIGNALS
 
 Coeffs = Tuple[float, float, float, float, float, float]
+_hypot = math.hypot
 
 
 def zoh_discretise(M: float, D: float, K: float, dt: float) -> Coeffs:
@@ -149,7 +150,8 @@ class AdmittanceController(Component):
         else:
             self._ox, self._oy = self.x_anchor_x, self.x_anchor_y
         self._cache: Dict[float, Coeffs] = {}
-        self._coeffs(self.dt_nominal)
+        self._last_dt = self.dt_nominal        # the coefficients of the last step size
+        self._last_c = self._coeffs(self.dt_nominal)
         self._x = self.x_E0_x - self._ox
         self._y = self.x_E0_y - self._oy
         self._vx = self._vy = 0.0
@@ -174,9 +176,16 @@ class AdmittanceController(Component):
 
     def step(self, t: float, dt: float) -> None:
         """Advance the admittance and compute the force command valid at ``t + dt``."""
-        p00, p01, p10, p11, g0, g1 = self._coeffs(dt)
-        ux = self.F_ref_x - self.F_H_x
-        uy = self.F_ref_y - self.F_H_y
+        if dt == self._last_dt:
+            p00, p01, p10, p11, g0, g1 = self._last_c
+        else:
+            c = self._coeffs(dt)
+            self._last_dt, self._last_c = dt, c
+            p00, p01, p10, p11, g0, g1 = c
+        hypot = _hypot
+        F_H_x, F_H_y = self.F_H_x, self.F_H_y
+        ux = self.F_ref_x - F_H_x
+        uy = self.F_ref_y - F_H_y
         x0, y0, vx0, vy0 = self._x, self._y, self._vx, self._vy
         # 1. exact ZOH step of eq. (1)
         x = p00 * x0 + p01 * vx0 + g0 * ux
@@ -186,8 +195,9 @@ class AdmittanceController(Component):
         # 2. acceleration and speed limits on the state
         limited = False
         dvx, dvy = vx - vx0, vy - vy0
-        dvn = math.hypot(dvx, dvy)
-        dv_max = self.a_E_max * dt
+        dvn = hypot(dvx, dvy)
+        a_max = self.a_E_max
+        dv_max = a_max * dt
         if dvn > dv_max:
             k = dv_max / dvn
             vx, vy = vx0 + k * dvx, vy0 + k * dvy
@@ -198,7 +208,7 @@ class AdmittanceController(Component):
         else:
             wx = wy = 0.0
         vtx, vty = vx + wx, vy + wy
-        vn = math.hypot(vtx, vty)
+        vn = hypot(vtx, vty)
         vmax = self.v_E_max
         speed_limited = vn > vmax
         if speed_limited:
@@ -213,17 +223,19 @@ class AdmittanceController(Component):
         x += wx * dt
         y += wy * dt
         # 4. anti-windup around the predicted end-effector position
-        xpx = self.x_E_x + self.v_E_x * dt
-        xpy = self.x_E_y + self.v_E_y * dt
-        rx, ry = self._ox + x, self._oy + y
+        xEx, xEy, vEx, vEy = self.x_E_x, self.x_E_y, self.v_E_x, self.v_E_y
+        xpx = xEx + vEx * dt
+        xpy = xEy + vEy * dt
+        ox, oy = self._ox, self._oy
+        rx, ry = ox + x, oy + y
         ex, ey = rx - xpx, ry - xpy
-        en = math.hypot(ex, ey)
+        en = hypot(ex, ey)
         emax = self.e_track_max
         clamped = en > emax
         if clamped:
             nx, ny = ex / en, ey / en
             rx, ry = xpx + emax * nx, xpy + emax * ny
-            x, y = rx - self._ox, ry - self._oy
+            x, y = rx - ox, ry - oy
             vout = vtx * nx + vty * ny
             if vout > 0.0:
                 vx -= vout * nx
@@ -233,22 +245,25 @@ class AdmittanceController(Component):
             limited = True
         self._x, self._y, self._vx, self._vy = x, y, vx, vy
         # 5. reference acceleration at the new state
-        iM = self._invM
-        ax = (ux - self.D_m * vx - self.K_m * x) * iM
-        ay = (uy - self.D_m * vy - self.K_m * y) * iM
+        iM, D, K = self._invM, self.D_m, self.K_m
+        ax = (ux - D * vx - K * x) * iM
+        ay = (uy - D * vy - K * y) * iM
         if speed_limited:
             ax, ay = _drop_outward(ax, ay, vtx, vty)
         if clamped:
             ax, ay = _drop_outward(ax, ay, nx, ny)
-        ax, ay = _clip(ax, ay, self.a_E_max)
+        n = hypot(ax, ay)                      # _clip(ax, ay, a_E_max)
+        if n > a_max:
+            k = a_max / n
+            ax, ay = ax * k, ay * k
         # 6. computed-torque position controller
-        m = self.m_E
-        fx = m * ax + self.Kp_E * (rx - xpx) + self.Kd_E * (vtx - self.v_E_x)
-        fy = m * ay + self.Kp_E * (ry - xpy) + self.Kd_E * (vty - self.v_E_y)
+        m, Kp, Kd = self.m_E, self.Kp_E, self.Kd_E
+        fx = m * ax + Kp * (rx - xpx) + Kd * (vtx - vEx)
+        fy = m * ay + Kp * (ry - xpy) + Kd * (vty - vEy)
         if self.compensate_F_H:
-            fx += self.F_H_x
-            fy += self.F_H_y
-        fn = math.hypot(fx, fy)
+            fx += F_H_x
+            fy += F_H_y
+        fn = hypot(fx, fy)
         fmax = self.F_E_max
         sat = fn > fmax
         if sat:

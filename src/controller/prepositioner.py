@@ -25,6 +25,12 @@ from .head_fusion import HeadFusion
 from .prepositioner_signals import SIGNALS
 
 _PI = math.pi
+_TWO_PI = rope.TWO_PI
+_COS_PI, _SIN_PI = math.cos(_PI), math.sin(_PI)
+_EPS = rope.EPS_DIST
+_EPS2 = rope.EPS_DIST * rope.EPS_DIST
+_sqrt, _hypot, _atan2, _cos, _sin = math.sqrt, math.hypot, math.atan2, math.cos, math.sin
+_virtual_head_step = rope.virtual_head_step
 
 
 class Prepositioner(Component):
@@ -125,6 +131,10 @@ class Prepositioner(Component):
         self._vx = self._vy = 0.0
         self._lo_x, self._hi_x = self.x_L_min + self.box_margin, self.x_L_max - self.box_margin
         self._lo_y, self._hi_y = self.y_L_min + self.box_margin, self.y_L_max - self.box_margin
+        self._slack_length = self.L_tail * (1.0 - 1e-9)
+        self._track_psi = self.omega_ref_max > 0.0     # only the rate limit needs psi_target
+        self._k_dt = None                              # low-pass gain of the last dt
+        self._k_v = 0.0
         self.head_accepted = False
         self._update_geometry()
         self._sx0 = None                               # t = 0 used the initial guess only
@@ -145,7 +155,7 @@ class Prepositioner(Component):
         method = self.method
         sx = sy = 0.0
         if method == 2:
-            self._hx, self._hy, sx, sy = rope.virtual_head_step(
+            self._hx, self._hy, sx, sy = _virtual_head_step(
                 self._hx, self._hy, self._dx, self._dy, dx, dy, self.L_head, self.r_safety)
             self.head_accepted = False
         elif method == 3:
@@ -172,80 +182,133 @@ class Prepositioner(Component):
         self._tx += sx
         self._ty += sy
         self._dx, self._dy = dx, dy
-        self._update_geometry()
+        ux, uy = self._update_geometry()
 
         # direction rate limit (optional)
-        ux, uy = self._ux, self._uy
         if self.omega_ref_max > 0.0:
             dpsi = self._psi_target - self._psi
             dpsi = (dpsi + _PI) % (2.0 * _PI) - _PI
             lim = self.omega_ref_max * dt
             dpsi = lim if dpsi > lim else (-lim if dpsi < -lim else dpsi)
             self._psi += dpsi
-            ux, uy = math.cos(self._psi), math.sin(self._psi)
-        tx, ty = dx + self.r_opt * ux, dy + self.r_opt * uy
-        cx = self._lo_x if tx < self._lo_x else (self._hi_x if tx > self._hi_x else tx)
-        cy = self._lo_y if ty < self._lo_y else (self._hi_y if ty > self._hi_y else ty)
+            ux, uy = _cos(self._psi), _sin(self._psi)
+        r_opt = self.r_opt
+        tx, ty = dx + r_opt * ux, dy + r_opt * uy
+        lo, hi = self._lo_x, self._hi_x
+        cx = lo if tx < lo else (hi if tx > hi else tx)
+        lo, hi = self._lo_y, self._hi_y
+        cy = lo if ty < lo else (hi if ty > hi else ty)
         self.ref_clipped = (cx != tx) or (cy != ty)
         # rate limit of the reference
-        ex, ey = cx - self._rx, cy - self._ry
-        n = math.sqrt(ex * ex + ey * ey)
+        rx, ry = self._rx, self._ry
+        ex, ey = cx - rx, cy - ry
+        n = _sqrt(ex * ex + ey * ey)
         lim = self.v_L_ref_max * dt
         if n > lim:
             ex, ey = ex * lim / n, ey * lim / n
-        self._rx += ex
-        self._ry += ey
-        k = dt / (self.tau_v_ref + dt)
-        self._vx += k * (ex / dt - self._vx)
-        self._vy += k * (ey / dt - self._vy)
-        self._set_outputs(self._rx, self._ry, self._vx, self._vy)
+        rx += ex
+        ry += ey
+        self._rx, self._ry = rx, ry
+        if dt != self._k_dt:
+            self._k_dt, self._k_v = dt, dt / (self.tau_v_ref + dt)
+        k = self._k_v
+        vx, vy = self._vx, self._vy
+        vx += k * (ex / dt - vx)
+        vy += k * (ey / dt - vy)
+        self._vx, self._vy = vx, vy
+        # outputs: reference, PD force command (clipped per axis), rope state
+        self.x_L_ref_x, self.x_L_ref_y = rx, ry
+        self.v_L_ref_x, self.v_L_ref_y = vx, vy
+        fmax = self.F_L_max
+        Kp, Kd = self.Kp_L, self.Kd_L
+        fx = Kp * (rx - self.x_L_x) + Kd * (vx - self.v_L_x)
+        fy = Kp * (ry - self.x_L_y) + Kd * (vy - self.v_L_y)
+        self.F_L_cmd_x = fmax if fx > fmax else (-fmax if fx < -fmax else fx)
+        self.F_L_cmd_y = fmax if fy > fmax else (-fmax if fy < -fmax else fy)
+        self.x_tail_x, self.x_tail_y = self._tx, self._ty
+        self.x_head_est_x, self.x_head_est_y = self._hx, self._hy
 
     # ------------------------------------------------------------------ helpers
-    def _update_geometry(self) -> None:
-        """Tail rope pull, kappa bound, lambda and the unit direction hand -> PPU."""
+    def _update_geometry(self):
+        """Tail rope pull, kappa bound, lambda and the unit direction hand -> PPU.
+
+        Returns
+        -------
+        ux, uy : float
+            The unit direction hand -> PPU reference (also kept as ``_ux, _uy``).
+
+        Notes
+        -----
+        :func:`controller.rope.pull`, :func:`controller.rope.bound_tail` (with
+        :func:`controller.rope.head_angle`) and :func:`controller.rope.startup_weight`
+        are written out here, with the same floating-point operations, since this
+        runs every step.
+        """
         hx, hy, dx, dy = self._hx, self._hy, self._dx, self._dy
         bx, by = hx - dx, hy - dy
-        m = math.sqrt(bx * bx + by * by)
-        if m > rope.EPS_DIST:
+        m = _sqrt(bx * bx + by * by)
+        if m > _EPS:
             self._bx, self._by = bx / m, by / m
         if self.method == 0:
             self._tx, self._ty = hx, hy
-            kappa, lam, slack, bounded = _PI, _PI, False, False
+            self.kappa, self.lambda_hand = _PI, _PI
+            self.rope_slack, self.kappa_bounded = False, False
+            c, s = _COS_PI, _SIN_PI
         else:
+            L = self.L_tail
             if not self._released:
                 # start-up 2: the tail is held straight behind the head (kappa = pi) until
                 # the head has moved s_release from where it was at the first step
                 if self._sx0 is None:
                     self._sx0, self._sy0 = hx, hy
-                elif math.hypot(hx - self._sx0, hy - self._sy0) >= self.s_release:
+                elif _hypot(hx - self._sx0, hy - self._sy0) >= self.s_release:
                     self._released = True
                 if not self._released:
-                    self._tx, self._ty = rope.place_tail(hx, hy, dx, dy, _PI, self.L_tail)
-            self._tx, self._ty, taut = rope.pull(hx, hy, self._tx, self._ty, self.L_tail)
-            self._tx, self._ty, kappa, bounded = rope.bound_tail(
-                hx, hy, dx, dy, self._tx, self._ty, self.kappa_min, self.kappa_max)
-            dist = math.hypot(self._tx - hx, self._ty - hy)
-            slack = dist < self.L_tail * (1.0 - 1e-9)
+                    self._tx, self._ty = rope.place_tail(hx, hy, dx, dy, _PI, L)
+            tx, ty = self._tx, self._ty
+            # rope.pull(head, tail, L_tail)
+            vx, vy = tx - hx, ty - hy
+            d = _sqrt(vx * vx + vy * vy)
+            if d <= L:
+                pass
+            elif d <= _EPS:
+                tx, ty = hx, hy
+            else:
+                k = L / d
+                tx, ty = hx + vx * k, hy + vy * k
+            # rope.bound_tail(head, hand, tail, kappa_min, kappa_max) with rope.head_angle
+            ax, ay = tx - hx, ty - hy
+            ex, ey = dx - hx, dy - hy
+            if (ax * ax + ay * ay) <= _EPS2 or (ex * ex + ey * ey) <= _EPS2:
+                kappa = _PI
+            else:
+                kappa = _atan2(ax * ey - ay * ex, ax * ex + ay * ey)
+                if kappa < 0.0:
+                    kappa = kappa + _TWO_PI
+            kmin, kmax = self.kappa_min, self.kappa_max
+            if kmin <= kappa <= kmax:
+                bounded = False
+                dist = _hypot(ax, ay)
+            else:
+                kappa = kmin if kappa < kmin else kmax
+                tx, ty = rope.place_tail(hx, hy, dx, dy, kappa, _sqrt(ax * ax + ay * ay))
+                bounded = True
+                dist = _hypot(tx - hx, ty - hy)
+            self._tx, self._ty = tx, ty
+            slack = dist < self._slack_length
             if self.startup == 1:
                 w = rope.startup_weight(dist, self.L_blend)
                 lam = _PI + w * (kappa - _PI)
             else:
                 lam = kappa
-        self.kappa, self.lambda_hand = kappa, lam
-        self.rope_slack, self.kappa_bounded = slack, bounded
+            self.kappa, self.lambda_hand = kappa, lam
+            self.rope_slack, self.kappa_bounded = slack, bounded
+            c, s = _cos(lam), _sin(lam)
         # unit(D->E) turned counter-clockwise by lambda (inside the curve)
-        c, s = math.cos(lam), math.sin(lam)
-        self._ux = c * self._bx - s * self._by
-        self._uy = s * self._bx + c * self._by
-        self._psi_target = math.atan2(self._uy, self._ux)
-
-    def _set_outputs(self, rx, ry, vx, vy) -> None:
-        self.x_L_ref_x, self.x_L_ref_y = rx, ry
-        self.v_L_ref_x, self.v_L_ref_y = vx, vy
-        fmax = self.F_L_max
-        fx = self.Kp_L * (rx - self.x_L_x) + self.Kd_L * (vx - self.v_L_x)
-        fy = self.Kp_L * (ry - self.x_L_y) + self.Kd_L * (vy - self.v_L_y)
-        self.F_L_cmd_x = fmax if fx > fmax else (-fmax if fx < -fmax else fx)
-        self.F_L_cmd_y = fmax if fy > fmax else (-fmax if fy < -fmax else fy)
-        self.x_tail_x, self.x_tail_y = self._tx, self._ty
-        self.x_head_est_x, self.x_head_est_y = self._hx, self._hy
+        bx, by = self._bx, self._by
+        ux = c * bx - s * by
+        uy = s * bx + c * by
+        self._ux, self._uy = ux, uy
+        if self._track_psi:
+            self._psi_target = _atan2(uy, ux)
+        return ux, uy

@@ -132,12 +132,20 @@ class Master:
                                   c.factor, c.offset))
         for n, feeds in zip(self.names, self.feeds):
             units[n].bind_inputs([p for p, *_ in feeds])
+        # per destination: [(source unit, output position)] when no connection scales
+        # (factor 1, offset 0: the value is passed on unchanged), else None
+        self._plain_feeds = [[(s, k) for _, s, k, _, _ in feeds]
+                             if all(f == 1.0 and o == 0.0 for *_, f, o in feeds) else None
+                             for feeds in self.feeds]
         self.columns = [f"{n}.{v}" for n in self.names for v, _ in units[n].output_names]
         self.column_units = [units[n].units.get(v, "") for n in self.names for v, _ in units[n].output_names]
         self.boolean_columns = [i for i, t in enumerate(t for n in self.names for _, t in units[n].output_names)
                                 if t == "Boolean"]
 
     def _inputs(self, d: int, outs: List[list]) -> list:
+        plain = self._plain_feeds[d]
+        if plain is not None:
+            return [outs[s][k] for s, k in plain]
         vals = []
         for _, s, k, factor, offset in self.feeds[d]:
             v = outs[s][k]

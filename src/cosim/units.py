@@ -9,6 +9,7 @@ and step, with value-reference arrays and ctypes buffers built once.
 from __future__ import annotations
 
 import ctypes
+import operator
 from pathlib import Path
 from typing import Dict, List, Sequence, Tuple
 
@@ -46,16 +47,32 @@ class DirectUnit:
             raise SimulationError(f"{name}: initialisation refused: {err}") from None
         self._out_conv = [(n, _CONVERT[t]) for n, t in self.output_names]
         self._in = [n for n, _ in self.input_names]
+        # one attrgetter call reads every output; operator.call applies the converters in C
+        names = [n for n, _ in self._out_conv]
+        self._convs = [c for _, c in self._out_conv]
+        if len(names) > 1:
+            self._get_outputs = operator.attrgetter(*names)
+        else:
+            self._get_outputs = lambda m, _n=tuple(names): tuple(getattr(m, n) for n in _n)
 
     def outputs(self) -> List:
-        m = self.model
-        return [conv(getattr(m, n)) for n, conv in self._out_conv]
+        return list(map(operator.call, self._convs, self._get_outputs(self.model)))
 
     def bind_inputs(self, positions: Sequence[int]) -> None:
         """Fix which inputs :meth:`set_inputs` receives (positions in ``input_names``), once."""
         self._bound = [self._in[p] for p in positions]
+        cls = type(self.model)
+        # plain instance attributes (no property or other data descriptor on the class):
+        # the values can go straight into the instance dict
+        plain = hasattr(self.model, "__dict__") and not any(
+            hasattr(type(getattr(cls, n, None)), "__set__") for n in self._bound)
+        self._in_dict = self.model.__dict__ if plain else None
 
     def set_inputs(self, values: Sequence) -> None:
+        d = self._in_dict
+        if d is not None:
+            d.update(zip(self._bound, values))
+            return
         m = self.model
         for n, v in zip(self._bound, values):
             setattr(m, n, v)

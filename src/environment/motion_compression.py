@@ -257,11 +257,45 @@ class MotionCompression:
         self.phi = float(phi_start)
         self.s = self.d = 0.0
         self.exact = bool(exact_force)
+        self._frame_at(self.phi, self.d)
+
+    # The per-step methods below compose the CircleMap and PathFrame methods
+    # written out, with the same floating-point operations; the circle's frame
+    # and length scale at the last point (needed by both vector maps) are
+    # computed once per point, in :meth:`user_to_target` (and again if ``phi``
+    # or ``d`` were assigned from outside).
+    def _frame_at(self, phi: float, d: float) -> None:
+        self._fphi, self._fd = phi, d
+        c = self.circle
+        cs, sn = math.cos(phi), math.sin(phi)
+        k = c.dir
+        self._tx, self._ty, self._nx, self._ny = -k * sn, k * cs, -k * cs, -k * sn
+        rho = c.R - k * d
+        self._scale = (c.rho_min if c.rho_min > rho else rho) / c.R      # CircleMap.scale(d)
 
     def user_to_target(self, x: float, y: float) -> Tuple[float, float]:
         """User point -> target point; updates the branch state."""
-        self.s, self.d, self.phi = self.circle.inverse(x, y, self.phi)
-        return self.path.from_path(self.s, self.d)
+        c = self.circle
+        # CircleMap.inverse(x, y, self.phi)
+        dx, dy = x - c.cx, y - c.cy
+        rho = math.hypot(dx, dy)
+        phi = self.phi
+        if rho > 1e-12:
+            phi = phi + ((math.atan2(dy, dx) - phi + math.pi) % TWO_PI - math.pi)
+        k, R = c.dir, c.R
+        s = k * R * (phi - c.phi0)
+        d = k * (R - rho)
+        self.s, self.d, self.phi = s, d, phi
+        # self._frame_at(phi, d), written out
+        self._fphi, self._fd = phi, d
+        cs, sn = math.cos(phi), math.sin(phi)
+        self._tx, self._ty, self._nx, self._ny = -k * sn, k * cs, -k * cs, -k * sn
+        rho = R - k * d
+        rho_min = c.rho_min
+        self._scale = (rho_min if rho_min > rho else rho) / R
+        # PathFrame.from_path(s, d)
+        p = self.path
+        return p.x0 + s * p.tx - d * p.ty, p.y0 + s * p.ty + d * p.tx
 
     def target_to_user(self, X: float, Y: float) -> Tuple[float, float]:
         """Target point -> user point (unique; no state)."""
@@ -271,13 +305,22 @@ class MotionCompression:
 
     def force_to_user(self, FX: float, FY: float) -> Tuple[float, float]:
         """Target-frame force at the last point -> user-frame force."""
-        a_s, a_d = self.path.vec_to_path(FX, FY)
-        return self.circle.vec_to_user(a_s, a_d, self.phi, self.d, self.exact)
+        if self.phi is not self._fphi or self.d is not self._fd:
+            self._frame_at(self.phi, self.d)
+        p = self.path
+        a_s, a_d = FX * p.tx + FY * p.ty, FY * p.tx - FX * p.ty        # PathFrame.vec_to_path
+        k = a_s / self._scale if self.exact else a_s                    # CircleMap.vec_to_user
+        return k * self._tx + a_d * self._nx, k * self._ty + a_d * self._ny
 
     def velocity_to_target(self, vx: float, vy: float) -> Tuple[float, float]:
         """User-frame velocity at the last point -> target-frame velocity."""
-        vs, vd = self.circle.velocity_to_path(vx, vy, self.phi, self.d)
-        return self.path.vec_from_path(vs, vd)
+        if self.phi is not self._fphi or self.d is not self._fd:
+            self._frame_at(self.phi, self.d)
+        tx, ty = self._tx, self._ty
+        vs = (vx * tx + vy * ty) / self._scale                         # CircleMap.velocity_to_path
+        vd = vx * self._nx + vy * self._ny
+        p = self.path
+        return vs * p.tx - vd * p.ty, vs * p.ty + vd * p.tx              # PathFrame.vec_from_path
 
 
 class IdentityMapping:

@@ -13,6 +13,7 @@ a direct run and an FMU run perform the same floating-point operations.
 """
 from __future__ import annotations
 
+import keyword
 import math
 from typing import Dict, Tuple
 
@@ -56,6 +57,7 @@ class Component:
             if not s.in_range(value):
                 raise ParameterError(s.name, value, f"must lie in [{s.min}, {s.max}] and be finite")
         self._inputs = tuple(s.name for s in by_causality(cls.SIGNALS, "input") if s.type == "Real")
+        self._inputs_finite = _finite_check(self._inputs)
         self.validate()
         self.initialize()
 
@@ -72,14 +74,25 @@ class Component:
 
     # -- shared machinery --------------------------------------------------
     def check_inputs(self) -> None:
-        """Raise :class:`InputError` naming the first Real input that is NaN or inf."""
+        """Raise :class:`InputError` naming the first Real input that is NaN or inf.
+
+        Notes
+        -----
+        Fast path: the sum of the inputs is finite exactly when no input is NaN
+        or inf, unless finite inputs overflow (then the exact per-name check
+        finds nothing and the inputs pass).
+        """
+        if not self._inputs_finite(self):
+            self._check_inputs_by_name()
+
+    def _check_inputs_by_name(self) -> None:
         for name in self._inputs:
             v = getattr(self, name)
-            if not math.isfinite(v):
+            if not _isfinite(v):
                 raise InputError(name, v)
 
     def do_step(self, t: float, dt: float) -> None:
-        """Check the inputs, then :meth:`step`.
+        """Check the step size and the inputs (:meth:`check_inputs`), then :meth:`step`.
 
         Parameters
         ----------
@@ -88,14 +101,54 @@ class Component:
         dt : float
             Step size, s; must be positive.
         """
-        if not (dt > 0.0 and math.isfinite(dt)):
+        if not 0.0 < dt < _INF:
             raise InputError("step_size", dt, "must be positive and finite")
-        self.check_inputs()
+        if not self._inputs_finite(self):   # check_inputs, inlined
+            self._check_inputs_by_name()
         self.step(t, dt)
+
+    def __getstate__(self):
+        # the generated input check is rebuilt on unpickling (functions made by eval do not pickle)
+        state = self.__dict__.copy()
+        state.pop("_inputs_finite", None)
+        return state
+
+    def __setstate__(self, state):
+        self.__dict__.update(state)
+        self._inputs_finite = _finite_check(self._inputs)
 
     def values(self, causality: str) -> Dict[str, object]:
         """Current values of all signals of one causality, by name."""
         return {s.name: getattr(self, s.name) for s in by_causality(type(self).SIGNALS, causality)}
+
+
+_isfinite = math.isfinite
+_INF = math.inf
+
+
+_FINITE_CHECKS: Dict[Tuple[str, ...], object] = {}
+
+
+def _finite_check(names: Tuple[str, ...]):
+    """``obj -> bool``: whether the sum of the attributes ``names`` of ``obj`` is finite.
+
+    A NaN or an infinity among the values makes the sum NaN or infinite, so
+    False flags every bad input (and, rarely, finite values whose sum
+    overflows).  The function is one generated expression,
+    ``isfinite(obj.a + obj.b + ...)``, which is several times cheaper than a
+    loop over ``getattr``; it is built once per tuple of names.
+    """
+    fn = _FINITE_CHECKS.get(names)
+    if fn is None:
+        if not names:
+            fn = lambda obj: True  # noqa: E731
+        elif all(n.isidentifier() and not keyword.iskeyword(n) for n in names):
+            src = "lambda obj: _isfinite(" + " + ".join(f"obj.{n}" for n in names) + ")"
+            fn = eval(src, {"_isfinite": _isfinite})
+        else:  # names that are not attribute syntax: the same sum, generically
+            fn = lambda obj: _isfinite(sum(getattr(obj, n) for n in names))  # noqa: E731
+        _FINITE_CHECKS[names] = fn
+    return fn
 
 
 def _coerce(s: Signal, value):

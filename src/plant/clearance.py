@@ -69,10 +69,69 @@ def clearances(hx: float, hy: float, r_body: float,
     -----
     Supports the paper's aim that the PPU "does not interfere with the user
     motion" (Sec. III.B-C); the paper gives no body model (assumption P7).
+
+    The four :func:`point_segment_distance` calls are written out here (this
+    runs every plant step) with the same floating-point operations; the
+    differences ``h - x_L`` and ``h - e_i`` that several of them share are
+    computed once.
     """
-    c_ppu = math.hypot(hx - xLx, hy - xLy) - r_body - r_ppu
-    d = min(point_segment_distance(hx, hy, xLx, xLy, e1x, e1y),
-            point_segment_distance(hx, hy, e1x, e1y, xEx, xEy),
-            point_segment_distance(hx, hy, xLx, xLy, e2x, e2y),
-            point_segment_distance(hx, hy, e2x, e2y, xEx, xEy))
+    hypot = math.hypot
+    pLx, pLy = hx - xLx, hy - xLy
+    c_ppu = hypot(pLx, pLy) - r_body - r_ppu
+    # segment x_L -> e1
+    dx, dy = e1x - xLx, e1y - xLy
+    L2 = dx * dx + dy * dy
+    if L2 <= 0.0:
+        d = hypot(pLx, pLy)
+    else:
+        t = (pLx * dx + pLy * dy) / L2
+        if t < 0.0:
+            t = 0.0
+        elif t > 1.0:
+            t = 1.0
+        d = hypot(pLx - t * dx, pLy - t * dy)
+    # segment e1 -> x_E
+    pax, pay = hx - e1x, hy - e1y
+    dx, dy = xEx - e1x, xEy - e1y
+    L2 = dx * dx + dy * dy
+    if L2 <= 0.0:
+        d2 = hypot(pax, pay)
+    else:
+        t = (pax * dx + pay * dy) / L2
+        if t < 0.0:
+            t = 0.0
+        elif t > 1.0:
+            t = 1.0
+        d2 = hypot(pax - t * dx, pay - t * dy)
+    if d2 < d:
+        d = d2
+    # segment x_L -> e2
+    dx, dy = e2x - xLx, e2y - xLy
+    L2 = dx * dx + dy * dy
+    if L2 <= 0.0:
+        d2 = hypot(pLx, pLy)
+    else:
+        t = (pLx * dx + pLy * dy) / L2
+        if t < 0.0:
+            t = 0.0
+        elif t > 1.0:
+            t = 1.0
+        d2 = hypot(pLx - t * dx, pLy - t * dy)
+    if d2 < d:
+        d = d2
+    # segment e2 -> x_E
+    pax, pay = hx - e2x, hy - e2y
+    dx, dy = xEx - e2x, xEy - e2y
+    L2 = dx * dx + dy * dy
+    if L2 <= 0.0:
+        d2 = hypot(pax, pay)
+    else:
+        t = (pax * dx + pay * dy) / L2
+        if t < 0.0:
+            t = 0.0
+        elif t > 1.0:
+            t = 1.0
+        d2 = hypot(pax - t * dx, pay - t * dy)
+    if d2 < d:
+        d = d2
     return c_ppu, d - r_body - r_link

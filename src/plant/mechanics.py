@@ -15,12 +15,26 @@ The manipulator actuator force acts on ``ee`` and its reaction on ``carriage``
 (eq. 2: the manipulator pushes against its base); the user's force acts on
 ``ee`` only; the PPU motors drive the bridge (x) and the carriage (y).
 Viscous friction is applied explicitly per sub-step.
+
+The per-step hot path (:meth:`GantryScara.advance`, :meth:`GantryScara.state`)
+calls the Chipmunk functions that pymunk's ``Body`` properties and
+``Space.step`` wrap (``cpBodyGetVelocity``, ``cpBodySetForce``,
+``cpSpaceStep``, ...) directly through pymunk's cffi library: the same C calls
+with the same arguments, without pymunk's Python-side ``Vec2d`` objects and
+bookkeeping (nothing is added to or removed from the space after construction,
+and there are no callbacks).
 """
 from __future__ import annotations
 
 import math
 
 import pymunk
+from pymunk._chipmunk_cffi import lib as _cp
+
+_get_pos = _cp.cpBodyGetPosition
+_get_vel = _cp.cpBodyGetVelocity
+_set_force = _cp.cpBodySetForce
+_space_step = _cp.cpSpaceStep
 
 
 class GantryScara:
@@ -72,6 +86,26 @@ class GantryScara:
         space.add(self.bridge, self.carriage, self.ee, self.rail_x, self.rail_y, self.annulus)
         self.space = space
         self._h = None
+        self._bind_raw()
+
+    _RAW = ("_cp_space", "_cp_bridge", "_cp_carriage", "_cp_ee")
+
+    def _bind_raw(self) -> None:
+        """Raw Chipmunk handles of the space and the bodies for the hot path (see the module notes)."""
+        self._cp_space = self.space._space
+        self._cp_bridge, self._cp_carriage, self._cp_ee = \
+            self.bridge._body, self.carriage._body, self.ee._body
+
+    def __getstate__(self):
+        # pymunk pickles the space and the bodies; the raw handles are rebound to the copies
+        state = self.__dict__.copy()
+        for k in self._RAW:
+            state.pop(k, None)
+        return state
+
+    def __setstate__(self, state):
+        self.__dict__.update(state)
+        self._bind_raw()
 
     def _set_substep(self, h: float) -> None:
         """Make every constraint remove ``stop_correction`` of its error per sub-step ``h``."""
@@ -81,7 +115,7 @@ class GantryScara:
         self._h = h
 
     def advance(self, n: int, h: float, fLx: float, fLy: float, fEx: float, fEy: float,
-                fUx: float, fUy: float) -> None:
+                fUx: float, fUy: float):
         """Integrate ``n`` sub-steps of length ``h`` with constant applied forces.
 
         Parameters
@@ -97,16 +131,37 @@ class GantryScara:
             its reaction acts on the carriage.
         fUx, fUy : float
             User's hand force on the end-effector, N.
+
+        Returns
+        -------
+        tuple of float
+            The new :meth:`state`.
         """
         if h != self._h:
             self._set_substep(h)
-        br, ca, ee, step = self.bridge, self.carriage, self.ee, self.space.step
+        sp, br, ca, ee = self._cp_space, self._cp_bridge, self._cp_carriage, self._cp_ee
+        get_vel, set_force, step = _get_vel, _set_force, _space_step
         cLx, cLy, cE = self.c_Lx, self.c_Ly, self.c_E
         eEx, eEy = fEx + fUx, fEy + fUy
+        nfEx = -fEx
         for _ in range(n):
-            vL = ca.velocity
-            vE = ee.velocity
-            br.force = (fLx - cLx * vL.x, 0.0)
-            ca.force = (-fEx, fLy - cLy * vL.y - fEy)
-            ee.force = (eEx - cE * vE.x, eEy - cE * vE.y)
-            step(h)
+            vL = get_vel(ca)
+            vE = get_vel(ee)
+            set_force(br, (fLx - cLx * vL.x, 0.0))
+            set_force(ca, (nfEx, fLy - cLy * vL.y - fEy))
+            set_force(ee, (eEx - cE * vE.x, eEy - cE * vE.y))
+            step(sp, h)
+        pL, vL, pE, vE = _get_pos(ca), get_vel(ca), _get_pos(ee), get_vel(ee)
+        return pL.x, pL.y, vL.x, vL.y, pE.x, pE.y, vE.x, vE.y
+
+    def state(self):
+        """Positions and velocities of the carriage (PPU axis) and the end-effector.
+
+        Returns
+        -------
+        tuple of float
+            ``(x_L_x, x_L_y, v_L_x, v_L_y, x_E_x, x_E_y, v_E_x, v_E_y)``, m and m/s.
+        """
+        ca, ee = self._cp_carriage, self._cp_ee
+        pL, vL, pE, vE = _get_pos(ca), _get_vel(ca), _get_pos(ee), _get_vel(ee)
+        return pL.x, pL.y, vL.x, vL.y, pE.x, pE.y, vE.x, vE.y

@@ -15,10 +15,11 @@ from interface import geometry as g
 from . import kinematics as kin
 from .clearance import clearances
 from .mechanics import GantryScara
-from .sensors import ForceSensor, quantize
+from .sensors import ForceSensor
 from .signals import SIGNALS
 
 _MIN_SUBSTEPS_EPS = 1e-9
+_hypot, _floor, _acos, _cos, _sin = math.hypot, math.floor, math.acos, math.cos, math.sin
 
 
 class Plant(Component):
@@ -91,10 +92,16 @@ class Plant(Component):
             self.solver_iterations, self.stop_correction)
         self._rng = np.random.default_rng(self.seed)
         self._force_sensor = ForceSensor(self.force_noise_std, self._rng)
+        # per-step constants (the same values the kinematics functions compute inline)
+        l1, l2 = self.l1, self.l2
+        self._l1l1, self._l2l2, self._2l1, self._nl1 = l1 * l1, l2 * l2, 2.0 * l1, -l1
+        self._dt_last = None          # sub-step split of the last dt: (n, h)
+        self._n_sub = 1
+        self._h_sub = 0.0
         self.F_E_act_x = self.F_E_act_y = 0.0
         self.F_L_act_x = self.F_L_act_y = 0.0
         self.F_H_x = self.F_H_y = 0.0
-        self._update_outputs()
+        self._update_outputs(self._mech.state())
 
     # ------------------------------------------------------------------
     def step(self, t: float, dt: float) -> None:
@@ -107,55 +114,107 @@ class Plant(Component):
         dt : float
             Communication step, s.
         """
-        n = max(1, int(math.ceil(dt / self.dt_sub_max - _MIN_SUBSTEPS_EPS)))
-        h = dt / n
+        if dt != self._dt_last:
+            n = max(1, int(math.ceil(dt / self.dt_sub_max - _MIN_SUBSTEPS_EPS)))
+            self._n_sub, self._h_sub, self._dt_last = n, dt / n, dt
         # actuator saturation: per axis for the PPU, on the norm for the manipulator
+        # (written out: v if v > -l else -l is max(-l, v), m if m < l else l is min(l, m))
         lx, ly = self.F_L_max_x, self.F_L_max_y
-        fLx = min(lx, max(-lx, float(self.F_L_cmd_x)))
-        fLy = min(ly, max(-ly, float(self.F_L_cmd_y)))
+        f = float(self.F_L_cmd_x)
+        f = f if f > -lx else -lx
+        fLx = f if f < lx else lx
+        f = float(self.F_L_cmd_y)
+        f = f if f > -ly else -ly
+        fLy = f if f < ly else ly
         fEx, fEy = float(self.F_E_cmd_x), float(self.F_E_cmd_y)
-        nE = math.hypot(fEx, fEy)
+        nE = _hypot(fEx, fEy)
         if nE > self.F_E_max:
             k = self.F_E_max / nE
             fEx, fEy = fEx * k, fEy * k
         fUx, fUy = float(self.F_U_x), float(self.F_U_y)
-        self._mech.advance(n, h, fLx, fLy, fEx, fEy, fUx, fUy)
+        st = self._mech.advance(self._n_sub, self._h_sub, fLx, fLy, fEx, fEy, fUx, fUy)
         self.F_L_act_x, self.F_L_act_y = fLx, fLy
         self.F_E_act_x, self.F_E_act_y = fEx, fEy
         self.F_H_x, self.F_H_y = self._force_sensor.read(fUx, fUy)
-        self._update_outputs()
+        self._update_outputs(st)
 
     # ------------------------------------------------------------------
-    def _update_outputs(self) -> None:
-        """Sensor readings, flags and clearance from the current pymunk state."""
-        m = self._mech
-        pL, vL = m.carriage.position, m.carriage.velocity
-        pE, vE = m.ee.position, m.ee.velocity
-        xLx, xLy, xEx, xEy = pL.x, pL.y, pE.x, pE.y
+    def _update_outputs(self, state) -> None:
+        """Sensor readings, flags and clearance from the current pymunk state.
+
+        Parameters
+        ----------
+        state : tuple of float
+            :meth:`plant.mechanics.GantryScara.state`.
+
+        Notes
+        -----
+        The hot path: :func:`plant.sensors.quantize`, :func:`plant.kinematics.manipulability`,
+        :func:`plant.kinematics.elbows` and :func:`plant.clearance.clearances` written out
+        with the same floating-point operations in the same order (one
+        ``delta_of_radius`` and one ``cos``/``sin`` pair serve both the
+        manipulability and the elbows).
+        """
+        xLx, xLy, vLx, vLy, xEx, xEy, vEx, vEy = state
         q, qv = self.encoder_resolution, self.velocity_resolution
-        self.x_L_x, self.x_L_y = quantize(xLx, q), quantize(xLy, q)
-        self.x_E_x, self.x_E_y = quantize(xEx, q), quantize(xEy, q)
-        self.v_L_x, self.v_L_y = quantize(vL.x, qv), quantize(vL.y, qv)
-        self.v_E_x, self.v_E_y = quantize(vE.x, qv), quantize(vE.y, qv)
-        r = math.hypot(self.x_E_x - self.x_L_x, self.x_E_y - self.x_L_y)
-        self.r = r
-        r_true = math.hypot(xEx - xLx, xEy - xLy)
-        w = kin.manipulability(r_true, self.l1, self.l2) / self._w_max
-        self.w_rel = min(1.0, w)
+        floor = _floor
+        if q > 0.0:
+            qxLx = q * floor(xLx / q + 0.5)
+            qxLy = q * floor(xLy / q + 0.5)
+            qxEx = q * floor(xEx / q + 0.5)
+            qxEy = q * floor(xEy / q + 0.5)
+        else:
+            qxLx, qxLy, qxEx, qxEy = xLx, xLy, xEx, xEy
+        self.x_L_x, self.x_L_y, self.x_E_x, self.x_E_y = qxLx, qxLy, qxEx, qxEy
+        if qv > 0.0:
+            self.v_L_x, self.v_L_y = qv * floor(vLx / qv + 0.5), qv * floor(vLy / qv + 0.5)
+            self.v_E_x, self.v_E_y = qv * floor(vEx / qv + 0.5), qv * floor(vEy / qv + 0.5)
+        else:
+            self.v_L_x, self.v_L_y, self.v_E_x, self.v_E_y = vLx, vLy, vEx, vEy
+        self.r = _hypot(qxEx - qxLx, qxEy - qxLy)
+        dx, dy = xEx - xLx, xEy - xLy
+        r_true = _hypot(dx, dy)
+        l1 = self.l1
+        r_i, r_e = self.r_i, self.r_e
+        # delta_of_radius(max(r, 1e-12)) of the elbows; the same delta for r inside the annulus
+        rr = 1e-12 if 1e-12 > r_true else r_true
+        c = (self._l1l1 + rr * rr - self._l2l2) / (self._2l1 * rr)
+        c = c if c > -1.0 else -1.0
+        c = c if c < 1.0 else 1.0
+        d = _acos(c)
+        cd, sd = _cos(d), _sin(d)
+        # manipulability(r_true) / w_max, capped at 1
+        if r_i < r_true < r_e:
+            if rr == r_true:
+                w = 0.5 * r_true * abs(self._nl1 * r_true * sd / (r_true - l1 * cd)) / self._w_max
+            else:
+                w = kin.manipulability(r_true, l1, self.l2) / self._w_max
+            self.w_rel = w if w < 1.0 else 1.0
+        else:
+            self.w_rel = 0.0
         tol = self.stop_tol
-        self.at_inner_stop = bool(r_true - self.r_i <= tol)
-        self.at_outer_stop = bool(self.r_e - r_true <= tol)
+        self.at_inner_stop = r_true - r_i <= tol
+        self.at_outer_stop = r_e - r_true <= tol
         lt = self.limit_tol
-        self.ppu_at_limit = bool(xLx - self.x_L_min <= lt or self.x_L_max - xLx <= lt
-                                 or xLy - self.y_L_min <= lt or self.y_L_max - xLy <= lt)
-        e1x, e1y, e2x, e2y = kin.elbows(xLx, xLy, xEx, xEy, self.l1, self.l2)
+        self.ppu_at_limit = (xLx - self.x_L_min <= lt or self.x_L_max - xLx <= lt
+                             or xLy - self.y_L_min <= lt or self.y_L_max - xLy <= lt)
+        # elbows
+        if r_true <= 0.0:
+            ux, uy = 1.0, 0.0
+        else:
+            ux, uy = dx / r_true, dy / r_true
+        # rotate u by +delta and -delta (the four products once; -ux * sd + uy * cd of
+        # kinematics.elbows is uy * cd - ux * sd exactly, as IEEE a - b is a + (-b))
+        a, b, c, d = ux * cd, uy * sd, ux * sd, uy * cd
+        e1x, e1y = xLx + l1 * (a - b), xLy + l1 * (c + d)
+        e2x, e2y = xLx + l1 * (a + b), xLy + l1 * (d - c)
         c_ppu, c_links = clearances(self.x_head_x, self.x_head_y, self.r_body,
                                     xLx, xLy, self.r_ppu_body, e1x, e1y, e2x, e2y,
                                     xEx, xEy, self.r_link)
         self.clearance_ppu, self.clearance_links = c_ppu, c_links
         c = c_ppu if c_ppu < c_links else c_links
         self.clearance_user = c
-        self.user_contact = bool(c <= 0.0)
+        self.user_contact = c <= 0.0
 
     # ------------------------------------------------------------------
     def true_state(self):

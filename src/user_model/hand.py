@@ -10,6 +10,8 @@ from __future__ import annotations
 import math
 from typing import Tuple
 
+_sin, _cos = math.sin, math.cos
+
 
 class HandGoal:
     """Hand goal and its velocity from the walk state.
@@ -58,17 +60,20 @@ class HandGoal:
         gx, gy, gvx, gvy : float
             Hand goal position (m) and velocity (m/s), floor frame.
         """
-        c, s = math.cos(psi), math.sin(psi)
+        sin, cos = _sin, _cos
+        c, s = cos(psi), sin(psi)
         a, b = self.reach, self.lateral
         da = db = 0.0
-        if self.fa_amp != 0.0:
+        amp = self.fa_amp
+        if amp != 0.0:
             ph = self.w_fa * t
-            a += self.fa_amp * math.sin(ph)
-            da = self.fa_amp * self.w_fa * math.cos(ph)
-        if self.lat_amp != 0.0:
+            a += amp * sin(ph)
+            da = amp * self.w_fa * cos(ph)
+        amp = self.lat_amp
+        if amp != 0.0:
             ph = self.w_lat * t
-            b += self.lat_amp * math.sin(ph)
-            db = self.lat_amp * self.w_lat * math.cos(ph)
+            b += amp * sin(ph)
+            db = amp * self.w_lat * cos(ph)
         gx = x + a * c - b * s
         gy = y + a * s + b * c
         # d/dt [p + R(psi)(a, b)] = v t_hat + psi_dot R(psi)(-b, a) + R(psi)(da, db)

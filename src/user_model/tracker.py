@@ -101,7 +101,8 @@ class HeadTracker:
         j = self._j
         self._j = j + 1
         self.k += 1
-        if self.in_dropout(t):
+        # in_dropout(t); the renewal process only advances once t reaches the dropout's end
+        if (t >= self._d_start) if t < self._d_end else self.in_dropout(t):
             self.valid = False
             return
         mx = x + self.sigma * self._nx[j]

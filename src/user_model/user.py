@@ -19,6 +19,8 @@ from .signals import SIGNALS
 from .speed_profile import SpeedProfile
 from .tracker import HeadTracker
 
+_hypot = math.hypot
+
 
 def build_path(m) -> Path:
     """The user path described by the parameters of ``m``.
@@ -107,13 +109,14 @@ class UserModel(Component):
         self.x_head_meas_x, self.x_head_meas_y, self.head_valid = tr.x, tr.y, tr.valid
 
     def _update_walk(self, t: float, tau: float, g: float) -> None:
-        s, v = self._prof.at(tau)
+        prof = self._prof
+        s, v = prof.at(tau)
         v *= g
         x, y, psi, k = self._path.at(s)
         psi_dot = v * k
         self.s_walked, self.v_walk_now, self.psi, self.psi_dot = s, v, psi, psi_dot
         self.x_head_x, self.x_head_y = x, y
-        self.walking_done = self._prof.done(tau)
+        self.walking_done = tau >= prof.t_end          # prof.done(tau)
         (self.x_hand_goal_x, self.x_hand_goal_y,
          self.v_hand_goal_x, self.v_hand_goal_y) = self._hand.at(t, x, y, psi, v, psi_dot)
 
@@ -129,16 +132,38 @@ class UserModel(Component):
         else:
             g = 1.0
             self._tau = t1
-        self._update_walk(t1, self._tau, g)
-        gx, gy = self.x_hand_goal_x, self.x_hand_goal_y
-        self.F_U_x, self.F_U_y = arm_force(gx, gy, self.v_hand_goal_x, self.v_hand_goal_y,
-                                           ex, ey, self.v_E_x, self.v_E_y,
-                                           self.K_arm, self.D_arm, self.F_U_max)
-        e = math.hypot(gx - ex, gy - ey)
+        tau = self._tau
+        # _update_walk(t1, tau, g), written out
+        prof = self._prof
+        s, v = prof.at(tau)
+        v *= g
+        x, y, psi, k = self._path.at(s)
+        psi_dot = v * k
+        self.s_walked, self.v_walk_now, self.psi, self.psi_dot = s, v, psi, psi_dot
+        self.x_head_x, self.x_head_y = x, y
+        self.walking_done = tau >= prof.t_end          # prof.done(tau)
+        gx, gy, gvx, gvy = self._hand.at(t1, x, y, psi, v, psi_dot)
+        self.x_hand_goal_x, self.x_hand_goal_y = gx, gy
+        self.v_hand_goal_x, self.v_hand_goal_y = gvx, gvy
+        # arm_force(goal, v_goal, x_E, v_E, K_arm, D_arm, F_U_max), written out so that
+        # the goal-to-handle difference also serves e_hand
+        ux, uy = gx - ex, gy - ey
+        K, D = self.K_arm, self.D_arm
+        fx = K * ux + D * (gvx - self.v_E_x)
+        fy = K * uy + D * (gvy - self.v_E_y)
+        n = _hypot(fx, fy)
+        F_max = self.F_U_max
+        if n > F_max:
+            if n > 0.0:
+                f = F_max / n
+                fx *= f
+                fy *= f
+        self.F_U_x, self.F_U_y = fx, fy
+        e = _hypot(ux, uy)
         self.e_hand = e
         self.held_back = e > self.held_back_dist
         tr = self._tracker
-        tr.update(t1, self.x_head_x, self.x_head_y)
+        tr.update(t1, x, y)
         self.x_head_meas_x, self.x_head_meas_y, self.head_valid = tr.x, tr.y, tr.valid
 
     # -- conveniences ------------------------------------------------------

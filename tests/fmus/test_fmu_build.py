@@ -121,11 +121,14 @@ def test_all_fmus_load_together_self_contained(fmu_dir, tmp_path):
 
 
 def test_build_is_reproducible(tmp_path):
-    """Two builds from the same sources give the same GUID (derived from the bundled sources) and XML."""
-    sys.path.insert(0, str(ROOT / "fmus"))
-    from build import build
+    """Two builds from the same sources give the same GUID (derived from the bundled sources) and XML.
 
-    a = build("HmiUser", tmp_path / "a")
-    b = build("HmiUser", tmp_path / "b")
-    with zipfile.ZipFile(a) as za, zipfile.ZipFile(b) as zb:
+    The builds run in fresh processes: in this one, ``pythonfmu`` may already be the copy an
+    FMU bundles in its resources (it has no binaries to build with).
+    """
+    for d in ("a", "b"):
+        subprocess.run([sys.executable, str(ROOT / "fmus" / "build.py"), "--out", str(tmp_path / d), "HmiUser"],
+                       check=True, capture_output=True, timeout=300)
+    with zipfile.ZipFile(tmp_path / "a" / "HmiUser.fmu") as za, zipfile.ZipFile(tmp_path / "b" / "HmiUser.fmu") as zb:
         assert za.read("modelDescription.xml") == zb.read("modelDescription.xml")
+        assert za.read("binaries/linux64/HmiUser.so") == zb.read("binaries/linux64/HmiUser.so")

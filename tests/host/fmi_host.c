@@ -6,7 +6,7 @@
  *
  *   fmi2Instantiate -> [fmi2SetReal of -s values] -> fmi2SetupExperiment
  *   -> fmi2EnterInitializationMode -> fmi2ExitInitializationMode
- *   -> N x fmi2DoStep -> fmi2Terminate -> fmi2FreeInstance
+ *   -> N x fmi2DoStep -> fmi2Terminate -> fmi2FreeInstance -> dlclose
  *
  * After initialisation and after every step it prints one line
  *
@@ -17,15 +17,19 @@
  * than fmi2OK, or when the binary or a function cannot be loaded.
  *
  * Usage:
- *   fmi_host [-n STEPS] [-h STEP_SIZE] [-t START] [-s VR=VALUE]... UNZIP_DIR MODEL_ID GUID VR...
+ *   fmi_host [-n STEPS] [-h STEP_SIZE] [-t START] [-s VR=VALUE]... [-l] [-k]
+ *            UNZIP_DIR MODEL_ID GUID VR...
  *
  *   UNZIP_DIR  the extracted FMU (binaries/linux64/<MODEL_ID>.so and resources/ inside)
  *   VR         a value reference to read: "12" or "R12" (Real), "I12" (Integer), "B12" (Boolean)
  *   -s VR=V    set Real VR to V after instantiation (parameters and inputs; inputs keep it)
+ *   -l         dlopen with RTLD_LAZY instead of RTLD_NOW (lazy symbol binding)
+ *   -k         keep the binary loaded: exit without dlclose
  *
  * The FMI 2.0 types are declared here (a subset of fmi2TypesPlatform.h / fmi2FunctionTypes.h
  * of the FMI 2.0 standard, same ABI), so no header files are needed.
  */
+#define _XOPEN_SOURCE 700 /* realpath */
 #include <dlfcn.h>
 #include <limits.h>
 #include <stdarg.h>
@@ -138,7 +142,7 @@ static int parse_var(const char *text, Var *v)
 
 static void usage(void)
 {
-    fprintf(stderr, "usage: fmi_host [-n STEPS] [-h STEP_SIZE] [-t START] [-s VR=VALUE]... "
+    fprintf(stderr, "usage: fmi_host [-n STEPS] [-h STEP_SIZE] [-t START] [-s VR=VALUE]... [-l] [-k] "
                     "UNZIP_DIR MODEL_ID GUID VR...\n");
     exit(2);
 }
@@ -150,9 +154,11 @@ int main(int argc, char **argv)
     fmi2ValueReference set_vr[64];
     fmi2Real set_value[64];
     size_t n_set = 0;
-    int i = 1;
+    int i = 1, bind = RTLD_NOW, keep = 0;
 
     for (; i < argc && argv[i][0] == '-'; i++) {
+        if (!strcmp(argv[i], "-l")) { bind = RTLD_LAZY; continue; }
+        if (!strcmp(argv[i], "-k")) { keep = 1; continue; }
         if (i + 1 >= argc) usage();
         if (!strcmp(argv[i], "-n")) steps = strtol(argv[++i], NULL, 10);
         else if (!strcmp(argv[i], "-h")) h = strtod(argv[++i], NULL);
@@ -173,11 +179,15 @@ int main(int argc, char **argv)
     for (int k = 0; k < n_vars; k++)
         if (parse_var(argv[i + 3 + k], &vars[k])) usage();
 
-    char binary[PATH_MAX], resources[PATH_MAX + 16];
-    snprintf(binary, sizeof binary, "%s/binaries/linux64/%s.so", dir, model);
-    snprintf(resources, sizeof resources, "file://%s/resources", dir);
+    char absolute[PATH_MAX], binary[PATH_MAX + 64], resources[PATH_MAX + 32];
+    if (!realpath(dir, absolute)) {
+        perror(dir);
+        return 2;
+    }
+    snprintf(binary, sizeof binary, "%s/binaries/linux64/%s.so", absolute, model);
+    snprintf(resources, sizeof resources, "file://%s/resources", absolute);
 
-    void *lib = dlopen(binary, RTLD_NOW | RTLD_LOCAL);
+    void *lib = dlopen(binary, bind | RTLD_LOCAL);
     if (!lib) {
         fprintf(stderr, "fmi_host: cannot load %s: %s\n", binary, dlerror());
         return 3;
@@ -241,6 +251,9 @@ int main(int argc, char **argv)
     CHECK(terminate(c), "fmi2Terminate");
     freeInstance(c);
     free(vars);
-    /* No dlclose: unloading an embedded CPython is not supported by pythonfmu. */
+    if (!keep && dlclose(lib) != 0) {
+        fprintf(stderr, "fmi_host: dlclose failed: %s\n", dlerror());
+        return 5;
+    }
     return 0;
 }

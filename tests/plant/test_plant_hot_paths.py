@@ -1,0 +1,126 @@
+"""The components' hot paths write out library functions; they must agree with them bit for bit.
+
+Each test steps a
+component (or calls a fast method) and compares with the reference function by ``==``,
+so a change to one copy that is not made to the other fails here.
+"""
+import math
+
+import numpy as np
+import pytest
+
+from controller import rope
+from environment.motion_compression import CircleMap, MotionCompression, PathFrame
+from plant import Plant
+from plant import kinematics as kin
+from plant.clearance import clearances, point_segment_distance
+from plant.sensors import quantize
+from user_model import UserModel, arm_force
+from user_model.scenarios import S1, S2_OUTSIDE
+
+
+def test_plant_outputs_equal_the_reference_functions():
+    rng = np.random.default_rng(3)
+    p = Plant()
+    for k in range(400):
+        p.F_E_cmd_x, p.F_E_cmd_y = rng.normal(0, 80, 2)
+        p.F_L_cmd_x, p.F_L_cmd_y = rng.normal(0, 300, 2)
+        p.F_U_x, p.F_U_y = rng.normal(0, 20, 2)
+        p.x_head_x, p.x_head_y = 2.0 + rng.normal(0, 0.4, 2)
+        p.do_step(k * 1e-3, 1e-3)
+        s = p.true_state()
+        (xLx, xLy), (xEx, xEy) = s["x_L"], s["x_E"]
+        q, qv = p.encoder_resolution, p.velocity_resolution
+        assert (p.x_L_x, p.x_L_y, p.x_E_x, p.x_E_y) == tuple(quantize(v, q) for v in (xLx, xLy, xEx, xEy))
+        assert (p.v_L_x, p.v_L_y, p.v_E_x, p.v_E_y) == tuple(quantize(v, qv) for v in s["v_L"] + s["v_E"])
+        r_true = math.hypot(xEx - xLx, xEy - xLy)
+        assert p.w_rel == min(1.0, kin.manipulability(r_true, p.l1, p.l2) / p._w_max)
+        e = kin.elbows(xLx, xLy, xEx, xEy, p.l1, p.l2)
+        c_ppu, c_links = clearances(p.x_head_x, p.x_head_y, p.r_body, xLx, xLy, p.r_ppu_body,
+                                    *e, xEx, xEy, p.r_link)
+        assert (p.clearance_ppu, p.clearance_links) == (c_ppu, c_links)
+
+
+def test_clearances_equal_four_point_segment_distances():
+    rng = np.random.default_rng(4)
+    for _ in range(2000):
+        h, L, e1, e2, E = rng.uniform(0, 4, (5, 2))
+        if rng.random() < 0.1:
+            e1 = L.copy()          # degenerate segment
+        c_ppu, c_links = clearances(*h, 0.2, *L, 0.3, *e1, *e2, *E, 0.05)
+        d = min(point_segment_distance(*h, *L, *e1), point_segment_distance(*h, *e1, *E),
+                point_segment_distance(*h, *L, *e2), point_segment_distance(*h, *e2, *E))
+        assert c_ppu == math.hypot(h[0] - L[0], h[1] - L[1]) - 0.2 - 0.3
+        assert c_links == d - 0.2 - 0.05
+
+
+@pytest.mark.parametrize("params", [S1, S2_OUTSIDE])
+def test_user_force_equals_arm_force(params):
+    rng = np.random.default_rng(5)
+    u = UserModel(**params)
+    for k in range(3000):
+        u.x_E_x, u.x_E_y = u.x_hand_goal_x + rng.normal(0, 0.05), u.x_hand_goal_y + rng.normal(0, 0.05)
+        u.v_E_x, u.v_E_y = rng.normal(0, 0.5, 2)
+        ex, ey, evx, evy = u.x_E_x, u.x_E_y, u.v_E_x, u.v_E_y
+        u.do_step(k * 1e-3, 1e-3)
+        assert (u.F_U_x, u.F_U_y) == arm_force(u.x_hand_goal_x, u.x_hand_goal_y, u.v_hand_goal_x,
+                                               u.v_hand_goal_y, ex, ey, evx, evy,
+                                               u.K_arm, u.D_arm, u.F_U_max)
+        assert u.e_hand == math.hypot(u.x_hand_goal_x - ex, u.x_hand_goal_y - ey)
+        seg = u.path.segments[u.path._i]
+        s = min(max(u.s_walked, 0.0), u.path.length)
+        assert (u.x_head_x, u.x_head_y, u.psi) == seg.at(s - seg.s0)
+
+
+@pytest.mark.parametrize("direction", [1, -1])
+@pytest.mark.parametrize("exact", [True, False])
+def test_motion_compression_equals_circle_and_path_maps(direction, exact):
+    rng = np.random.default_rng(6)
+    path, circle = PathFrame(0.5, -1.0, 0.3), CircleMap(1.5, 2.0, 2.0, direction, -0.4, 0.05)
+    m = MotionCompression(path, circle, -0.4, exact_force=exact)
+    phi = -0.4
+    for _ in range(2000):
+        x, y = 2.0 + rng.normal(0, 1.0, 2)
+        X, Y = m.user_to_target(x, y)
+        s, d, phi = circle.inverse(x, y, phi)
+        assert (m.s, m.d, m.phi) == (s, d, phi)
+        assert (X, Y) == path.from_path(s, d)
+        vx, vy, FX, FY = rng.normal(0, 1.0, 4)
+        assert m.velocity_to_target(vx, vy) == path.vec_from_path(*circle.velocity_to_path(vx, vy, phi, d))
+        assert m.force_to_user(FX, FY) == circle.vec_to_user(*path.vec_to_path(FX, FY), phi, d, exact)
+    m.phi, m.d = 0.7, 0.1            # assigned from outside: the maps follow
+    assert m.force_to_user(1.0, 2.0) == circle.vec_to_user(*path.vec_to_path(1.0, 2.0), 0.7, 0.1, exact)
+
+
+def test_rope_functions_unchanged_by_the_inlined_prepositioner():
+    """The prepositioner's inlined pull + bound_tail is checked by the scenario CSVs; here the
+    functions it mirrors keep their documented behaviour (kappa bounded, distance kept)."""
+    fx, fy, taut = rope.pull(0.0, 0.0, 3.0, 4.0, 2.0)
+    assert taut and math.isclose(math.hypot(fx, fy), 2.0)
+    nfx, nfy, k, bounded = rope.bound_tail(0.0, 0.0, 1.0, 0.0, 0.0, -1.0, 2.5, 3.5)
+    assert bounded and k == 2.5 and math.isclose(math.hypot(nfx, nfy), 1.0)
+
+
+@pytest.mark.parametrize("copier", ["deepcopy", "pickle"])
+def test_components_copy_and_continue_identically(copier):
+    """The cached fast-path handles (generated input check, raw Chipmunk pointers) survive copies."""
+    import copy
+    import pickle
+
+    from controller.admittance import AdmittanceController
+    from controller.prepositioner import Prepositioner
+    from environment import TargetEnvironment
+
+    f = copy.deepcopy if copier == "deepcopy" else (lambda o: pickle.loads(pickle.dumps(o)))
+    for cls in (Plant, UserModel, Prepositioner, AdmittanceController, TargetEnvironment):
+        a = cls()
+        if cls is Plant:
+            a.F_E_cmd_x = 10.0                             # something to move
+        a.do_step(0.0, 1e-3)
+        b, c = f(a), f(a)
+        for k in range(1, 200):
+            b.do_step(k * 1e-3, 1e-3)
+            c.do_step(k * 1e-3, 1e-3)
+        assert b.values("output") == c.values("output")
+        if cls is Plant:
+            assert a.true_state() != b.true_state()      # the copies moved, the original did not
