@@ -290,3 +290,6 @@ def main(argv=None) -> int:
     except KeyboardInterrupt:
         print("interrupted: the results written so far are kept", file=sys.stderr)
         return 130
+    except BrokenPipeError:  # output piped into a command that stopped reading (| head)
+        sys.stderr.close()
+        return 0

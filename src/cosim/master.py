@@ -139,8 +139,9 @@ class Master:
                              for feeds in self.feeds]
         self.columns = [f"{n}.{v}" for n in self.names for v, _ in units[n].output_names]
         self.column_units = [units[n].units.get(v, "") for n in self.names for v, _ in units[n].output_names]
-        self.boolean_columns = [i for i, t in enumerate(t for n in self.names for _, t in units[n].output_names)
-                                if t == "Boolean"]
+        types = [t for n in self.names for _, t in units[n].output_names]
+        self.boolean_columns = [i for i, t in enumerate(types) if t == "Boolean"]
+        self.integer_columns = [i for i, t in enumerate(types) if t == "Integer"]
 
     def _inputs(self, d: int, outs: List[list]) -> list:
         plain = self._plain_feeds[d]
@@ -272,7 +273,7 @@ def simulate(ssp, out_csv, backend: str = "fmu", algorithm: str = "jacobi", stop
         try:
             master = Master(units, desc.connections, algorithm)
             recorder = CSVRecorder(out_csv, master.columns, master.column_units,
-                                   boolean_columns=master.boolean_columns)
+                                   boolean_columns=master.boolean_columns, integer_columns=master.integer_columns)
             steps = master.run(desc.start_time, t_end, h, recorder, progress, should_stop=should_stop)
         finally:
             if recorder:

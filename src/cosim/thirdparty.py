@@ -515,10 +515,11 @@ def reference_run(ssp, out_csv, clock_name: str = "ours", stop_time: Optional[fl
                 raise CosimError("column layout differs from the master's")
             ordered = [units[x] for x in m.names]
             outs = [u.outputs() for u in ordered]
-            rec = CSVRecorder(out_csv, m.columns, m.column_units)
+            rec = CSVRecorder(out_csv, m.columns, m.column_units, boolean_columns=m.boolean_columns,
+                              integer_columns=m.integer_columns)
 
             def row(outs):
-                return [int(v) if isinstance(v, bool) else v for o in outs for v in o]
+                return [v for o in outs for v in o]
 
             try:
                 rec.write(desc.start_time, row(outs))

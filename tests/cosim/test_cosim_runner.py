@@ -149,3 +149,22 @@ def test_cli_help_for_every_command():
     for name in commands:
         proc = subprocess.run([sys.executable, "-m", "cosim", name, "--help"], capture_output=True, text=True)
         assert proc.returncode == 0 and "usage:" in proc.stdout, name
+
+
+def test_background_writer_and_in_process_writer_give_the_same_file(tmp_path):
+    import math
+
+    from cosim.record import CSVRecorder
+
+    rows = [(k * 1e-3, [math.sin(k) * 1e3, 1.0 / (k + 3), k % 2 == 0, k]) for k in range(1234)]
+    for background in (True, False):
+        rec = CSVRecorder(tmp_path / f"{background}.csv", ["a", "b", "flag", "count"], ["m", "N", "", ""],
+                          flush_every=100, boolean_columns=[2], integer_columns=[3], background=background)
+        for t, v in rows:
+            rec.write(t, v)
+        rec.close()
+    a, b = (tmp_path / "True.csv").read_text(), (tmp_path / "False.csv").read_text()
+    assert a == b
+    lines = a.splitlines()
+    assert lines[0] == "time [s],a [m],b [N],flag,count" and len(lines) == 1235
+    assert lines[2] == f"{1e-3!r},{math.sin(1) * 1e3!r},{1.0 / 4!r},0,1"
