@@ -108,7 +108,8 @@ class UserModel(Component):
         tr.start(self.x_head_x, self.x_head_y)
         self.x_head_meas_x, self.x_head_meas_y, self.head_valid = tr.x, tr.y, tr.valid
 
-    def _update_walk(self, t: float, tau: float, g: float) -> None:
+    def _update_walk(self, t: float, tau: float, g: float):
+        """Walk state and hand goal at walk time ``tau`` (speed scaled by ``g``); returns the head position."""
         prof = self._prof
         s, v = prof.at(tau)
         v *= g
@@ -119,6 +120,7 @@ class UserModel(Component):
         self.walking_done = tau >= prof.t_end          # prof.done(tau)
         (self.x_hand_goal_x, self.x_hand_goal_y,
          self.v_hand_goal_x, self.v_hand_goal_y) = self._hand.at(t, x, y, psi, v, psi_dot)
+        return x, y
 
     def step(self, t: float, dt: float) -> None:
         """Advance the user from ``t`` to ``t + dt`` with the handle state held as input."""
@@ -133,18 +135,9 @@ class UserModel(Component):
             g = 1.0
             self._tau = t1
         tau = self._tau
-        # _update_walk(t1, tau, g), written out
-        prof = self._prof
-        s, v = prof.at(tau)
-        v *= g
-        x, y, psi, k = self._path.at(s)
-        psi_dot = v * k
-        self.s_walked, self.v_walk_now, self.psi, self.psi_dot = s, v, psi, psi_dot
-        self.x_head_x, self.x_head_y = x, y
-        self.walking_done = tau >= prof.t_end          # prof.done(tau)
-        gx, gy, gvx, gvy = self._hand.at(t1, x, y, psi, v, psi_dot)
-        self.x_hand_goal_x, self.x_hand_goal_y = gx, gy
-        self.v_hand_goal_x, self.v_hand_goal_y = gvx, gvy
+        x, y = self._update_walk(t1, tau, g)
+        gx, gy = self.x_hand_goal_x, self.x_hand_goal_y
+        gvx, gvy = self.v_hand_goal_x, self.v_hand_goal_y
         # arm_force(goal, v_goal, x_E, v_E, K_arm, D_arm, F_U_max), written out so that
         # the goal-to-handle difference also serves e_hand
         ux, uy = gx - ex, gy - ey
