@@ -49,7 +49,6 @@ class RunResult:
     steps: int
     stop_time: float
     step_size: float
-    completed: bool
 
 
 def parse_overrides(items) -> Dict[str, Dict[str, object]]:
@@ -281,4 +280,4 @@ def simulate(ssp, out_csv, backend: str = "fmu", algorithm: str = "jacobi", stop
             for u in units.values():
                 if not getattr(u, "failed", False):  # after fmi2Fatal only freeing would be allowed
                     u.terminate()
-        return RunResult(out_csv, steps, t_end, h, True)
+        return RunResult(out_csv, steps, t_end, h)
