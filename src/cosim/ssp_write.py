@@ -160,7 +160,7 @@ def to_bytes(tree: etree._Element) -> bytes:
 
 
 def write_sources(ssp_dir: Path) -> list:
-    """(Re)generate ``ssp/SystemStructure.ssd`` and ``ssp/params/*.ssv`` from the code."""
+    """(Re)generate ``ssp/SystemStructure.ssd`` and ``ssp/params/*.ssv`` from the code (stale sets removed)."""
     from .scenarios import SCENARIOS, scenario_parameters
 
     ssp_dir = Path(ssp_dir)
@@ -168,6 +168,9 @@ def write_sources(ssp_dir: Path) -> list:
     written = [ssp_dir / "SystemStructure.ssd"]
     written[0].write_bytes(to_bytes(ssd_tree(stop_time=30.0)))
     types = signal_types()
+    for stale in (ssp_dir / "params").glob("*.ssv"):
+        if stale.stem not in SCENARIOS:
+            stale.unlink()
     for name in SCENARIOS:
         params = scenario_parameters(name)
         path = ssp_dir / "params" / f"{name}.ssv"
