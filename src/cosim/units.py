@@ -157,7 +157,7 @@ class FMUUnit:
         callbacks.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
         self._callbacks = callbacks  # keep alive
         self._call("instantiate", lambda: self.fmu.instantiate(callbacks=callbacks, loggingOn=True))
-        self._call("setupExperiment", lambda: self.fmu.setupExperiment(startTime=start_time))
+        self._call("setupExperiment", lambda: self.fmu.setupExperiment(startTime=start_time, stopTime=stop_time))
         for pname, value in parameters.items():
             v = variables[pname]
             self._call(f"set parameter {pname}={value!r}", lambda v=v, value=value: self._set_one(v, value))

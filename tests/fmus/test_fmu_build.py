@@ -132,3 +132,23 @@ def test_build_is_reproducible(tmp_path):
     with zipfile.ZipFile(tmp_path / "a" / "HmiUser.fmu") as za, zipfile.ZipFile(tmp_path / "b" / "HmiUser.fmu") as zb:
         assert za.read("modelDescription.xml") == zb.read("modelDescription.xml")
         assert za.read("binaries/linux64/HmiUser.so") == zb.read("binaries/linux64/HmiUser.so")
+
+
+@pytest.mark.parametrize("changed,rebuilt", [
+    ("src/environment/walls.py", {"HmiTarget"}),
+    ("src/controller/rope.py", {"HmiAdmittance", "HmiPrepositioner"}),
+    ("src/interface/signals.py", {"HmiPlant", "HmiAdmittance", "HmiPrepositioner", "HmiUser", "HmiTarget",
+                                  "HmiUserReplay"}),
+])
+def test_make_rebuilds_only_the_fmus_that_bundle_a_changed_file(fmu_dir, changed, rebuilt):
+    """`make -n -W FILE fmus`: what make would rebuild if FILE changed (nothing is touched)."""
+    import shutil
+
+    if shutil.which("make") is None:
+        pytest.skip("make is not installed")
+    subprocess.run(["make", "-s", "fmus"], cwd=ROOT, check=True, capture_output=True, timeout=600)
+    proc = subprocess.run(["make", "-n", "-W", changed, "fmus"], cwd=ROOT, capture_output=True, text=True,
+                          timeout=60)
+    assert proc.returncode == 0, proc.stderr
+    built = {line.split()[-1] for line in proc.stdout.splitlines() if "fmus/build.py --out" in line}
+    assert built == rebuilt
