@@ -9,6 +9,24 @@ from __future__ import annotations
 import math
 
 
+def _distance(pax: float, pay: float, dx: float, dy: float) -> float:
+    """Distance from a point to a segment, given relative to the segment's start ``a``.
+
+    ``(pax, pay) = p - a`` and ``(dx, dy) = b - a``; shared by
+    :func:`point_segment_distance` and :func:`clearances` so that both perform
+    exactly the same floating-point operations.
+    """
+    L2 = dx * dx + dy * dy
+    if L2 <= 0.0:
+        return math.hypot(pax, pay)
+    t = (pax * dx + pay * dy) / L2
+    if t < 0.0:
+        t = 0.0
+    elif t > 1.0:
+        t = 1.0
+    return math.hypot(pax - t * dx, pay - t * dy)
+
+
 def point_segment_distance(px: float, py: float, ax: float, ay: float,
                            bx: float, by: float) -> float:
     """Euclidean distance from point p to the segment a-b.
@@ -25,16 +43,7 @@ def point_segment_distance(px: float, py: float, ax: float, ay: float,
     float
         Distance, m.
     """
-    dx, dy = bx - ax, by - ay
-    L2 = dx * dx + dy * dy
-    if L2 <= 0.0:
-        return math.hypot(px - ax, py - ay)
-    t = ((px - ax) * dx + (py - ay) * dy) / L2
-    if t < 0.0:
-        t = 0.0
-    elif t > 1.0:
-        t = 1.0
-    return math.hypot(px - ax - t * dx, py - ay - t * dy)
+    return _distance(px - ax, py - ay, bx - ax, by - ay)
 
 
 def clearances(hx: float, hy: float, r_body: float,
@@ -69,69 +78,13 @@ def clearances(hx: float, hy: float, r_body: float,
     -----
     Supports the paper's aim that the PPU "does not interfere with the user
     motion" (Sec. III.B-C); the paper gives no body model (assumption P7).
-
-    The four :func:`point_segment_distance` calls are written out here (this
-    runs every plant step) with the same floating-point operations; the
-    differences ``h - x_L`` and ``h - e_i`` that several of them share are
-    computed once.
+    The links are x_L -> e1 -> x_E and x_L -> e2 -> x_E; the body-to-PPU
+    difference is computed once and shared by the two inner links.
     """
-    hypot = math.hypot
     pLx, pLy = hx - xLx, hy - xLy
-    c_ppu = hypot(pLx, pLy) - r_body - r_ppu
-    # segment x_L -> e1
-    dx, dy = e1x - xLx, e1y - xLy
-    L2 = dx * dx + dy * dy
-    if L2 <= 0.0:
-        d = hypot(pLx, pLy)
-    else:
-        t = (pLx * dx + pLy * dy) / L2
-        if t < 0.0:
-            t = 0.0
-        elif t > 1.0:
-            t = 1.0
-        d = hypot(pLx - t * dx, pLy - t * dy)
-    # segment e1 -> x_E
-    pax, pay = hx - e1x, hy - e1y
-    dx, dy = xEx - e1x, xEy - e1y
-    L2 = dx * dx + dy * dy
-    if L2 <= 0.0:
-        d2 = hypot(pax, pay)
-    else:
-        t = (pax * dx + pay * dy) / L2
-        if t < 0.0:
-            t = 0.0
-        elif t > 1.0:
-            t = 1.0
-        d2 = hypot(pax - t * dx, pay - t * dy)
-    if d2 < d:
-        d = d2
-    # segment x_L -> e2
-    dx, dy = e2x - xLx, e2y - xLy
-    L2 = dx * dx + dy * dy
-    if L2 <= 0.0:
-        d2 = hypot(pLx, pLy)
-    else:
-        t = (pLx * dx + pLy * dy) / L2
-        if t < 0.0:
-            t = 0.0
-        elif t > 1.0:
-            t = 1.0
-        d2 = hypot(pLx - t * dx, pLy - t * dy)
-    if d2 < d:
-        d = d2
-    # segment e2 -> x_E
-    pax, pay = hx - e2x, hy - e2y
-    dx, dy = xEx - e2x, xEy - e2y
-    L2 = dx * dx + dy * dy
-    if L2 <= 0.0:
-        d2 = hypot(pax, pay)
-    else:
-        t = (pax * dx + pay * dy) / L2
-        if t < 0.0:
-            t = 0.0
-        elif t > 1.0:
-            t = 1.0
-        d2 = hypot(pax - t * dx, pay - t * dy)
-    if d2 < d:
-        d = d2
+    c_ppu = math.hypot(pLx, pLy) - r_body - r_ppu
+    d = min(_distance(pLx, pLy, e1x - xLx, e1y - xLy),
+            _distance(hx - e1x, hy - e1y, xEx - e1x, xEy - e1y),
+            _distance(pLx, pLy, e2x - xLx, e2y - xLy),
+            _distance(hx - e2x, hy - e2y, xEx - e2x, xEy - e2y))
     return c_ppu, d - r_body - r_link
