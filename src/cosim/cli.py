@@ -33,6 +33,12 @@ def _request_stop(*_):
     _STOP["requested"] = True
 
 
+def _stop_between_steps() -> None:
+    """For the commands whose master polls the stop flag; the others keep Python's default Ctrl-C."""
+    signal.signal(signal.SIGTERM, _request_stop)
+    signal.signal(signal.SIGINT, _request_stop)
+
+
 def _run_one(ssp, out_dir: Path, args, label=None) -> dict:
     from . import master, metrics
 
@@ -73,6 +79,7 @@ def _run_one(ssp, out_dir: Path, args, label=None) -> dict:
 def cmd_run(args) -> int:
     from . import metrics
 
+    _stop_between_steps()
     m = _run_one(args.ssp, Path(args.out), args)
     print(metrics.table({Path(args.ssp).stem: m}))
     return 0
@@ -140,6 +147,7 @@ def cmd_main(args) -> int:
     from .record import read_csv
     from .scenarios import METHOD_TITLES
 
+    _stop_between_steps()
     ssp_dir, out = Path(args.ssp_dir), Path(args.out)
     runs = {}
     for method in args.methods:
@@ -280,8 +288,6 @@ def parser() -> argparse.ArgumentParser:
 
 def main(argv=None) -> int:
     args = parser().parse_args(argv)
-    signal.signal(signal.SIGTERM, _request_stop)
-    signal.signal(signal.SIGINT, _request_stop)
     try:
         return args.func(args)
     except CosimError as err:

@@ -1370,7 +1370,7 @@ def add_parser(sub) -> argparse.ArgumentParser:
 
 
 def _interruptible():
-    """Ctrl-C / SIGTERM raise KeyboardInterrupt in the coordinator (the CLI installs a stop flag)."""
+    """SIGTERM raises KeyboardInterrupt in the coordinator too, like Ctrl-C, so workers are stopped cleanly."""
     def _raise(*_):
         raise KeyboardInterrupt
 
@@ -1380,8 +1380,14 @@ def _interruptible():
 
 def _cmd_run(args) -> int:
     _interruptible()
-    res = run_study(args.file, args.out, workers=args.workers, scheduler=args.scheduler, backend=args.backend,
-                    limit=args.limit, restart=args.restart, progress=args.progress, ssp=args.ssp)
+    try:
+        res = run_study(args.file, args.out, workers=args.workers, scheduler=args.scheduler,
+                        backend=args.backend, limit=args.limit, restart=args.restart, progress=args.progress,
+                        ssp=args.ssp)
+    except KeyboardInterrupt:
+        print("interrupted: the finished runs are in the journal; run the same command again to resume",
+              file=sys.stderr)
+        return 130
     print(f"{res.study.name}: {res.total} runs, {res.skipped} already done, {res.executed} executed "
           f"({res.failed} failed) in {res.elapsed_s:.1f} s -> {res.parquet}, {res.csv}")
     for f in res.plots:
@@ -1406,21 +1412,10 @@ def _cmd_bench(args) -> int:
 
 
 def main(argv=None) -> int:
-    """``python -m cosim.study run|recommend|bench ...`` (the same as ``python -m cosim study ...``)."""
-    ap = argparse.ArgumentParser(prog="python -m cosim.study")
-    sub = ap.add_subparsers(dest="command", required=True)
-    add_parser(sub)
-    args = ap.parse_args(["study", *(sys.argv[1:] if argv is None else argv)])
-    try:
-        return args.func(args)
-    except CosimError as err:
-        print(f"error: {err}", file=sys.stderr)
-        return err.exit_code
-    except KeyboardInterrupt:
-        print("interrupted: the finished runs are in the journal; run the same command again to resume",
-              file=sys.stderr)
-        return 130
+    """``python -m cosim.study run|recommend|bench ...``: the same as ``python -m cosim study ...``."""
+    from .cli import main as cli_main
 
+    return cli_main(["study", *(sys.argv[1:] if argv is None else argv)])
 
 if __name__ == "__main__":
     sys.exit(main())

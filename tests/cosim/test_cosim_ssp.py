@@ -116,24 +116,18 @@ def test_inline_and_system_level_bindings_are_applied(ssp_dir, tmp_path):
 
     from cosim.ssp_write import NS
 
+    def inline_binding(parent, set_name, name, value):
+        pb = etree.SubElement(parent, f"{{{NS['ssd']}}}ParameterBinding")
+        pv = etree.SubElement(pb, f"{{{NS['ssd']}}}ParameterValues")
+        pv.append(ssv_tree(set_name, {name: value}, {name: ("Real", "")}))
+
     def transform(root):
         comp = root.find(".//ssd:Component[@name='Plant']", NS)
-        pbs = comp.find("ssd:ParameterBindings", NS)
-        pb = etree.SubElement(pbs, f"{{{NS['ssd']}}}ParameterBinding")
-        pv = etree.SubElement(pb, f"{{{NS['ssd']}}}ParameterValues")
-        ps = etree.SubElement(pv, f"{{{NS['ssv']}}}ParameterSet", version="1.0", name="inline")
-        params = etree.SubElement(ps, f"{{{NS['ssv']}}}Parameters")
-        p = etree.SubElement(params, f"{{{NS['ssv']}}}Parameter", name="m_E")
-        etree.SubElement(p, f"{{{NS['ssv']}}}Real", value="13.5")
+        inline_binding(comp.find("ssd:ParameterBindings", NS), "inline", "m_E", 13.5)
         system = root.find("ssd:System", NS)
         spbs = etree.Element(f"{{{NS['ssd']}}}ParameterBindings")
         system.insert(list(system).index(system.find("ssd:Elements", NS)), spbs)  # before Elements (schema order)
-        spb = etree.SubElement(spbs, f"{{{NS['ssd']}}}ParameterBinding")
-        spv = etree.SubElement(spb, f"{{{NS['ssd']}}}ParameterValues")
-        sps = etree.SubElement(spv, f"{{{NS['ssv']}}}ParameterSet", version="1.0", name="system")
-        sparams = etree.SubElement(sps, f"{{{NS['ssv']}}}Parameters")
-        sp = etree.SubElement(sparams, f"{{{NS['ssv']}}}Parameter", name="Prepositioner.L_tail")
-        etree.SubElement(sp, f"{{{NS['ssv']}}}Real", value="3.25")
+        inline_binding(spbs, "system", "Prepositioner.L_tail", 3.25)
 
     bad = _ssd_with(ssp_dir / "s1_rope.ssp", tmp_path / "bind.ssp", transform)
     read_ssd(str(bad), validate=True)
