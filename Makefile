@@ -14,7 +14,7 @@ SSP_STAMP    := build/ssp/.packed
 export PYTHONPATH := $(CURDIR)/src:$(CURDIR)/fmus
 export MPLBACKEND := Agg
 
-.PHONY: all venv fmus ssp run test bench docs clean help
+.PHONY: all venv fmus ssp run test bench battery docs clean help
 all: fmus ssp
 
 help:
@@ -53,6 +53,10 @@ run: $(SSP_STAMP)
 
 test: $(SSP_STAMP)
 	$(PY) -m pytest -q
+
+# The walk battery: every walk x method at 1 ms and 10 ms (direct backend, 2 processes).
+battery: $(SSP_STAMP)
+	$(PY) -m cosim battery --ssp-dir build/ssp --out results/battery
 
 bench: $(SSP_STAMP)
 	$(PY) -m cosim bench --ssp-dir build/ssp --out results/bench

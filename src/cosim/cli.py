@@ -283,6 +283,9 @@ def parser() -> argparse.ArgumentParser:
     from .study import add_parser as add_study_parser
 
     add_study_parser(sub)   # study run FILE --out DIR [--workers N] [--scheduler ADDR] | recommend | bench
+    from .battery import add_parser as add_battery_parser
+
+    add_battery_parser(sub)  # battery [--walks ...] [--methods ...] [--step-ms ...] [--workers N]
     return ap
 
 

@@ -17,6 +17,8 @@ from typing import Dict
 from user_model.scenarios import NOISY_TRACKING, S1, S2_OUTSIDE
 from user_model.user import initial_state
 
+from .walks import WALKS, walk_stop_time
+
 METHODS = {"maxdist": 0, "rope": 1, "virtual": 2, "fused": 3}
 METHOD_TITLES = {"maxdist": "maximum distance (L = 0)", "rope": "rope, measured head",
                  "virtual": "virtual head, no head measurement", "fused": "measured + virtual head, noisy tracking"}
@@ -41,10 +43,36 @@ SCENARIOS: Dict[str, dict] = {
     for base in BASE for method in METHODS
 }
 
+#: The method a battery walk's own parameter set selects; the battery runs every method of METHODS.
+WALK_METHOD = "rope"
+
+SCENARIOS.update({
+    f"walk_{name}": dict(walk=name, method=WALK_METHOD, stop_time=walk_stop_time(name), step_size=1e-3,
+                         description=f"battery walk {name}: {w['description']}")
+    for name, w in WALKS.items()
+})
+
+
+def _walk_parameters(name: str) -> Dict[str, object]:
+    """The parameter set of battery walk ``name`` (:data:`cosim.walks.WALKS`), start values derived."""
+    w = WALKS[name]
+    user = dict(w["user"])
+    user["seed"] = w["seeds"][0]
+    params: Dict[str, object] = {f"UserModel.{k}": v for k, v in user.items()}
+    params["Plant.seed"] = 2
+    params["Prepositioner.method"] = METHODS[WALK_METHOD]
+    params["Target.mapping"] = w["mapping"]
+    if w["walls"]:
+        params["Target.walls"] = w["walls"]
+    params.update(derived_parameters(params))
+    return params
+
 
 def scenario_parameters(name: str) -> Dict[str, object]:
     """Every parameter a scenario sets, by SSP hierarchical name ``Component.parameter``."""
     sc = SCENARIOS[name]
+    if "walk" in sc:
+        return _walk_parameters(sc["walk"])
     base = BASE[sc["base"]]
     user = dict(base["user"])
     if sc["method"] == "fused":
@@ -101,13 +129,44 @@ def consistent_parameters(name: str, overrides=None) -> Dict[str, object]:
     interface.ParameterError
         If the user-model parameters are refused (e.g. a path that leaves the floor).
     """
-    from user_model.user import UserModel
-
-    from interface.geometry import R_OPT_PAPER
-
     ov = dict(overrides or {})
     params = scenario_parameters(name)
     params.update(ov)
+    derived = derived_parameters(params)
+    for k, v in derived.items():
+        if k in ov and ov[k] != v:
+            raise ValueError(f"{k} = {ov[k]!r} contradicts the value {v!r} derived from the other parameters")
+    params.update(derived)
+    return params
+
+
+def derived_parameters(params) -> Dict[str, object]:
+    """The start values that follow from the user's walk, by ``Component.parameter``.
+
+    Parameters
+    ----------
+    params : mapping
+        ``Component.parameter`` -> value; the ``UserModel.*`` ones (missing ones take their
+        defaults), ``Prepositioner.r_opt`` and ``Target.mapping`` are read.
+
+    Returns
+    -------
+    dict
+        The end-effector start ``x_E0`` of plant, admittance, prepositioner and target at the hand
+        goal of :func:`user_model.user.initial_state`, the PPU start ``x_L0`` (plant,
+        prepositioner) ``r_opt`` ahead of it (clipped into the box), the prepositioner's initial
+        head ``x_head0`` at the true head, and, for a Motion Compression target
+        (``Target.mapping == 1``), the target circle ``R, c_x, c_y, direction, phi0`` equal to the
+        user's path circle.
+
+    Raises
+    ------
+    interface.ParameterError
+        If the user-model parameters are refused (e.g. a path that leaves the floor).
+    """
+    from interface.geometry import R_OPT_PAPER
+    from user_model.user import UserModel
+
     user = {k.split(".", 1)[1]: v for k, v in params.items() if k.startswith("UserModel.")}
     r_opt = float(params.get("Prepositioner.r_opt", R_OPT_PAPER))
     init = initial_state(user, r_opt=r_opt)
@@ -124,8 +183,4 @@ def consistent_parameters(name: str, overrides=None) -> Dict[str, object]:
         m = UserModel(**user)
         for k in _MC_CIRCLE:
             derived[f"Target.{k}"] = getattr(m, k)
-    for k, v in derived.items():
-        if k in ov and ov[k] != v:
-            raise ValueError(f"{k} = {ov[k]!r} contradicts the value {v!r} derived from the other parameters")
-    params.update(derived)
-    return params
+    return derived

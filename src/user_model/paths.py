@@ -12,6 +12,8 @@ Two builders cover the paper's scenarios (Sec. IV.B):
   line has none, so it becomes an arc of constant curvature).
 * :func:`waypoint_path` -- S2 and user-scripted walks, a polyline whose
   corners are rounded by tangent circular arcs of radius ``r_turn``.
+* :func:`figure_eight_path` -- two tangent circles walked one after the other,
+  the curvature changing sign at the crossing point.
 """
 from __future__ import annotations
 
@@ -226,6 +228,46 @@ def circle_path(length: float, R: float, cx: float, cy: float, direction: int,
     y0 = cy + R * math.sin(phi0)
     h0 = phi0 + direction * math.pi / 2
     return Path([Segment(0.0, length, x0, y0, h0, direction / R)])
+
+
+def figure_eight_path(length: float, R: float, cx: float, cy: float, direction: int,
+                      heading0: float) -> Path:
+    """A figure-eight: full circles of radius ``R`` alternately to the left and to the right.
+
+    Parameters
+    ----------
+    length : float
+        Path length, m (a whole eight is ``4 pi R``).
+    R : float
+        Radius of each lobe, m.
+    cx, cy : float
+        The crossing point, where the walk starts and the curvature changes sign, m.
+    direction : {+1, -1}
+        +1: the first lobe turns left (counter-clockwise), -1: right.
+    heading0 : float
+        Heading at the crossing point, rad.
+
+    Returns
+    -------
+    Path
+        Arcs of curvature ``+-direction / R`` and length ``2 pi R`` each (the last one cut to
+        ``length``); the heading is continuous, the curvature jumps at the crossing.
+
+    Notes
+    -----
+    The lobe centres are ``(cx, cy) +- R (-sin heading0, cos heading0)``; the eight spans
+    ``4 R`` across the crossing heading and ``2 R`` along it.
+    """
+    segs: List[Segment] = []
+    s, h, sign = 0.0, heading0, float(direction)
+    lobe = _TWO_PI * R
+    while s < length - 1e-12:
+        ell = min(lobe, length - s)
+        segs.append(Segment(s, ell, cx, cy, h, sign / R))
+        s += ell
+        h += sign * _TWO_PI
+        sign = -sign
+    return Path(segs)
 
 
 def parse_waypoints(text: str) -> List[Tuple[float, float]]:

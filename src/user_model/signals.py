@@ -30,7 +30,9 @@ SIGNALS = flatten(
     P("path_kind", "Integer", "", 0,
       "Path of the walk: 0 = S1, straight target path walked on a circular user path "
       "(Motion Compression, Sec. I.A / IV.B); 1 = polyline of `waypoints` with turns smoothed "
-      "by arcs of radius r_turn (S2 and user-scripted walks).", 0, 1),
+      "by arcs of radius r_turn (S2 and user-scripted walks); 2 = figure-eight of two tangent "
+      "circles of radius R crossing at (c_x, c_y) with heading phi0 there, the first lobe turning "
+      "to the side of `direction`.", 0, 2),
     P("path_length", "Real", "m", 20.0,
       "Length of the straight target path of S1, conserved by Motion Compression on the "
       "circular user path (Sec. IV.B: 20 m); path_kind 0 only.", 0.1, 1000.0),
@@ -46,7 +48,8 @@ SIGNALS = flatten(
       "curve); 0 is refused.", -1, 1),
     P("phi0", "Real", "rad", -math.pi / 2,
       "Polar angle of the S1 start point about the circle centre (-pi/2: start at the "
-      "bottom of the circle, walking +x when CCW).", -2 * math.pi, 2 * math.pi),
+      "bottom of the circle, walking +x when CCW); for path_kind 2 the heading at the crossing "
+      "point.", -2 * math.pi, 2 * math.pi),
     P("waypoints", "String", "", DEFAULT_WAYPOINTS,
       "Polyline of the walk for path_kind 1 as 'x1,y1;x2,y2;...' in m, floor frame; the "
       "user starts at the first point facing the second and stops at the last."),
@@ -62,6 +65,15 @@ SIGNALS = flatten(
       0.0, 60.0),
     P("t_stand0", "Real", "s", 1.0,
       "Time the user stands still at the start before walking off.", 0.0, 3600.0),
+    P("psi_dot_max", "Real", "rad/s", 0.0,
+      "Largest heading rate of the walk (0 = no limit): an arc on which v_walk times its "
+      "curvature exceeds it is walked as its own leg at psi_dot_max / curvature, from a stop to "
+      "a stop (a turn on the spot on a small r_turn).", 0.0, 100.0),
+    P("stop_every", "Real", "m", 0.0,
+      "Stop-and-go: the user stops after every stop_every metres of walking at v_walk "
+      "(0 = no stops).", 0.0, 1000.0),
+    P("stop_for", "Real", "s", 0.0,
+      "Stop-and-go: time the user stands at each stop.", 0.0, 3600.0),
     # ---------------------------------------------------------------- hand
     P("hand_reach", "Real", "m", 0.45,
       "Distance the hand goal is held ahead of the body centre along the heading "
@@ -112,6 +124,9 @@ SIGNALS = flatten(
       0.0, 10.0),
     P("dropout_duration", "Real", "s", 0.5,
       "Mean of the exponentially distributed duration of a tracker dropout.", 0.0, 60.0),
+    P("dropout_schedule", "String", "", "",
+      "Scheduled (deterministic) tracker dropouts as 'start,duration;...' in s, on top of the "
+      "random ones (blank = none); e.g. '10,5' loses the head from t = 10 s to 15 s."),
     P("tracker_rate", "Real", "Hz", 0.0,
       "Sample rate of the head tracker at times k / tracker_rate (0 = one sample per "
       "co-simulation step); the measurement is held between samples.", 0.0, 10000.0),

@@ -94,3 +94,106 @@ class SpeedProfile:
     def done(self, t: float) -> bool:
         """True once the walk has ended at time ``t``."""
         return t >= self.t_end
+
+
+class LegProfile:
+    """A walk in legs, each from standstill to standstill: stop-and-go and slow tight turns.
+
+    Parameters
+    ----------
+    legs : sequence of (float, float, float)
+        ``(length, v_walk, t_stand)`` per leg: distance (m), cruise speed (m/s), time standing
+        before the leg (s).  Each leg is a :class:`SpeedProfile` with ramps of ``t_acc``.
+    t_acc : float
+        Ramp duration of every leg, s.
+
+    Notes
+    -----
+    ``s(t) = S_i + s_i(t - T_i)`` on leg ``i`` with ``S_i`` the length of the legs before it and
+    ``T_i`` the time the earlier legs end; the user stands still between legs, so speed and
+    acceleration stay continuous.  Evaluated at non-decreasing ``t`` the cursor makes it O(1).
+    """
+
+    def __init__(self, legs, t_acc: float):
+        self.legs, self.T, self.S = [], [], []
+        T = S = 0.0
+        for length, v, stand in legs:
+            p = SpeedProfile(length, v, t_acc, stand)
+            self.legs.append(p)
+            self.T.append(T)
+            self.S.append(S)
+            T += p.t_end
+            S += p.length
+        self.length = S
+        self.t_end = T
+        self.v_peak = max(p.v_peak for p in self.legs)
+        self._i = 0
+
+    def at(self, t: float) -> Tuple[float, float]:
+        """Distance walked and speed at time ``t`` (see :meth:`SpeedProfile.at`)."""
+        i, T, n = self._i, self.T, len(self.legs) - 1
+        if t < T[i]:
+            while i > 0 and t < T[i]:
+                i -= 1
+        else:
+            while i < n and t >= T[i] + self.legs[i].t_end:
+                i += 1
+        self._i = i
+        s, v = self.legs[i].at(t - T[i])
+        return self.S[i] + s, v
+
+    def done(self, t: float) -> bool:
+        """True once the walk has ended at time ``t``."""
+        return t >= self.t_end
+
+
+def walk_legs(segments, v_walk: float, t_stand0: float, psi_dot_max: float = 0.0,
+              stop_every: float = 0.0, stop_for: float = 0.0):
+    """Split a path into legs: tight turns walked slowly, stops every ``stop_every`` metres.
+
+    Parameters
+    ----------
+    segments : sequence of :class:`user_model.paths.Segment`
+        The path, with its curvature ``k`` per segment.
+    v_walk : float
+        Cruise speed, m/s.
+    t_stand0 : float
+        Standing time before the first leg, s.
+    psi_dot_max : float
+        Largest heading rate the user turns with, rad/s (0 = no limit).  An arc on which
+        ``v_walk |k|`` exceeds it is its own leg at ``psi_dot_max / |k|``: the user stops
+        before a tight turn, turns (almost) on the spot and walks off again.
+    stop_every : float
+        Distance between stops of a stop-and-go walk, m (0 = no stops): a run at ``v_walk``
+        is cut into ``max(1, round(L / stop_every))`` equal legs.
+    stop_for : float
+        Standing time at each stop-and-go stop, s.
+
+    Returns
+    -------
+    list of (length, v, t_stand)
+        Legs for :class:`LegProfile`.
+    """
+    runs = []   # [length, v]
+    for seg in segments:
+        if seg.length <= 1e-9:       # a corner's zero-length straight: part of the neighbour
+            if runs:
+                runs[-1][0] += seg.length
+            continue
+        v = v_walk
+        if psi_dot_max > 0.0 and seg.k != 0.0 and v_walk * abs(seg.k) > psi_dot_max:
+            v = psi_dot_max / abs(seg.k)
+        if runs and runs[-1][1] == v:
+            runs[-1][0] += seg.length
+        else:
+            runs.append([seg.length, v])
+    legs = []
+    for length, v in runs:
+        stand = t_stand0 if not legs else 0.0
+        if stop_every > 0.0 and v == v_walk:
+            n = max(1, int(round(length / stop_every)))
+            for j in range(n):
+                legs.append((length / n, v, stand if j == 0 else stop_for))
+        else:
+            legs.append((length, v, stand))
+    return legs

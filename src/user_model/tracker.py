@@ -12,7 +12,9 @@ Randomness comes from three independent generators spawned from one
 * dropouts, an alternating renewal process in continuous time (visible
   periods ~ Exp(rate), dropouts ~ Exp(mean duration)) -- also independent of
   the step size.  The long-run fraction of time in dropout is
-  ``rate d / (1 + rate d)``.
+  ``rate d / (1 + rate d)``;
+* scheduled dropouts, deterministic intervals ``[start, start + duration)``
+  (:func:`parse_schedule`), e.g. a 5 s tracker loss in the middle of a walk.
 """
 from __future__ import annotations
 
@@ -22,6 +24,45 @@ import numpy as np
 
 _BLOCK = 4096
 _EPS_T = 1e-9
+
+
+def parse_schedule(text: str):
+    """Parse a dropout schedule ``"start,duration;start,duration;..."`` (s) into intervals.
+
+    Parameters
+    ----------
+    text : str
+        Intervals separated by ``;``, start and duration by ``,``; blank = none.
+
+    Returns
+    -------
+    tuple of (float, float)
+        ``(start, end)`` per dropout, sorted by start.
+
+    Raises
+    ------
+    interface.ParameterError
+        Naming ``dropout_schedule`` for an entry that is not two finite numbers, a negative
+        start or a non-positive duration.
+    """
+    from interface.errors import ParameterError
+
+    out = []
+    for i, e in enumerate((e.strip() for e in str(text or "").split(";")), start=1):
+        if not e:
+            continue
+        parts = [p.strip() for p in e.split(",")]
+        try:
+            a, d = (float(p) for p in parts) if len(parts) == 2 else (None, None)
+        except ValueError:
+            a = d = None
+        if a is None or not (math.isfinite(a) and math.isfinite(d)):
+            raise ParameterError("dropout_schedule", text, f"entry {i} '{e}' is not 'start,duration' in s")
+        if a < 0.0 or d <= 0.0:
+            raise ParameterError("dropout_schedule", text,
+                                 f"entry {i} '{e}': start must be >= 0 and duration > 0")
+        out.append((a, a + d))
+    return tuple(sorted(out))
 
 
 class HeadTracker:
@@ -43,6 +84,8 @@ class HeadTracker:
         Mean dropout duration, s.
     rate : float
         Sample rate, Hz; 0 = one sample per call of :meth:`update`.
+    schedule : sequence of (float, float), optional
+        Scheduled dropouts ``(start, end)``, s (:func:`parse_schedule`), on top of the random ones.
 
     Attributes
     ----------
@@ -55,12 +98,13 @@ class HeadTracker:
     """
 
     def __init__(self, seed, sigma, p_outlier, outlier_size, dropout_rate,
-                 dropout_duration, rate):
+                 dropout_duration, rate, schedule=()):
         root = np.random.default_rng(seed)
         self._rng_noise, self._rng_drop = root.spawn(2)
         self.sigma, self.p_outlier, self.outlier_size = float(sigma), float(p_outlier), float(outlier_size)
         self.drop_rate, self.drop_dur = float(dropout_rate), float(dropout_duration)
         self.rate = float(rate)
+        self.schedule = tuple(schedule)
         self.k = 0
         self._j = _BLOCK  # index in the current block
         self._nx = self._ny = self._u = self._ang = ()
@@ -103,6 +147,9 @@ class HeadTracker:
         self.k += 1
         # in_dropout(t); the renewal process only advances once t reaches the dropout's end
         if (t >= self._d_start) if t < self._d_end else self.in_dropout(t):
+            self.valid = False
+            return
+        if self.schedule and any(a <= t < b for a, b in self.schedule):
             self.valid = False
             return
         mx = x + self.sigma * self._nx[j]

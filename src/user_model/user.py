@@ -14,10 +14,10 @@ from interface import Component, ParameterError
 from interface.geometry import BOX_X_MAX, BOX_X_MIN, BOX_Y_MAX, BOX_Y_MIN, FLOOR_X, FLOOR_Y, R_OPT_PAPER
 
 from .hand import HandGoal, arm_force
-from .paths import Path, circle_path, parse_waypoints, waypoint_path
+from .paths import Path, circle_path, figure_eight_path, parse_waypoints, waypoint_path
 from .signals import SIGNALS
-from .speed_profile import SpeedProfile
-from .tracker import HeadTracker
+from .speed_profile import LegProfile, SpeedProfile, walk_legs
+from .tracker import HeadTracker, parse_schedule
 
 _hypot = math.hypot
 
@@ -46,12 +46,43 @@ def build_path(m) -> Path:
         path = circle_path(m.path_length, m.R, m.c_x, m.c_y, m.direction, m.phi0)
         path.check_fits(m.r_body, FLOOR_X, FLOOR_Y, "R, c_x, c_y, r_body",
                         (m.R, m.c_x, m.c_y, m.r_body))
+    elif m.path_kind == 2:
+        if m.direction not in (1, -1):
+            raise ParameterError("direction", m.direction, "must be +1 (first lobe left) or -1 (right)")
+        path = figure_eight_path(m.path_length, m.R, m.c_x, m.c_y, m.direction, m.phi0)
+        path.check_fits(m.r_body, FLOOR_X, FLOOR_Y, "R, c_x, c_y, phi0, r_body",
+                        (m.R, m.c_x, m.c_y, m.phi0, m.r_body))
     else:
         pts = parse_waypoints(m.waypoints)
         path = waypoint_path(pts, m.r_turn, m.waypoints)
         path.check_fits(m.r_body, FLOOR_X, FLOOR_Y, "waypoints, r_body",
                         (m.waypoints, m.r_body))
     return path
+
+
+def make_profile(path: Path, v_walk: float, t_acc: float, t_stand0: float, psi_dot_max: float = 0.0,
+                 stop_every: float = 0.0, stop_for: float = 0.0):
+    """The speed profile of a walk: one :class:`SpeedProfile`, or legs when it stops or slows for turns.
+
+    Parameters
+    ----------
+    path : Path
+        The user path.
+    v_walk, t_acc, t_stand0 : float
+        Cruise speed (m/s), ramp duration (s), standing start (s).
+    psi_dot_max, stop_every, stop_for : float
+        See :func:`user_model.speed_profile.walk_legs`; all 0 gives the single profile.
+
+    Returns
+    -------
+    SpeedProfile or LegProfile
+    """
+    if psi_dot_max <= 0.0 and stop_every <= 0.0:
+        return SpeedProfile(path.length, v_walk, t_acc, t_stand0)
+    legs = walk_legs(path.segments, v_walk, t_stand0, psi_dot_max, stop_every, stop_for)
+    if not legs or v_walk <= 0.0:
+        return SpeedProfile(path.length, v_walk, t_acc, t_stand0)
+    return LegProfile(legs, t_acc)
 
 
 class UserModel(Component):
@@ -86,15 +117,18 @@ class UserModel(Component):
             raise ParameterError("yield_dist, held_back_dist", (self.yield_dist, self.held_back_dist),
                                  "yield_mode 1 needs yield_dist > held_back_dist")
         self._path = build_path(self)
+        self._schedule = parse_schedule(self.dropout_schedule)
 
     def initialize(self) -> None:
         """Build the state and set the t = 0 outputs from the parameters."""
         self._path._i = 0
-        self._prof = SpeedProfile(self._path.length, self.v_walk, self.t_acc, self.t_stand0)
+        self._prof = make_profile(self._path, self.v_walk, self.t_acc, self.t_stand0, self.psi_dot_max,
+                                  self.stop_every, self.stop_for)
         self._hand = HandGoal(self.hand_reach, self.hand_lateral, self.wander_lat_amp,
                               self.wander_lat_freq, self.wander_fa_amp, self.wander_fa_freq)
         self._tracker = HeadTracker(self.seed, self.sigma_meas, self.p_outlier, self.outlier_size,
-                                    self.dropout_rate, self.dropout_duration, self.tracker_rate)
+                                    self.dropout_rate, self.dropout_duration, self.tracker_rate,
+                                    self._schedule)
         self._tau = 0.0
         self._update_walk(0.0, 0.0, 1.0)
         # At t = 0 the hand holds the handle at the hand goal, at rest (the

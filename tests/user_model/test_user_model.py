@@ -44,7 +44,7 @@ def test_default_outputs_at_t0_match_start_values():
 @pytest.mark.parametrize("name,value", [
     ("v_walk", -0.1), ("t_acc", -1.0), ("t_stand0", -1.0), ("p_outlier", 1.5),
     ("p_outlier", -0.1), ("dropout_rate", -0.5), ("dropout_duration", -1.0),
-    ("sigma_meas", -0.01), ("K_arm", -1.0), ("F_U_max", -1.0), ("path_kind", 2),
+    ("sigma_meas", -0.01), ("K_arm", -1.0), ("F_U_max", -1.0), ("path_kind", 3),
     ("R", float("nan")), ("tracker_rate", -1.0), ("seed", -1), ("r_turn", -0.1),
 ])
 def test_out_of_range_parameters_name_the_variable(name, value):
