@@ -111,17 +111,23 @@ class AdmittanceController(Component):
 
     1. ``u = F_ref - F_H``; the admittance state ``(x, v)`` is advanced with
        the exact ZOH discretisation of eq. (1) (:func:`zoh_discretise`).
-    2. Limits saturate the state: the change of ``v`` is limited to
-       ``a_E_max dt`` (vector norm), then ``|v + w| <= v_E_max``, where
-       ``w = k_drift * e_drift`` is the drift feedforward velocity (Sec.
-       III.A).  When a limit acts, ``x`` is re-integrated with the trapezoidal
-       rule from the limited velocities.
+    2. Limits saturate the state in the arm's frame (``limit_frame`` 1, the
+       default; assumption AD8): with ``v_L`` the measured PPU velocity and
+       ``a_L`` its low-passed change (``tau_a_L``), the change ``dv`` of the
+       admittance velocity is scaled by the largest ``k`` in [0, 1] with
+       ``|k dv - a_L dt| <= a_E_max dt``, then ``v + w`` (``w = k_drift *
+       e_drift``, the drift feedforward velocity of Sec. III.A) by the largest
+       ``k`` with ``|k (v + w) - v_L| <= v_E_max`` (:func:`_scale_into`: the
+       limit slows the reference along the user's intent and never adds the
+       PPU's motion to it).  ``limit_frame`` 0 takes ``v_L = a_L = 0``
+       (limits over the floor).  When a limit acts, ``x`` is re-integrated
+       with the trapezoidal rule from the limited velocities.
     3. ``x += w dt`` (the reference moves toward the proxy).
     4. Anti-windup: ``x_E_ref`` is kept within ``e_track_max`` of the predicted
        end-effector position ``x_E + v_E dt``; the outward velocity
        component is removed when it is clamped.
     5. ``a_ref`` = acceleration of eq. (1) at the new state (outward
-       components removed when clamped, ``|a_ref| <= a_E_max``).
+       components removed when clamped, scaled so that ``|a_ref - a_L| <= a_E_max``).
     6. ``F_E_cmd = m_E a_ref + Kp_E (x_E_ref - x_E - v_E dt)
        + Kd_E (v_E_ref - v_E) + F_H`` (the last term cancels the user's push
        ``-F_H`` acting on the end-effector), clipped to ``|F| <= F_E_max``.
@@ -165,6 +171,8 @@ class AdmittanceController(Component):
         self.F_E_cmd_x, self.F_E_cmd_y = fx, fy
         self.ref_limited = False
         self.F_E_saturated = False
+        self._vLx = self._vLy = 0.0            # PPU velocity of the last step (the arm's base)
+        self._aLx = self._aLy = 0.0            # low-passed PPU acceleration
 
     def _coeffs(self, dt: float) -> Coeffs:
         c = self._cache.get(dt)
@@ -192,14 +200,22 @@ class AdmittanceController(Component):
         y = p00 * y0 + p01 * vy0 + g0 * uy
         vx = p10 * x0 + p11 * vx0 + g1 * ux
         vy = p10 * y0 + p11 * vy0 + g1 * uy
-        # 2. acceleration and speed limits on the state
+        # 2. acceleration and speed limits on the state, in the arm's frame (relative to the PPU)
+        if self.limit_frame == 1:
+            vLx, vLy = self.v_L_x, self.v_L_y
+            # the PPU's acceleration: the change of the (quantised) v_L, low-passed with tau_a_L
+            gam = dt / (self.tau_a_L + dt)
+            self._aLx += gam * ((vLx - self._vLx) / dt - self._aLx)
+            self._aLy += gam * ((vLy - self._vLy) / dt - self._aLy)
+            self._vLx, self._vLy = vLx, vLy
+            aLx, aLy = self._aLx, self._aLy
+        else:
+            vLx = vLy = aLx = aLy = 0.0
         limited = False
         dvx, dvy = vx - vx0, vy - vy0
-        dvn = hypot(dvx, dvy)
         a_max = self.a_E_max
-        dv_max = a_max * dt
-        if dvn > dv_max:
-            k = dv_max / dvn
+        k = _scale_into(dvx, dvy, aLx * dt, aLy * dt, a_max * dt)
+        if k < 1.0:
             vx, vy = vx0 + k * dvx, vy0 + k * dvy
             limited = True
         k_drift = self.k_drift
@@ -208,11 +224,10 @@ class AdmittanceController(Component):
         else:
             wx = wy = 0.0
         vtx, vty = vx + wx, vy + wy
-        vn = hypot(vtx, vty)
         vmax = self.v_E_max
-        speed_limited = vn > vmax
+        k = _scale_into(vtx, vty, vLx, vLy, vmax)
+        speed_limited = k < 1.0
         if speed_limited:
-            k = vmax / vn
             vtx, vty = k * vtx, k * vty
             vx, vy = vtx - wx, vty - wy
             limited = True
@@ -252,9 +267,8 @@ class AdmittanceController(Component):
             ax, ay = _drop_outward(ax, ay, vtx, vty)
         if clamped:
             ax, ay = _drop_outward(ax, ay, nx, ny)
-        n = hypot(ax, ay)                      # _clip(ax, ay, a_E_max)
-        if n > a_max:
-            k = a_max / n
+        k = _scale_into(ax, ay, aLx, aLy, a_max)     # |a_ref - a_L| <= a_E_max
+        if k < 1.0:
             ax, ay = ax * k, ay * k
         # 6. computed-torque position controller
         m, Kp, Kd = self.m_E, self.Kp_E, self.Kd_E
@@ -275,6 +289,50 @@ class AdmittanceController(Component):
         self.F_E_cmd_x, self.F_E_cmd_y = fx, fy
         self.ref_limited = limited
         self.F_E_saturated = sat
+
+
+def _scale_into(ux: float, uy: float, wx: float, wy: float, c: float) -> float:
+    """Largest ``k`` in [0, 1] with ``|k u - w| <= c``: how far a limit in a moving frame lets ``u`` go.
+
+    Parameters
+    ----------
+    ux, uy : float
+        The wanted vector over the floor (a velocity or a velocity change).
+    wx, wy : float
+        The same quantity of the frame the limit acts in (the PPU's).
+    c : float
+        The limit, >= 0.
+
+    Returns
+    -------
+    float
+        1.0 when ``u`` is within the limit; else the largest feasible ``k``; when no ``k`` in
+        [0, 1] is feasible, the ``k`` that brings ``k u`` closest to ``w``.
+
+    Notes
+    -----
+    The limit only scales ``u`` (never turns it towards ``w``): the reference is slowed along the
+    user's intent and does not inherit the PPU's motion, which would feed back through the
+    prepositioner.  ``|k u - w|^2 <= c^2`` is the quadratic
+    ``|u|^2 k^2 - 2 (u.w) k + |w|^2 - c^2 <= 0`` with roots ``k_-, k_+``.
+    """
+    dx, dy = ux - wx, uy - wy
+    if dx * dx + dy * dy <= c * c:
+        return 1.0
+    uu = ux * ux + uy * uy
+    if uu <= 0.0:
+        return 1.0
+    uw = ux * wx + uy * wy
+    disc = uw * uw - uu * (wx * wx + wy * wy - c * c)
+    if disc < 0.0:                        # infeasible for every k: the closest
+        return min(max(uw / uu, 0.0), 1.0)
+    sq = math.sqrt(disc)
+    k_lo, k_hi = (uw - sq) / uu, (uw + sq) / uu
+    if k_lo > 1.0:
+        return 1.0
+    if k_hi < 0.0:
+        return 0.0
+    return min(1.0, k_hi)
 
 
 def _clip(ax: float, ay: float, lim: float) -> Tuple[float, float]:

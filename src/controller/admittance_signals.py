@@ -32,11 +32,19 @@ SIGNALS = flatten(
       1e-5, 0.1),
     # -- limits ---------------------------------------------------------------
     P("v_E_max", "Real", "m/s", V_E_MAX,
-      "Speed limit of the end-effector reference (Sec. IV.A: 0.98 m/s); saturates the admittance state.",
+      "Speed limit of the end-effector reference relative to the frame of limit_frame (Sec. IV.A: 0.98 m/s, "
+      "the arm's); saturates the admittance state.",
       1e-3, 10.0),
     P("a_E_max", "Real", "m/s2", A_E_MAX,
-      "Acceleration limit of the end-effector reference (Sec. IV.A: 12.5 m/s^2); saturates the "
-      "admittance state.", 1e-2, 1e3),
+      "Acceleration limit of the end-effector reference relative to the frame of limit_frame (Sec. IV.A: "
+      "12.5 m/s^2, the arm's); saturates the admittance state.", 1e-2, 1e3),
+    P("limit_frame", "Integer", "", 1,
+      "Frame of the speed and acceleration limits: 1 = the arm's own motion relative to its base, "
+      "x_S = x_E - x_L and its derivatives (Sec. IV.A lists them as the manipulator's capabilities; the "
+      "PPU velocity v_L is an input); 0 = the handle's motion over the floor (assumption AD8).", 0, 1),
+    P("tau_a_L", "Real", "s", 0.05,
+      "Time constant of the first-order low-pass that estimates the PPU's acceleration from the change of "
+      "the measured (quantised) v_L, for the acceleration limit in the arm's frame.", 1e-4, 10.0),
     P("e_track_max", "Real", "m", 0.05,
       "Anti-windup: largest distance kept between x_E_ref and the (predicted) end-effector position.",
       1e-4, 1.0),
@@ -66,6 +74,9 @@ SIGNALS = flatten(
         "Target-environment force mapped to the user frame (F_ref of eq. 1)", -F_IN, F_IN),
     vec(I, "x_E", "m", X_E0, "Measured end-effector position, user frame", X_LO, X_HI),
     vec(I, "v_E", "m/s", (0.0, 0.0), "Measured end-effector velocity, user frame", -10.0, 10.0),
+    vec(I, "v_L", "m/s", (0.0, 0.0),
+        "Measured PPU velocity (the arm's base), user frame: the limits act on v_E_ref - v_L (limit_frame 1)",
+        -10.0, 10.0),
     vec(I, "e_drift", "m", (0.0, 0.0),
         "Position drift proxy minus end-effector, mapped to the user frame (Sec. III.A feedforward)",
         -1e4, 1e4),

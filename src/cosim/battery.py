@@ -53,8 +53,8 @@ MIN_IS_WORST = {"min_user_clearance_m", "r_min_m", "margin_m", "min_user_to_floo
 class MemoryRecorder:
     """Keeps the :data:`COLUMNS` of every step in memory (the master's recorder interface)."""
 
-    def __init__(self, columns: Sequence[str], keep: Sequence[str] = COLUMNS):
-        self.names = [c for c in keep if c in columns]
+    def __init__(self, columns: Sequence[str], keep: Optional[Sequence[str]] = None):
+        self.names = [c for c in (COLUMNS if keep is None else keep) if c in columns]
         self.idx = [list(columns).index(c) for c in self.names]
         self.rows = array("d")
         self.t = array("d")

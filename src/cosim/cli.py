@@ -61,7 +61,8 @@ def _run_one(ssp, out_dir: Path, args, label=None) -> dict:
         res = master.simulate(ssp, csv, backend=args.backend, algorithm=args.algorithm, stop_time=args.stop_time,
                               step_size=args.step_size, overrides=args.param, parameter_set=args.param_set,
                               workdir=out_dir, progress=lambda n: info["update"] and info["update"](n),
-                              on_description=on_desc, should_stop=lambda: _STOP["requested"])
+                              on_description=on_desc, should_stop=lambda: _STOP["requested"],
+                              allow_inconsistent=getattr(args, "allow_inconsistent", False))
     finally:
         if "close" in info:
             info["close"]()
@@ -208,6 +209,9 @@ def _add_run_options(p):
     p.add_argument("--param", action="append", metavar="Component.name=value",
                    help="override a parameter (repeatable)")
     p.add_argument("--param-set", help="apply only the bindings of this parameter set")
+    p.add_argument("--allow-inconsistent", action="store_true",
+                   help="run even if start values contradict the walk (otherwise refused; overrides of the "
+                   "walk re-derive them)")
     p.add_argument("--no-progress", dest="progress", action="store_false", help="no progress bar")
 
 

@@ -226,7 +226,7 @@ def simulate(ssp, out_csv, backend: str = "fmu", algorithm: str = "jacobi", stop
              step_size: Optional[float] = None, overrides=None, parameter_set: Optional[str] = None,
              workdir=None, progress: Optional[Callable[[int], None]] = None,
              on_description: Optional[Callable[[SystemDescription], None]] = None,
-             should_stop: Optional[Callable[[], bool]] = None) -> RunResult:
+             should_stop: Optional[Callable[[], bool]] = None, allow_inconsistent: bool = False) -> RunResult:
     """Run an .ssp end to end and write its CSV.
 
     Parameters
@@ -246,6 +246,9 @@ def simulate(ssp, out_csv, backend: str = "fmu", algorithm: str = "jacobi", stop
         Apply only the bindings of this parameter set.
     workdir : path-like, optional
         Where to extract the archive and FMUs (default: a temporary folder).
+    allow_inconsistent : bool
+        Run even if start values contradict the walk (:func:`cosim.consistency.reconcile`, which
+        otherwise re-derives them after overrides of the walk and refuses contradictions).
 
     Returns
     -------
@@ -258,7 +261,11 @@ def simulate(ssp, out_csv, backend: str = "fmu", algorithm: str = "jacobi", stop
     with tempfile.TemporaryDirectory(prefix="hmi_run_", dir=workdir) as tmp:
         tmp = Path(tmp)
         desc = open_ssp(ssp, tmp, parameter_set=parameter_set)
-        apply_overrides(desc, parse_overrides(overrides))
+        parsed = parse_overrides(overrides)
+        apply_overrides(desc, parsed)
+        from .consistency import reconcile
+
+        reconcile(desc, parsed, allow_inconsistent)
         if on_description:
             on_description(desc)
         h = step_size or desc.step_size or 1e-3

@@ -48,7 +48,12 @@ from .errors import CosimError
 #: metric parts of :func:`cosim.metrics.compute`
 PARTS = ("all", "after_startup")
 DEFAULT_METRICS = ("after_startup.margin_m", "after_startup.time_near_workspace_limit_s",
-                   "after_startup.min_user_clearance_m", "all.margin_m", "all.min_user_clearance_m")
+                   "after_startup.min_user_clearance_m", "all.margin_m", "all.min_user_clearance_m",
+                   # what the hard stops cannot hide (cosim.metrics)
+                   "all.time_at_inner_stop_s", "all.time_at_outer_stop_s", "all.time_near_workspace_limit_s",
+                   "all.time_demand_outside_annulus_s", "all.worst_demand_outside_annulus_m",
+                   "all.time_held_back_s", "all.max_e_hand_m", "all.time_ppu_on_box_limit_s",
+                   "all.time_user_contact_s", "all.max_ppu_speed_m_s", "all.max_ppu_accel_m_s2")
 #: seed parameter -> offset added to the run's seed (seed 1 reproduces the packed scenarios: user 1, plant 2)
 DEFAULT_SEED_PARAMETERS = {"UserModel.seed": 0, "Plant.seed": 1}
 JOURNAL = "journal.jsonl"
@@ -259,6 +264,11 @@ def study_from_dict(doc: Mapping, path: Optional[Path] = None, ssp=None) -> Stud
     for m in metrics:
         if m.partition(".")[0] not in PARTS or not m.partition(".")[2]:
             raise CosimError(f"{label}: metric {m!r}: expected all.<key> or after_startup.<key>")
+        from .metrics import METRICS
+
+        known = [f.__name__ for f in METRICS] + ["duration_s"]
+        if m.partition(".")[2] not in known:
+            raise CosimError(f"{label}: metric {m!r}: no metric {m.partition('.')[2]!r}; metrics: {', '.join(known)}")
     backend = st.get("backend", "direct")
     if backend not in ("direct", "fmu"):
         raise CosimError(f"{label}: backend {backend!r}: use 'direct' or 'fmu'")

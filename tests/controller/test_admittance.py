@@ -280,3 +280,44 @@ def test_every_parameter_and_real_has_a_range():
         assert s.description.strip()
         if s.type == "Real":
             assert s.min is not None and s.max is not None, s.name
+
+
+def _push_with_ppu(v_L, limit_frame=1, T=1.5, dt=1e-3):
+    """A 14 N push (1.4 m/s at D_m = 10) with the PPU (the arm's base) moving at v_L along x."""
+    c = AdmittanceController(limit_frame=limit_frame)
+    c.v_L_x, c.v_L_y = v_L, 0.0
+    t, x, y, v = run_ideal(c, lambda t: (0.0, 0.0, -14.0, 0.0), T, dt)
+    return c, v
+
+
+@pytest.mark.parametrize("dt", [1e-3, 1e-2])
+def test_limits_act_on_the_arm_not_on_the_handle_over_the_floor(dt):
+    """Sec. IV.A: 0.98 m/s is the arm's speed relative to the PPU; on a PPU at 1 m/s the handle reaches 1.4 m/s."""
+    c, v = _push_with_ppu(1.0, dt=dt)
+    assert v[-1] == pytest.approx(1.4, rel=1e-3)              # the admittance's own steady state F/D
+    assert not c.ref_limited
+    # the same push on a PPU at rest: the arm alone can give only 0.98 m/s
+    c0, v0 = _push_with_ppu(0.0, dt=dt)
+    assert v0.max() <= 0.98 + 1e-12 and v0[-1] == pytest.approx(0.98, abs=1e-9) and c0.ref_limited
+    # limits over the floor (limit_frame 0) ignore the PPU: 0.98 m/s whatever it does
+    cf, vf = _push_with_ppu(1.0, limit_frame=0, dt=dt)
+    assert vf.max() <= 0.98 + 1e-12
+
+
+def test_arm_acceleration_is_relative_to_the_accelerating_ppu():
+    """A PPU accelerating at 20 m/s^2 lets the reference follow it: |a_ref - a_L| stays within 12.5 m/s^2."""
+    dt = 1e-3
+    c = AdmittanceController(D_m=0.0, M_m=1.0)
+    prev = 0.0
+    for k in range(100):
+        t = k * dt
+        c.v_L_x = 20.0 * t                                     # PPU velocity ramps at 20 m/s^2
+        c.F_H_x, c.F_H_y = -20.0, 0.0                          # 20 N on 1 kg: eq. (1) asks 20 m/s^2 too
+        c.x_E_x, c.x_E_y = c.x_E_ref_x, c.x_E_ref_y
+        c.v_E_x, c.v_E_y = c.v_E_ref_x, c.v_E_ref_y
+        c.do_step(t, dt)
+        a = (c.v_E_ref_x - prev) / dt
+        prev = c.v_E_ref_x
+        if k > 1:
+            assert abs(a - 20.0) <= 12.5 + 1e-6                # relative to the PPU
+    assert c.v_E_ref_x > 12.5 * 0.1                            # faster than the arm alone could accelerate

@@ -32,7 +32,8 @@ def test_maximum_distance_reaches_the_inner_singularity_and_sits_on_the_box(s1):
     m = s1["maxdist"]["after_startup"]
     assert m["r_min_m"] <= g.R_I + 1e-3          # the end-effector reaches r_i ...
     assert m["time_at_inner_stop_s"] > 0.1       # ... and stops there (Sec. IV.C)
-    assert m["time_ppu_on_box_limit_s"] > 10.0   # the PPU quickly reaches the Cartesian limits
+    # the PPU quickly reaches the Cartesian limits and spends a good part of the walk on them
+    assert m["time_ppu_on_box_limit_s"] > 0.25 * m["duration_s"]
 
 
 @pytest.mark.parametrize("method", ["rope", "virtual", "fused"])
