@@ -13,7 +13,6 @@ from __future__ import annotations
 import csv
 import json
 import os
-import tempfile
 import time
 from array import array
 from concurrent.futures import ProcessPoolExecutor
@@ -125,32 +124,29 @@ def run_task(task: dict, ssp_dir, backend: str = "direct", keep_data: bool = Fal
         The task plus ``metrics`` (:func:`cosim.metrics.compute`), ``wall_s``, ``error`` (None or
         the message) and, with ``keep_data``, ``data`` (the kept columns).
     """
-    from .master import Master, apply_overrides, build_units, parse_overrides
-    from .ssp_read import open_ssp
+    from .master import simulate
 
     t0 = time.perf_counter()
     res = dict(task, error=None)
     ssp = Path(ssp_dir) / f"walk_{task['walk']}.ssp"
+    recs = []
+
+    def make_recorder(master):
+        recs.append(MemoryRecorder(master.columns))
+        return recs[-1]
+
     try:
         if not ssp.is_file():
             raise CosimError(f"{ssp} is missing: run 'make ssp' first")
-        with tempfile.TemporaryDirectory(prefix="hmi_battery_") as tmp:
-            desc = open_ssp(ssp, Path(tmp))
-            apply_overrides(desc, parse_overrides([f"Prepositioner.method={task['code']}",
-                                                   f"UserModel.seed={task['seed']}"]))
-            units = build_units(desc, backend, Path(tmp))
-            try:
-                master = Master(units, desc.connections, "jacobi")
-                rec = MemoryRecorder(master.columns)
-                master.run(desc.start_time, task["stop_time"], task["step_size"], rec)
-            finally:
-                for u in units.values():
-                    if not getattr(u, "failed", False):
-                        u.terminate()
+        simulate(ssp, None, backend=backend, stop_time=task["stop_time"], step_size=task["step_size"],
+                 overrides=[f"Prepositioner.method={task['code']}", f"UserModel.seed={task['seed']}"],
+                 make_recorder=make_recorder)
+        rec = recs[0]
         data = rec.data()
         res["metrics"] = metrics.compute(data)
-        if keep_data:
-            res["data"] = data
+        if keep_data:   # for the figures: at most every 10 ms
+            k = max(1, int(round(0.01 / task["step_size"])))
+            res["data"] = {n: v[::k].copy() for n, v in data.items()}
     except Exception as err:  # a failed run is a row with its error, the battery goes on
         res["error"] = f"{type(err).__name__}: {err}"
         res["metrics"] = None
@@ -303,8 +299,10 @@ def run_battery(ssp_dir, out_dir, walks=None, method_names=None, step_sizes=None
     try:
         for r in it:
             results.append(r)
-            if r["error"]:
-                log(f"  {r['walk']} {r['method']} {r['step_size'] * 1e3:g} ms seed {r['seed']}: {r['error']}")
+            a = (r["metrics"] or {}).get("all")
+            verdict = r["error"] or ("pass" if a and not passes(a) else "fail: " + ", ".join(passes(a or {})))
+            log(f"  [{len(results)}/{len(ts)}] {r['walk']} {r['method']} {r['step_size'] * 1e3:g} ms "
+                f"seed {r['seed']}: {verdict} ({r['wall_s']:.1f} s)")
     finally:
         if workers > 1:
             ex.shutdown(cancel_futures=True)

@@ -226,7 +226,8 @@ def simulate(ssp, out_csv, backend: str = "fmu", algorithm: str = "jacobi", stop
              step_size: Optional[float] = None, overrides=None, parameter_set: Optional[str] = None,
              workdir=None, progress: Optional[Callable[[int], None]] = None,
              on_description: Optional[Callable[[SystemDescription], None]] = None,
-             should_stop: Optional[Callable[[], bool]] = None, allow_inconsistent: bool = False) -> RunResult:
+             should_stop: Optional[Callable[[], bool]] = None, allow_inconsistent: bool = False,
+             make_recorder: Optional[Callable[["Master"], object]] = None) -> RunResult:
     """Run an .ssp end to end and write its CSV.
 
     Parameters
@@ -249,12 +250,16 @@ def simulate(ssp, out_csv, backend: str = "fmu", algorithm: str = "jacobi", stop
     allow_inconsistent : bool
         Run even if start values contradict the walk (:func:`cosim.consistency.reconcile`, which
         otherwise re-derives them after overrides of the walk and refuses contradictions).
+    make_recorder : callable, optional
+        ``make_recorder(master)`` returns the recorder to use instead of the CSV file (anything with
+        ``write(t, values)`` and ``close()``, e.g. :class:`cosim.battery.MemoryRecorder`); ``out_csv``
+        is then unused.
 
     Returns
     -------
     RunResult
     """
-    out_csv = Path(out_csv)
+    out_csv = Path(out_csv) if out_csv is not None else None
     if workdir is not None:
         workdir = Path(workdir).resolve()
         workdir.mkdir(parents=True, exist_ok=True)
@@ -278,8 +283,12 @@ def simulate(ssp, out_csv, backend: str = "fmu", algorithm: str = "jacobi", stop
         steps = 0
         try:
             master = Master(units, desc.connections, algorithm)
-            recorder = CSVRecorder(out_csv, master.columns, master.column_units,
-                                   boolean_columns=master.boolean_columns, integer_columns=master.integer_columns)
+            if make_recorder is not None:
+                recorder = make_recorder(master)
+            else:
+                recorder = CSVRecorder(out_csv, master.columns, master.column_units,
+                                       boolean_columns=master.boolean_columns,
+                                       integer_columns=master.integer_columns)
             steps = master.run(desc.start_time, t_end, h, recorder, progress, should_stop=should_stop)
         finally:
             if recorder:

@@ -214,3 +214,11 @@ def test_a_study_style_full_override_passes_the_check(ssp_dir, tmp_path):
     res = master.simulate(ssp_dir / "walk_square_ccw.ssp", tmp_path / "a.csv", backend="direct", stop_time=0.05,
                           overrides=ov, workdir=tmp_path)
     assert res.steps == 50
+
+
+def test_the_fmu_backend_gives_the_same_battery_rows(ssp_dir):
+    t = battery.tasks(walks=["turn_on_spot"], method_names=["fused"], step_sizes=[1e-2], horizon=1.0)[0]
+    a = battery.run_task(t, ssp_dir, backend="direct")
+    b = battery.run_task(t, ssp_dir, backend="fmu")
+    assert a["error"] is None and b["error"] is None
+    assert a["metrics"] == b["metrics"]
