@@ -44,7 +44,7 @@ build/fmus/%.fmu: $$(shell $(PYTHON) fmus/build.py --list-sources $$*) | $(STAMP
 
 ssp: $(SSP_STAMP)
 
-$(SSP_STAMP): $(FMUS) $(wildcard ssp/*.ssd ssp/*.ssv) $(wildcard src/cosim/*.py)
+$(SSP_STAMP): $(FMUS) $(wildcard ssp/*.ssd ssp/*.ssv) $(shell find src/cosim -name "*.py")
 	$(PY) -m cosim pack --fmus build/fmus --out build/ssp
 	@touch $@
 

@@ -21,7 +21,7 @@ def fmu_dir() -> Path:
 
 @pytest.fixture(scope="session")
 def ssp_dir(fmu_dir) -> Path:
-    from cosim.ssp_write import pack
+    from cosim.ssp.pack import pack
 
     if not list(SSP_DIR.glob("*.ssp")):
         pack(ROOT / "ssp", fmu_dir, SSP_DIR)

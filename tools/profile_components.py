@@ -27,8 +27,8 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 sys.path[:0] = [str(ROOT / "src"), str(ROOT / "fmus")]
 
-from cosim import master  # noqa: E402
-from cosim.ssp_read import open_ssp  # noqa: E402
+from cosim.engine import master  # noqa: E402
+from cosim.ssp.read import open_ssp  # noqa: E402
 
 
 def _build(ssp: Path, tmp: Path):

@@ -3,7 +3,7 @@ from __future__ import annotations
 
 import json
 
-from cosim import bench
+from cosim.bench import closed_loop as bench
 
 
 def test_bench_writes_every_row(ssp_dir, tmp_path):

@@ -8,7 +8,7 @@ import sys
 import numpy as np
 import pytest
 
-from cosim import metrics
+from cosim.engine import metrics
 from interface import geometry as g
 
 

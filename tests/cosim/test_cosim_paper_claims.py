@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import pytest
 
-from cosim import master, metrics
+from cosim.engine import master, metrics
 from interface import geometry as g
 
 pytestmark = pytest.mark.slow

@@ -8,11 +8,11 @@ import time
 
 import pytest
 
-from cosim import master
+from cosim.engine import master
 from cosim.errors import CosimError
-from cosim.record import read_csv
-from cosim.scenarios import SCENARIOS
-from cosim.ssp_read import Connection
+from cosim.engine.record import read_csv
+from cosim.model.scenarios import SCENARIOS
+from cosim.ssp.read import Connection
 
 
 @pytest.mark.parametrize("name", sorted(SCENARIOS))
@@ -154,7 +154,7 @@ def test_cli_help_for_every_command():
 def test_background_writer_and_in_process_writer_give_the_same_file(tmp_path):
     import math
 
-    from cosim.record import CSVRecorder
+    from cosim.engine.record import CSVRecorder
 
     rows = [(k * 1e-3, [math.sin(k) * 1e3, 1.0 / (k + 3), k % 2 == 0, k]) for k in range(1234)]
     for background in (True, False):

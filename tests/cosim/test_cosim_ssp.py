@@ -10,9 +10,9 @@ import pytest
 from fmpy.ssp.ssd import read_ssd
 
 from project_paths import ROOT
-from cosim.scenarios import SCENARIOS
-from cosim.ssp_read import open_ssp
-from cosim.ssp_write import signal_types, ssd_tree, ssv_tree, to_bytes
+from cosim.model.scenarios import SCENARIOS
+from cosim.ssp.read import open_ssp
+from cosim.ssp.write import signal_types, ssd_tree, ssv_tree, to_bytes
 
 
 @pytest.mark.parametrize("name", sorted(SCENARIOS))
@@ -30,7 +30,7 @@ def test_every_ssp_validates_and_binds_its_parameters(ssp_dir, tmp_path, name):
 
 
 def test_ssp_sources_are_in_sync_with_the_code(tmp_path):
-    from cosim.scenarios import scenario_parameters
+    from cosim.model.scenarios import scenario_parameters
 
     assert (ROOT / "ssp" / "SystemStructure.ssd").read_bytes() == to_bytes(ssd_tree(stop_time=30.0))
     types = signal_types()
@@ -96,7 +96,7 @@ def test_not_a_zip_and_missing_file(tmp_path):
 
 
 def test_signal_doc_is_in_sync_with_the_code():
-    from cosim.docs import signal_doc
+    from cosim.model.signal_doc import signal_doc
 
     assert (ROOT / "docs" / "signals.md").read_text() == signal_doc(), "docs/signals.md is stale: run 'make docs'"
 
@@ -114,7 +114,7 @@ def test_inline_and_system_level_bindings_are_applied(ssp_dir, tmp_path):
     """SSP allows inline ParameterValues and system-level bindings with hierarchical names; both are applied."""
     from lxml import etree
 
-    from cosim.ssp_write import NS
+    from cosim.ssp.namespace import NS
 
     def inline_binding(parent, set_name, name, value):
         pb = etree.SubElement(parent, f"{{{NS['ssd']}}}ParameterBinding")

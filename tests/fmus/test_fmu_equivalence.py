@@ -8,7 +8,7 @@ import pytest
 
 from project_paths import FMU_NAMES, ROOT
 from cosim.errors import SimulationError
-from cosim.units import DirectUnit, FMUUnit
+from cosim.engine.units import DirectUnit, FMUUnit
 
 sys.path.insert(0, str(ROOT / "fmus"))
 from build import component_class  # noqa: E402

@@ -31,7 +31,7 @@ import pytest
 from fmpy import extract, read_model_description
 from fmpy.validation import validate_fmu
 
-from cosim.units import FMUUnit
+from cosim.engine.units import FMUUnit
 from project_paths import FMU_NAMES, ROOT
 
 sys.path.insert(0, str(ROOT / "fmus"))
@@ -179,7 +179,7 @@ def run_host(host: Path, fmu: Path, unzip: Path, names: List[str], sets: Dict[st
 
 
 def fmpy_trace(fmu: Path, unzip: Path, steps: int = STEPS, inputs=None) -> List[List]:
-    """Outputs of ``fmu`` run by fmpy (cosim.units.FMUUnit): after initialisation, then after each step."""
+    """Outputs of ``fmu`` run by fmpy (cosim.engine.units.FMUUnit): after initialisation, then after each step."""
     unit = FMUUnit(fmu.stem, fmu, {}, unzip, 0.0, 1.0)
     try:
         if inputs:

@@ -19,6 +19,6 @@ def small_study(ssp_dir, tmp_path_factory) -> Path:
 @pytest.fixture(scope="session")
 def small_reference(small_study, tmp_path_factory):
     """The small study run once locally on 2 worker processes."""
-    from cosim.study import run_study
+    from cosim.study.run import run_study
 
     return run_study(small_study, tmp_path_factory.mktemp("ref"), workers=2, progress=False)

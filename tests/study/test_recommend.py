@@ -7,9 +7,11 @@ import math
 import pytest
 from lxml import etree
 
-from cosim import master, metrics
-from cosim.ssp_read import open_ssp
-from cosim.study import bind_parameter_set, recommend, run_study, ssv_overrides
+from cosim.engine import master, metrics
+from cosim.ssp.read import open_ssp
+from cosim.ssp.pack import bind_parameter_set
+from cosim.study.recommend import recommend, ssv_overrides
+from cosim.study.run import run_study
 
 TUNE_STUDY = """
 [study]
@@ -112,7 +114,7 @@ def test_recommended_parameter_sets_validate_and_run(tuned, ssp_dir, tmp_path):
 
 
 def test_bench_study_measures_both_executors():
-    from cosim.study import bench_study
+    from cosim.bench.study import bench_study
 
     res = bench_study(horizon=0.2, runs=2)
     for where in ("local", "dask"):

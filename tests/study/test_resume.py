@@ -11,7 +11,8 @@ from collections import Counter
 import pytest
 
 from cosim.errors import CosimError
-from cosim.study import read_journal, run_study
+from cosim.study.journal import read_journal
+from cosim.study.run import run_study
 
 from study_common import strip_wall
 

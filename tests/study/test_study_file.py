@@ -7,7 +7,8 @@ from pathlib import Path
 import pytest
 
 from cosim.errors import CosimError
-from cosim.study import expand, load_study, run_id, run_overrides, run_parameters, study_from_dict
+from cosim.study.expand import expand, run_id, run_overrides, run_parameters
+from cosim.study.spec import load_study, study_from_dict
 from interface import geometry as g
 
 STUDIES = Path(__file__).resolve().parents[2] / "studies"

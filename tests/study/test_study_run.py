@@ -6,8 +6,12 @@ import math
 
 import pytest
 
-from cosim import master, metrics
-from cosim.study import load_study, read_journal, read_table, run_overrides, run_study
+from cosim.engine import master, metrics
+from cosim.study.expand import run_overrides
+from cosim.study.journal import read_journal
+from cosim.study.run import run_study
+from cosim.study.spec import load_study
+from cosim.study.tables import read_table
 from interface import geometry as g
 
 from study_common import strip_wall

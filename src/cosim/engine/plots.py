@@ -58,7 +58,7 @@ def plot_runs(runs: Dict[str, Dict[str, np.ndarray]], out, r_opt: float = g.R_OP
     Parameters
     ----------
     runs : dict
-        Title -> result columns (:func:`cosim.record.read_csv`).
+        Title -> result columns (:func:`cosim.engine.record.read_csv`).
     out : path-like
         PNG file.
     r_opt : float

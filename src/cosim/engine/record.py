@@ -22,7 +22,7 @@ class CSVRecorder:
     Formatting a row of exact doubles costs about 0.5 us a value (shortest
     round-trip ``repr``), as much as stepping all five FMUs.  By default the
     rows are therefore shipped as raw doubles, ``flush_every`` at a time, to a
-    small writer process (``python -m cosim.record``) that formats and writes
+    small writer process (``python -m cosim.engine.record``) that formats and writes
     them on the other core.  The file is the same, byte for byte, as the one
     written in-process (``background=False``).  When the run ends, fails or is
     interrupted, :meth:`close` hands over the rest and waits for the writer; if
@@ -61,7 +61,7 @@ class CSVRecorder:
         self._f = None
         if background:
             self._proc = subprocess.Popen(
-                [sys.executable, "-m", "cosim.record", str(self.path), str(self._ncols),
+                [sys.executable, "-m", "cosim.engine.record", str(self.path), str(self._ncols),
                  ",".join(map(str, self._ints))], stdin=subprocess.PIPE, bufsize=0,
                 env={**os.environ, "PYTHONPATH": os.pathsep.join(p for p in sys.path if p)})
         else:

@@ -12,7 +12,7 @@ jacobi
     Every unit's inputs are set from the outputs at the start of the step,
     then every unit steps.  Order-independent.
 gauss-seidel
-    Units step one after the other in :data:`cosim.system.GAUSS_SEIDEL_ORDER`
+    Units step one after the other in :data:`cosim.model.system.GAUSS_SEIDEL_ORDER`
     (user, target, admittance, prepositioner, plant; any other unit after
     them in SSD order); each unit's inputs are set from the latest outputs,
     including those computed earlier in the same step.
@@ -27,10 +27,10 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Callable, Dict, List, Optional
 
-from . import system
-from .errors import CosimError
+from ..errors import CosimError
+from ..model import system
+from ..ssp.read import SystemDescription, open_ssp
 from .record import CSVRecorder
-from .ssp_read import SystemDescription, open_ssp
 
 ALGORITHMS = ("jacobi", "gauss-seidel")
 
@@ -102,8 +102,8 @@ class Master:
     Parameters
     ----------
     units : dict
-        Instance name -> unit (:class:`cosim.units.FMUUnit` or :class:`cosim.units.DirectUnit`).
-    connections : list of :class:`cosim.ssp_read.Connection`
+        Instance name -> unit (:class:`cosim.engine.units.FMUUnit` or :class:`cosim.engine.units.DirectUnit`).
+    connections : list of :class:`cosim.ssp.read.Connection`
     algorithm : {"jacobi", "gauss-seidel"}
     """
 

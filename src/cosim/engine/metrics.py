@@ -32,7 +32,7 @@ def compute(data: Dict[str, np.ndarray], r_i: float = g.R_I, r_e: float = g.R_E,
     Parameters
     ----------
     data : dict of arrays
-        Columns as read by :func:`cosim.record.read_csv`.
+        Columns as read by :func:`cosim.engine.record.read_csv`.
     r_i, r_e : float
         Workspace annulus of the manipulator, m.
     floor : (float, float)

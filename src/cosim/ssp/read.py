@@ -24,8 +24,8 @@ from typing import Dict, List, Optional, Tuple
 
 from lxml import etree
 
-from .errors import SSPError
-from .ssp_write import NS
+from ..errors import SSPError
+from .namespace import NS
 
 MAX_ENTRIES = 10_000
 MAX_UNCOMPRESSED = 2 * 1024 ** 3

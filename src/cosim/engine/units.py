@@ -13,7 +13,7 @@ import operator
 from pathlib import Path
 from typing import Dict, List, Sequence, Tuple
 
-from .errors import SimulationError
+from ..errors import SimulationError
 
 TYPES = ("Real", "Integer", "Boolean")
 # What a value looks like after a round trip through FMI (a C double, int or fmi2Boolean).

@@ -32,9 +32,9 @@ import time
 from pathlib import Path
 from typing import Callable, Dict, List
 
-from . import master
-from .record import CSVRecorder
-from .ssp_read import open_ssp
+from ..engine import master
+from ..engine.record import CSVRecorder
+from ..ssp.read import open_ssp
 
 SCENARIOS = ("s1_rope", "s2_virtual")
 
@@ -92,7 +92,7 @@ def _fmpy_simulate_ssp(ssp: Path, horizon: float) -> Callable[[], None]:
 def _peers(ssp: Path, horizon: float) -> Dict[str, Callable[[], None]]:
     peers = {"fmpy simulate_ssp": _fmpy_simulate_ssp(ssp, horizon)}
     try:
-        from . import thirdparty
+        from .. import thirdparty
     except ImportError:
         return peers
     for label, fn in (("libcosim", getattr(thirdparty, "run_libcosim", None)),
@@ -179,7 +179,7 @@ def _goals(rows: List[dict]) -> str:
 
 def per_fmu(ssp_dir: Path, n: int = 2000) -> List[dict]:
     """Cost of instantiation, doStep, one getReal of all outputs and one setReal of all inputs, per FMU."""
-    from .units import FMUUnit
+    from ..engine.units import FMUUnit
 
     rows = []
     with tempfile.TemporaryDirectory() as tmp:

@@ -1,0 +1,117 @@
+"""Command line of the co-simulation: ``python -m cosim <command>`` (or ``hmi-cosim``).
+
+This package only parses and dispatches: :mod:`.commands` holds what each command does,
+:mod:`.study` the ``study`` sub-commands.
+
+Exit codes: 0 success, 2 bad input (an option, a parameter, an .ssp),
+3 a component refused a call during the run (partial results are kept),
+130 interrupted (partial results are kept).
+"""
+from __future__ import annotations
+
+import argparse
+import sys
+
+from ..errors import CosimError
+from . import commands
+from .study import add_parser as add_study_parser
+
+
+def _add_run_options(p):
+    p.add_argument("--backend", choices=("fmu", "direct"), default="fmu",
+                   help="FMUs through fmpy (default) or the same components in-process")
+    p.add_argument("--algorithm", choices=("jacobi", "gauss-seidel"), default="jacobi")
+    p.add_argument("--stop-time", type=float, help="override the DefaultExperiment stop time, s")
+    p.add_argument("--step-size", type=float, help="override the communication step, s")
+    p.add_argument("--param", action="append", metavar="Component.name=value",
+                   help="override a parameter (repeatable)")
+    p.add_argument("--param-set", help="apply only the bindings of this parameter set")
+    p.add_argument("--no-progress", dest="progress", action="store_false", help="no progress bar")
+
+
+def parser() -> argparse.ArgumentParser:
+    ap = argparse.ArgumentParser(prog="hmi-cosim", description=__doc__.split("\n\n")[0],
+                                 epilog="Exit codes: 0 ok, 2 bad input, 3 simulation refused, 130 interrupted.")
+    sub = ap.add_subparsers(dest="command", required=True, metavar="command")
+
+    p = sub.add_parser("run", help="run an .ssp with the fmpy-based master", description="Run an .ssp end to end: "
+                       "CSV of every output, metrics JSON, metric table.")
+    p.add_argument("ssp", help="the .ssp archive")
+    p.add_argument("--out", default="results", help="output folder (default: results)")
+    _add_run_options(p)
+    p.set_defaults(func=commands.cmd_run)
+
+    p = sub.add_parser("list", help="list components, connectors and parameter sets of an .ssp",
+                       description="List what is inside an .ssp.")
+    p.add_argument("ssp")
+    p.add_argument("-v", "--verbose", action="store_true", help="also every connector and bound parameter")
+    p.set_defaults(func=commands.cmd_list)
+
+    p = sub.add_parser("metrics", help="compute the metrics of a result CSV", description="Metrics of a result.")
+    p.add_argument("csv")
+    p.add_argument("--json", help="also write them to this JSON file")
+    p.set_defaults(func=commands.cmd_metrics)
+
+    p = sub.add_parser("plot", help="plot results like the paper's Figs. 6/7 (PNG)",
+                       description="Floor with trajectories and r(t), one column per result.")
+    p.add_argument("csv", nargs="+")
+    p.add_argument("--out", default="results/plot.png")
+    p.add_argument("--walls", default="", help="walls to draw: x1,y1,x2,y2;...")
+    p.set_defaults(func=commands.cmd_plot)
+
+    p = sub.add_parser("animate", help="animate a result (GIF)", description="GIF of a run.")
+    p.add_argument("csv")
+    p.add_argument("--out", default="results/run.gif")
+    p.add_argument("--walls", default="")
+    p.set_defaults(func=commands.cmd_animate)
+
+    p = sub.add_parser("main", help="the main job: S1, baseline vs proposed, metrics and plots",
+                       description="Run S1 with the maximum-distance baseline and the proposed methods side by "
+                       "side, print both metric tables, write plots.")
+    p.add_argument("--ssp-dir", default="build/ssp")
+    p.add_argument("--out", default="results")
+    p.add_argument("--methods", nargs="+", default=["maxdist", "rope", "virtual"],
+                   choices=["maxdist", "rope", "virtual", "fused"])
+    p.add_argument("--no-animate", dest="animate", action="store_false", help="skip the GIF")
+    _add_run_options(p)
+    p.set_defaults(func=commands.cmd_main)
+
+    p = sub.add_parser("pack", help="pack .ssp archives from ssp/ and built FMUs", description="Pack .ssp files.")
+    p.add_argument("--ssp-sources", default="ssp")
+    p.add_argument("--fmus", default="build/fmus")
+    p.add_argument("--out", default="build/ssp")
+    p.set_defaults(func=commands.cmd_pack)
+
+    p = sub.add_parser("generate", help="regenerate ssp/ (SSD and .ssv files) from the code",
+                       description="Write ssp/SystemStructure.ssd and ssp/params/*.ssv.")
+    p.add_argument("--ssp-dir", default="ssp")
+    p.set_defaults(func=commands.cmd_generate)
+
+    p = sub.add_parser("docs", help="write the signal table (Markdown)", description="Write docs/signals.md.")
+    p.add_argument("--out", default="docs/signals.md")
+    p.set_defaults(func=commands.cmd_docs)
+
+    p = sub.add_parser("bench", help="benchmarks (make bench)", description="Benchmarks.")
+    p.add_argument("--ssp-dir", default="build/ssp")
+    p.add_argument("--out", default="results/bench")
+    p.add_argument("--horizon", type=float, default=5.0, help="simulated seconds per measurement")
+    p.add_argument("--repeat", type=int, default=3)
+    p.set_defaults(func=commands.cmd_bench)
+
+    add_study_parser(sub)   # study run FILE --out DIR [--workers N] [--scheduler ADDR] | recommend | bench
+    return ap
+
+
+def main(argv=None) -> int:
+    args = parser().parse_args(argv)
+    try:
+        return args.func(args)
+    except CosimError as err:
+        print(f"error: {err}", file=sys.stderr)
+        return err.exit_code
+    except KeyboardInterrupt:
+        print("interrupted: the results written so far are kept", file=sys.stderr)
+        return 130
+    except BrokenPipeError:  # output piped into a command that stopped reading (| head)
+        sys.stderr.close()
+        return 0

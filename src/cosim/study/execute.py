@@ -1,0 +1,97 @@
+"""One run of a study, as a worker process executes it: plain data in, a journal record out."""
+from __future__ import annotations
+
+import hashlib
+import os
+import signal
+import socket
+import tempfile
+import time
+from pathlib import Path
+from typing import Optional
+
+from .expand import run_overrides
+from .spec import PARTS, Study
+
+
+def _task(study: Study, run: dict, csv_dir: Optional[Path]) -> dict:
+    """What a worker needs for one run (plain data, picklable)."""
+    return {"run_id": run["run_id"], "point": run["point"], "seed": run["seed"],
+            "config_hash": study.config_hash(), "scenario": study.scenario, "fixed": study.fixed,
+            "link": study.link, "seed_parameters": study.seed_parameters, "backend": study.backend,
+            "algorithm": study.algorithm, "stop_time": study.stop_time, "step_size": study.step_size,
+            "startup_distance": study.startup_distance, "csv_dir": str(csv_dir) if csv_dir else None}
+
+
+def _materialise(ssp) -> Path:
+    """An .ssp path from a path or from shipped bytes (cached per content in the temp folder)."""
+    if isinstance(ssp, (str, os.PathLike)):
+        return Path(ssp)
+    data = ssp["data"]
+    sha = hashlib.sha256(data).hexdigest()
+    folder = Path(tempfile.gettempdir()) / "hmi_study_ssp" / sha[:16]
+    target = folder / ssp["name"]
+    if not target.is_file():
+        folder.mkdir(parents=True, exist_ok=True)
+        tmp = folder / f".{ssp['name']}.{os.getpid()}.tmp"
+        tmp.write_bytes(data)
+        os.replace(tmp, target)
+    return target
+
+
+def execute_run(task: dict, ssp) -> dict:
+    """Run one point of a study and return its journal record; never raises for a failed run.
+
+    Parameters
+    ----------
+    task : dict
+        From :func:`_task`.
+    ssp : path-like or dict
+        The archive, or ``{"name": file name, "data": bytes}`` shipped to a cluster worker.
+
+    Returns
+    -------
+    dict
+        ``run_id, point, seed, config_hash, status ("ok" | "error"), error, error_kind, metrics
+        ({"all": ..., "after_startup": ...} or None), steps, wall_time_s, backend, host, pid``.
+    """
+    from ..engine import master, metrics
+
+    t0 = time.perf_counter()
+    rec = {k: task[k] for k in ("run_id", "point", "seed", "config_hash", "backend")}
+    rec.update(status="ok", error=None, error_kind=None, metrics=None, steps=None)
+    try:
+        study = Study(name="", path=None, ssp=Path("."), scenario=task["scenario"], fixed=task["fixed"],
+                      link=task["link"], seed_parameters=task["seed_parameters"])
+        overrides = run_overrides(study, task["point"], task["seed"])
+        path = _materialise(ssp)
+        with tempfile.TemporaryDirectory(prefix="hmi_study_") as tmp:
+            csv = Path(task["csv_dir"]) / f"{task['run_id']}.csv" if task["csv_dir"] else Path(tmp) / "run.csv"
+            res = master.simulate(path, csv, backend=task["backend"], algorithm=task["algorithm"],
+                                  stop_time=task["stop_time"], step_size=task["step_size"], overrides=overrides,
+                                  workdir=tmp)
+            m = metrics.from_csv(csv, startup_distance=task["startup_distance"])
+        rec["metrics"] = {p: m[p] for p in PARTS}
+        rec["steps"] = res.steps
+    except Exception as err:  # recorded, the study goes on
+        rec.update(status="error", error=f"{type(err).__name__}: {err}", error_kind="run")
+    rec["wall_time_s"] = time.perf_counter() - t0
+    rec["host"], rec["pid"] = socket.gethostname(), os.getpid()
+    return rec
+
+
+def _worker_init() -> None:
+    """Pool worker start: leave Ctrl-C to the coordinating process; import the heavy modules once."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    _warm()
+
+
+def _warm(*_) -> int:
+    from ..engine import master, metrics  # noqa: F401  (imported to warm the worker)
+    from ..model import system
+
+    for inst in system.COMPONENTS:
+        system.component_class(inst)
+    return os.getpid()
+
+
