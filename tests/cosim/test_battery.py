@@ -9,9 +9,10 @@ import sys
 import numpy as np
 import pytest
 
-from cosim import battery, metrics
-from cosim.scenarios import METHODS, SCENARIOS, scenario_parameters
-from cosim.walks import NOISY_SEEDS, STEP_SIZES, WALKS
+from cosim.battery import run as battery
+from cosim.engine import metrics
+from cosim.model.scenarios import METHODS, SCENARIOS, scenario_parameters
+from cosim.model.walks import NOISY_SEEDS, STEP_SIZES, WALKS
 from interface import geometry as g
 
 HORIZON = 1.0
@@ -39,7 +40,7 @@ def test_the_battery_has_the_walks_the_issue_asks_for():
 
 @pytest.mark.parametrize("walk", list(WALKS))
 def test_every_walk_is_a_scenario_whose_start_values_follow_from_the_walk(walk):
-    from cosim.consistency import inconsistencies
+    from cosim.engine.consistency import inconsistencies
 
     assert f"walk_{walk}" in SCENARIOS
     params = scenario_parameters(f"walk_{walk}")
@@ -172,7 +173,7 @@ def _cli(*args):
 
 
 def test_a_path_parameter_from_the_cli_rederives_every_start_value(ssp_dir, tmp_path):
-    from cosim.record import read_csv
+    from cosim.engine.record import read_csv
     from user_model.user import initial_state
 
     proc = _cli("run", str(ssp_dir / "s1_rope.ssp"), "--backend", "direct", "--stop-time", "0.01", "--out",
@@ -204,9 +205,9 @@ def test_an_inconsistent_run_is_refused_in_one_line_unless_allowed(ssp_dir, tmp_
 
 
 def test_a_study_style_full_override_passes_the_check(ssp_dir, tmp_path):
-    from cosim import master
-    from cosim.study import format_override, parameter_table
-    from cosim.scenarios import consistent_parameters
+    from cosim.engine import master
+    from cosim.study.params import format_override, parameter_table
+    from cosim.model.scenarios import consistent_parameters
 
     types = parameter_table()
     params = consistent_parameters("walk_square_ccw", {"UserModel.v_walk": 1.1, "UserModel.r_turn": 0.4})

@@ -54,7 +54,7 @@ SCENARIOS.update({
 
 
 def _walk_parameters(name: str) -> Dict[str, object]:
-    """The parameter set of battery walk ``name`` (:data:`cosim.walks.WALKS`), start values derived."""
+    """The parameter set of battery walk ``name`` (:data:`cosim.model.walks.WALKS`), start values derived."""
     w = WALKS[name]
     user = dict(w["user"])
     user["seed"] = w["seeds"][0]

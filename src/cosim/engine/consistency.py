@@ -1,7 +1,7 @@
 """Start values that follow from the walk stay consistent when a run's parameters change.
 
 The user model's path decides where the end-effector and the PPU start and what the prepositioner
-and the target environment are told (:func:`cosim.scenarios.derived_parameters`).  A run changed from
+and the target environment are told (:func:`cosim.model.scenarios.derived_parameters`).  A run changed from
 the command line (``--param``) or by a study re-derives every one of those start values
 (:func:`reconcile`); a run whose start values contradict the walk (an override of a derived
 parameter, a hand-edited archive) is refused with one error naming them, unless the caller allows it
@@ -16,8 +16,8 @@ from __future__ import annotations
 import math
 from typing import Dict, List, Mapping, Tuple
 
-from .errors import CosimError
-from .ssp_read import SystemDescription
+from ..errors import CosimError
+from ..ssp.read import SystemDescription
 
 #: Parameters the derivation reads, by component: a change to one of them re-derives the start values.
 SOURCES = {"UserModel": None, "Prepositioner": ("r_opt",), "Target": ("mapping",)}
@@ -34,7 +34,7 @@ def applies(desc: SystemDescription) -> bool:
 
 def _effective(desc: SystemDescription) -> Dict[str, object]:
     """Every parameter's value as the run will use it: bound/overridden, else the signal table's start."""
-    from . import system
+    from ..model import system
 
     out: Dict[str, object] = {}
     for inst in _COMPONENTS:
@@ -65,7 +65,7 @@ def _touches_sources(overrides: Mapping[str, Mapping[str, object]]) -> bool:
 
 def inconsistencies(params: Mapping[str, object]) -> List[Tuple[str, object, object]]:
     """``(name, value, derived value)`` of every start value that contradicts the walk in ``params``."""
-    from .scenarios import derived_parameters
+    from ..model.scenarios import derived_parameters
 
     derived = derived_parameters(params)
     return [(k, params.get(k), v) for k, v in derived.items() if _differs(params.get(k), v)]
@@ -78,7 +78,7 @@ def reconcile(desc: SystemDescription, overrides: Mapping[str, Mapping[str, obje
     Parameters
     ----------
     desc : SystemDescription
-        The system with the overrides already applied (:func:`cosim.master.apply_overrides`).
+        The system with the overrides already applied (:func:`cosim.engine.master.apply_overrides`).
     overrides : mapping
         ``{Component: {name: value}}`` as given (typed or not); a derived parameter named here is
         kept as given (and then checked), every other derived one is re-derived when a parameter
@@ -99,7 +99,7 @@ def reconcile(desc: SystemDescription, overrides: Mapping[str, Mapping[str, obje
     """
     from interface import ParameterError
 
-    from .scenarios import derived_parameters
+    from ..model.scenarios import derived_parameters
 
     if not applies(desc):
         return []

@@ -1,10 +1,10 @@
-"""The walk battery: every walk of :data:`cosim.walks.WALKS` x every method x step size x seed.
+"""The walk battery: every walk of :data:`cosim.model.walks.WALKS` x every method x step size x seed.
 
 ``python -m cosim battery`` (``make battery``) runs each walk's archive ``build/ssp/walk_<name>.ssp``
-with the method set by ``Prepositioner.method`` (every method of :data:`cosim.scenarios.METHODS`, so a
-method added there is in the battery), at the step sizes of :data:`cosim.walks.STEP_SIZES` and the
+with the method set by ``Prepositioner.method`` (every method of :data:`cosim.model.scenarios.METHODS`, so a
+method added there is in the battery), at the step sizes of :data:`cosim.model.walks.STEP_SIZES` and the
 walk's seeds, on ``--workers`` processes.  It writes one table (walk x method x step, the metrics of
-:mod:`cosim.metrics`, worst over the seeds), one figure per walk in the layout of the paper's
+:mod:`cosim.engine.metrics`, worst over the seeds), one figure per walk in the layout of the paper's
 Figs. 6/7 (one column per method, 1 ms, first seed), and prints which walks each method passes
 (:data:`PASS_CRITERIA`).  The runs keep only the columns the metrics and figures need, in memory.
 """
@@ -12,7 +12,6 @@ from __future__ import annotations
 
 import csv
 import json
-import os
 import time
 from array import array
 from concurrent.futures import ProcessPoolExecutor
@@ -21,8 +20,8 @@ from typing import Dict, List, Optional, Sequence
 
 import numpy as np
 
-from . import metrics
-from .errors import CosimError
+from ..engine import metrics
+from ..errors import CosimError
 
 #: Columns a battery run keeps (metrics and figures).
 COLUMNS = ("Plant.x_E_x", "Plant.x_E_y", "Plant.x_L_x", "Plant.x_L_y", "Plant.v_L_x", "Plant.v_L_y",
@@ -74,8 +73,8 @@ class MemoryRecorder:
 
 
 def methods() -> Dict[str, int]:
-    """The methods the battery runs: :data:`cosim.scenarios.METHODS` (name -> Prepositioner.method)."""
-    from .scenarios import METHODS
+    """The methods the battery runs: :data:`cosim.model.scenarios.METHODS` (name -> Prepositioner.method)."""
+    from ..model.scenarios import METHODS
 
     return dict(METHODS)
 
@@ -88,14 +87,14 @@ def tasks(walks: Optional[Sequence[str]] = None, method_names: Optional[Sequence
     Parameters
     ----------
     walks, method_names, step_sizes : sequence, optional
-        Subsets (default: all walks, all methods, :data:`cosim.walks.STEP_SIZES`).
+        Subsets (default: all walks, all methods, :data:`cosim.model.walks.STEP_SIZES`).
     horizon : float, optional
         Stop every run at this time, s (default: the walk's stop time).
     seeds : int, optional
         Use at most this many of each walk's seeds.
     """
-    from .scenarios import SCENARIOS
-    from .walks import STEP_SIZES, WALKS
+    from ..model.scenarios import SCENARIOS
+    from ..model.walks import STEP_SIZES, WALKS
 
     ms = methods()
     out = []
@@ -121,10 +120,10 @@ def run_task(task: dict, ssp_dir, backend: str = "direct", keep_data: bool = Fal
     Returns
     -------
     dict
-        The task plus ``metrics`` (:func:`cosim.metrics.compute`), ``wall_s``, ``error`` (None or
+        The task plus ``metrics`` (:func:`cosim.engine.metrics.compute`), ``wall_s``, ``error`` (None or
         the message) and, with ``keep_data``, ``data`` (the kept columns).
     """
-    from .master import simulate
+    from ..engine.master import simulate
 
     t0 = time.perf_counter()
     res = dict(task, error=None)
@@ -194,7 +193,7 @@ def aggregate(results: List[dict]) -> List[dict]:
         row["passed"] = bool(ok) and not errors and not failed
         row["failed"] = ",".join(sorted(failed)) if not errors else "error"
         rows.append(row)
-    from .walks import WALKS
+    from ..model.walks import WALKS
 
     order = {w: i for i, w in enumerate(WALKS)}
     mo = {m: i for i, m in enumerate(methods())}
@@ -258,9 +257,9 @@ def write_table(rows: List[dict], out_dir: Path) -> List[Path]:
 
 def write_figures(results: List[dict], out_dir: Path) -> List[Path]:
     """One PNG per walk: Figs. 6/7 layout, one column per method (smallest step, first seed)."""
-    from . import plots
-    from .scenarios import METHOD_TITLES
-    from .walks import WALKS
+    from ..engine import plots
+    from ..model.scenarios import METHOD_TITLES
+    from ..model.walks import WALKS
 
     made = []
     by_walk: Dict[str, Dict[str, dict]] = {}
@@ -317,38 +316,6 @@ def run_battery(ssp_dir, out_dir, walks=None, method_names=None, step_sizes=None
 
 
 def _first_seed(walk: str) -> int:
-    from .walks import WALKS
+    from ..model.walks import WALKS
 
     return WALKS[walk]["seeds"][0]
-
-
-def cmd_battery(args) -> int:
-    """``cosim battery``: run, write, print the table and the pass summary."""
-    step_sizes = [s * 1e-3 for s in args.step_ms] if args.step_ms else None
-    rows = run_battery(args.ssp_dir, args.out, walks=args.walks, method_names=args.methods, step_sizes=step_sizes,
-                       horizon=args.horizon, seeds=args.seeds, workers=args.workers, backend=args.backend,
-                       figures=args.figures)
-    print()
-    print(format_table(rows))
-    print()
-    print(pass_summary(rows))
-    return 0
-
-
-def add_parser(sub) -> None:
-    """The ``battery`` sub-command."""
-    p = sub.add_parser("battery", help="run the walk battery: every walk x method x step size x seed",
-                       description="Run every walk of the battery with every method; write a table "
-                       "(walk x method x metrics), one figure per walk, and print which walks each method passes.")
-    p.add_argument("--ssp-dir", default="build/ssp")
-    p.add_argument("--out", default="results/battery")
-    p.add_argument("--walks", nargs="+", help="only these walks (default: all)")
-    p.add_argument("--methods", nargs="+", help="only these methods (default: all of cosim.scenarios.METHODS)")
-    p.add_argument("--step-ms", nargs="+", type=float, help="step sizes in ms (default: 1 10)")
-    p.add_argument("--horizon", type=float, help="stop every run at this time, s (default: the walk's)")
-    p.add_argument("--seeds", type=int, help="at most this many seeds per walk")
-    p.add_argument("--workers", type=int, default=min(2, os.cpu_count() or 1), help="processes (default 2)")
-    p.add_argument("--backend", choices=("direct", "fmu"), default="direct",
-                   help="the components in-process (default, fast) or the FMUs through fmpy")
-    p.add_argument("--no-figures", dest="figures", action="store_false", help="skip the figures")
-    p.set_defaults(func=cmd_battery)

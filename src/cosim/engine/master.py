@@ -12,7 +12,7 @@ jacobi
     Every unit's inputs are set from the outputs at the start of the step,
     then every unit steps.  Order-independent.
 gauss-seidel
-    Units step one after the other in :data:`cosim.system.GAUSS_SEIDEL_ORDER`
+    Units step one after the other in :data:`cosim.model.system.GAUSS_SEIDEL_ORDER`
     (user, target, admittance, prepositioner, plant; any other unit after
     them in SSD order); each unit's inputs are set from the latest outputs,
     including those computed earlier in the same step.
@@ -27,10 +27,10 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Callable, Dict, List, Optional
 
-from . import system
-from .errors import CosimError
+from ..errors import CosimError
+from ..model import system
+from ..ssp.read import SystemDescription, open_ssp
 from .record import CSVRecorder
-from .ssp_read import SystemDescription, open_ssp
 
 ALGORITHMS = ("jacobi", "gauss-seidel")
 
@@ -102,8 +102,8 @@ class Master:
     Parameters
     ----------
     units : dict
-        Instance name -> unit (:class:`cosim.units.FMUUnit` or :class:`cosim.units.DirectUnit`).
-    connections : list of :class:`cosim.ssp_read.Connection`
+        Instance name -> unit (:class:`cosim.engine.units.FMUUnit` or :class:`cosim.engine.units.DirectUnit`).
+    connections : list of :class:`cosim.ssp.read.Connection`
     algorithm : {"jacobi", "gauss-seidel"}
     """
 
@@ -248,11 +248,11 @@ def simulate(ssp, out_csv, backend: str = "fmu", algorithm: str = "jacobi", stop
     workdir : path-like, optional
         Where to extract the archive and FMUs (default: a temporary folder).
     allow_inconsistent : bool
-        Run even if start values contradict the walk (:func:`cosim.consistency.reconcile`, which
+        Run even if start values contradict the walk (:func:`cosim.engine.consistency.reconcile`, which
         otherwise re-derives them after overrides of the walk and refuses contradictions).
     make_recorder : callable, optional
         ``make_recorder(master)`` returns the recorder to use instead of the CSV file (anything with
-        ``write(t, values)`` and ``close()``, e.g. :class:`cosim.battery.MemoryRecorder`); ``out_csv``
+        ``write(t, values)`` and ``close()``, e.g. :class:`cosim.battery.run.MemoryRecorder`); ``out_csv``
         is then unused.
 
     Returns
