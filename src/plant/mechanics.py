@@ -37,6 +37,58 @@ _set_force = _cp.cpBodySetForce
 _space_step = _cp.cpSpaceStep
 
 
+def new_space(iterations: int) -> pymunk.Space:
+    """An empty top-view pymunk space: no gravity, no global damping, ``iterations`` solver passes."""
+    space = pymunk.Space()
+    space.iterations = int(iterations)
+    space.gravity = (0.0, 0.0)
+    space.damping = 1.0
+    return space
+
+
+def gantry(space, m_Lx: float, m_Ly: float, box, x_L0):
+    """The PPU: bridge on an x groove of the static body, carriage on a y groove of the bridge.
+
+    Parameters
+    ----------
+    space : pymunk.Space
+        Where the rails are anchored (its static body); the bodies are *not* added.
+    m_Lx, m_Ly : float
+        Mass moved by the x axis and by the y axis, kg (bridge mass ``m_Lx - m_Ly``).
+    box : tuple of float
+        ``(x_min, x_max, y_min, y_max)``: the groove ends are the PPU's end stops, m.
+    x_L0 : tuple of float
+        Initial carriage position, m.
+
+    Returns
+    -------
+    bridge, carriage : pymunk.Body
+        Rotation locked (infinite moment).
+    rail_x, rail_y : pymunk.GrooveJoint
+    """
+    x_min, x_max, y_min, y_max = box
+    inf = float("inf")
+    y_mid = 0.5 * (y_min + y_max)
+    bridge = pymunk.Body(m_Lx - m_Ly, inf)
+    bridge.position = (x_L0[0], y_mid)
+    carriage = pymunk.Body(m_Ly, inf)
+    carriage.position = (x_L0[0], x_L0[1])
+    rail_x = pymunk.GrooveJoint(space.static_body, bridge, (x_min, y_mid), (x_max, y_mid), (0.0, 0.0))
+    rail_y = pymunk.GrooveJoint(bridge, carriage, (0.0, y_min - y_mid), (0.0, y_max - y_mid), (0.0, 0.0))
+    return bridge, carriage, rail_x, rail_y
+
+
+def set_error_bias(constraints, correction: float, h: float) -> None:
+    """Make every constraint remove the fraction ``correction`` of its error per sub-step ``h``.
+
+    pymunk's ``error_bias`` is the fraction of the error *left* after one second:
+    ``(1 - correction)^(1/h)``.
+    """
+    bias = math.pow(1.0 - correction, 1.0 / h)
+    for j in constraints:
+        j.error_bias = bias
+
+
 class GantryScara:
     """Rigid-body model of the PPU and the manipulator's end-effector.
 
@@ -61,25 +113,13 @@ class GantryScara:
 
     def __init__(self, m_Lx, m_Ly, m_E, c_Lx, c_Ly, c_E, box, r_i, r_e, x_L0, x_E0,
                  iterations=10, stop_correction=0.1):
-        x_min, x_max, y_min, y_max = box
         self.c_Lx, self.c_Ly, self.c_E = float(c_Lx), float(c_Ly), float(c_E)
         self.stop_correction = float(stop_correction)
-        space = pymunk.Space()
-        space.iterations = int(iterations)
-        space.gravity = (0.0, 0.0)
-        space.damping = 1.0
+        space = new_space(iterations)
         inf = float("inf")
-        y_mid = 0.5 * (y_min + y_max)
-        self.bridge = pymunk.Body(m_Lx - m_Ly, inf)
-        self.bridge.position = (x_L0[0], y_mid)
-        self.carriage = pymunk.Body(m_Ly, inf)
-        self.carriage.position = (x_L0[0], x_L0[1])
+        self.bridge, self.carriage, self.rail_x, self.rail_y = gantry(space, m_Lx, m_Ly, box, x_L0)
         self.ee = pymunk.Body(m_E, inf)
         self.ee.position = (x_E0[0], x_E0[1])
-        self.rail_x = pymunk.GrooveJoint(space.static_body, self.bridge,
-                                         (x_min, y_mid), (x_max, y_mid), (0.0, 0.0))
-        self.rail_y = pymunk.GrooveJoint(self.bridge, self.carriage,
-                                         (0.0, y_min - y_mid), (0.0, y_max - y_mid), (0.0, 0.0))
         self.annulus = pymunk.SlideJoint(self.carriage, self.ee, (0.0, 0.0), (0.0, 0.0), r_i, r_e)
         for j in (self.rail_x, self.rail_y, self.annulus):
             j.collide_bodies = False
@@ -109,9 +149,7 @@ class GantryScara:
 
     def _set_substep(self, h: float) -> None:
         """Make every constraint remove ``stop_correction`` of its error per sub-step ``h``."""
-        bias = math.pow(1.0 - self.stop_correction, 1.0 / h)
-        for j in (self.rail_x, self.rail_y, self.annulus):
-            j.error_bias = bias
+        set_error_bias((self.rail_x, self.rail_y, self.annulus), self.stop_correction, h)
         self._h = h
 
     def advance(self, n: int, h: float, fLx: float, fLy: float, fEx: float, fEy: float,

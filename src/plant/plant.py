@@ -13,13 +13,19 @@ from interface import Component, ParameterError
 from interface import geometry as g
 
 from . import kinematics as kin
+from .capability import arm_masses
 from .clearance import clearances
+from .linkage import GantryLinkage
 from .mechanics import GantryScara
 from .sensors import ForceSensor
 from .signals import SIGNALS
 
 _MIN_SUBSTEPS_EPS = 1e-9
 _hypot, _floor, _acos, _cos, _sin = math.hypot, math.floor, math.acos, math.cos, math.sin
+_atan2, _sqrt = math.atan2, math.sqrt
+
+#: Values of the ``arm_model`` parameter.
+LUMPED, LINKAGE = 0, 1
 
 
 class Plant(Component):
@@ -67,11 +73,19 @@ class Plant(Component):
             raise ParameterError("x_L0_y", self.x_L0_y,
                                  f"initial PPU must lie in the box [{self.y_L_min}, {self.y_L_max}] m")
         r_i, r_e = self.l2 - self.l1, self.l1 + self.l2
+        if self.arm_model == LINKAGE:
+            for name in ("m_link1", "m_link2", "tau_max", "omega_max"):
+                v = getattr(self, name)
+                if not v > 0.0:
+                    raise ParameterError(name, v, "must be positive for the linkage (arm_model = 1)")
+            if not 2.0 * self.stop_margin < r_e - r_i:
+                raise ParameterError("stop_margin", self.stop_margin, "the stops would cross")
+            r_i, r_e = r_i + self.stop_margin, r_e - self.stop_margin
         r0 = math.hypot(self.x_E0_x - self.x_L0_x, self.x_E0_y - self.x_L0_y)
         if not (r_i <= r0 <= r_e):
             raise ParameterError("x_E0_x, x_E0_y", (self.x_E0_x, self.x_E0_y),
                                  f"initial |x_E0 - x_L0| = {r0:.6g} m lies outside the workspace "
-                                 f"[l2 - l1, l1 + l2] = [{r_i:.6g}, {r_e:.6g}] m")
+                                 f"[{r_i:.6g}, {r_e:.6g}] m (the stops of arm_model {self.arm_model})")
         h = self.dt_sub_max
         for c, m, name in ((self.c_Lx, self.m_Lx, "c_Lx"), (self.c_Ly, self.m_Ly, "c_Ly"),
                            (self.c_E, self.m_E, "c_E")):
@@ -85,11 +99,21 @@ class Plant(Component):
         self.r_i, self.r_e = self.l2 - self.l1, self.l1 + self.l2
         self.r_opt_computed = kin.r_opt_computed(self.l1, self.l2)
         self._w_max = kin.manipulability(self.r_opt_computed, self.l1, self.l2)
-        self._mech = GantryScara(
-            self.m_Lx, self.m_Ly, self.m_E, self.c_Lx, self.c_Ly, self.c_E,
-            (self.x_L_min, self.x_L_max, self.y_L_min, self.y_L_max), self.r_i, self.r_e,
-            (self.x_L0_x, self.x_L0_y), (self.x_E0_x, self.x_E0_y),
-            self.solver_iterations, self.stop_correction)
+        box = (self.x_L_min, self.x_L_max, self.y_L_min, self.y_L_max)
+        self._linkage = self.arm_model == LINKAGE
+        if self._linkage:
+            self._mech = GantryLinkage(
+                self.m_Lx, self.m_Ly, self.c_Lx, self.c_Ly, self.c_E, box, self.l1, self.l2,
+                self.m_link1, self.m_link2, self.m_handle, self.J_motor, self.tau_max, self.omega_max,
+                self.force_bandwidth, self.stop_margin, (self.x_L0_x, self.x_L0_y), (self.x_E0_x, self.x_E0_y),
+                self.linkage_iterations, self.stop_correction, self.chain_correction)
+            self._r_stop_i, self._r_stop_e = self.r_i + self.stop_margin, self.r_e - self.stop_margin
+        else:
+            self._mech = GantryScara(
+                self.m_Lx, self.m_Ly, self.m_E, self.c_Lx, self.c_Ly, self.c_E,
+                box, self.r_i, self.r_e, (self.x_L0_x, self.x_L0_y), (self.x_E0_x, self.x_E0_y),
+                self.solver_iterations, self.stop_correction)
+            self._r_stop_i, self._r_stop_e = self.r_i, self.r_e
         self._rng = np.random.default_rng(self.seed)
         self._force_sensor = ForceSensor(self.force_noise_std, self._rng)
         # per-step constants (the same values the kinematics functions compute inline)
@@ -102,6 +126,7 @@ class Plant(Component):
         self.F_L_act_x = self.F_L_act_y = 0.0
         self.F_H_x = self.F_H_y = 0.0
         self._update_outputs(self._mech.state())
+        self._update_arm_outputs()
 
     # ------------------------------------------------------------------
     def step(self, t: float, dt: float) -> None:
@@ -127,25 +152,37 @@ class Plant(Component):
         f = f if f > -ly else -ly
         fLy = f if f < ly else ly
         fEx, fEy = float(self.F_E_cmd_x), float(self.F_E_cmd_y)
+        fUx, fUy = float(self.F_U_x), float(self.F_U_y)
+        if self._linkage:
+            # the Cartesian command goes to the motors as J(q)^T F_E_cmd, clipped per motor
+            st = self._mech.advance(self._n_sub, self._h_sub, fLx, fLy, fEx, fEy, fUx, fUy)
+            self.F_L_act_x, self.F_L_act_y = fLx, fLy
+            self.F_H_x, self.F_H_y = self._force_sensor.read(fUx, fUy)
+            self._update_outputs(st, self._mech.elbows())
+            self._update_arm_outputs()
+            return
         nE = _hypot(fEx, fEy)
         if nE > self.F_E_max:
             k = self.F_E_max / nE
             fEx, fEy = fEx * k, fEy * k
-        fUx, fUy = float(self.F_U_x), float(self.F_U_y)
         st = self._mech.advance(self._n_sub, self._h_sub, fLx, fLy, fEx, fEy, fUx, fUy)
         self.F_L_act_x, self.F_L_act_y = fLx, fLy
         self.F_E_act_x, self.F_E_act_y = fEx, fEy
         self.F_H_x, self.F_H_y = self._force_sensor.read(fUx, fUy)
         self._update_outputs(st)
+        self._update_arm_outputs()
 
     # ------------------------------------------------------------------
-    def _update_outputs(self, state) -> None:
+    def _update_outputs(self, state, link_elbows=None) -> None:
         """Sensor readings, flags and clearance from the current pymunk state.
 
         Parameters
         ----------
         state : tuple of float
             :meth:`plant.mechanics.GantryScara.state`.
+        link_elbows : tuple of float, optional
+            The linkage's elbows ``(e1x, e1y, e2x, e2y)``; by default they follow
+            from ``x_L`` and ``x_E`` (:func:`plant.kinematics.elbows`).
 
         Notes
         -----
@@ -193,8 +230,8 @@ class Plant(Component):
         else:
             self.w_rel = 0.0
         tol = self.stop_tol
-        self.at_inner_stop = r_true - r_i <= tol
-        self.at_outer_stop = r_e - r_true <= tol
+        self.at_inner_stop = r_true - self._r_stop_i <= tol
+        self.at_outer_stop = self._r_stop_e - r_true <= tol
         lt = self.limit_tol
         self.ppu_at_limit = (xLx - self.x_L_min <= lt or self.x_L_max - xLx <= lt
                              or xLy - self.y_L_min <= lt or self.y_L_max - xLy <= lt)
@@ -206,8 +243,11 @@ class Plant(Component):
         # rotate u by +delta and -delta (the four products once; -ux * sd + uy * cd of
         # kinematics.elbows is uy * cd - ux * sd exactly, as IEEE a - b is a + (-b))
         a, b, c, d = ux * cd, uy * sd, ux * sd, uy * cd
-        e1x, e1y = xLx + l1 * (a - b), xLy + l1 * (c + d)
-        e2x, e2y = xLx + l1 * (a + b), xLy + l1 * (d - c)
+        if link_elbows is None:
+            e1x, e1y = xLx + l1 * (a - b), xLy + l1 * (c + d)
+            e2x, e2y = xLx + l1 * (a + b), xLy + l1 * (d - c)
+        else:
+            e1x, e1y, e2x, e2y = link_elbows
         c_ppu, c_links = clearances(self.x_head_x, self.x_head_y, self.r_body,
                                     xLx, xLy, self.r_ppu_body, e1x, e1y, e2x, e2y,
                                     xEx, xEy, self.r_link)
@@ -215,6 +255,60 @@ class Plant(Component):
         c = c_ppu if c_ppu < c_links else c_links
         self.clearance_user = c
         self.user_contact = c <= 0.0
+
+    # ------------------------------------------------------------------
+    def _update_arm_outputs(self) -> None:
+        """Joint angles, motor torques, Cartesian inertia, weakest-direction force, ``w``.
+
+        Notes
+        -----
+        Linkage: ``theta_i`` are the proximal bodies' angles, ``phi`` and
+        ``delta`` their half sum and difference, ``r = r(delta)``,
+        ``r' = -l1 r sin(delta) / sqrt(l2^2 - l1^2 sin^2 delta)``;
+        ``F_E_act = J^-T tau``: ``F.e_t = (tau_1 + tau_2) / r``,
+        ``F.e_r = (tau_1 - tau_2) / r'``; ``Lambda = m_r e_r e_r^T + m_t e_t e_t^T``
+        (:func:`plant.capability.arm_masses`); ``F_E_weak = 2 tau_max / sqrt(r^2 + r'^2)``;
+        ``w = r |r'| / 2``.  Lumped model: ``theta`` by inverse kinematics of the
+        true ``x_E - x_L``, ``tau = J^T F_E_act``, ``Lambda = m_E I``,
+        ``F_E_weak = F_E_max``, ``w`` from the true ``r``.
+        """
+        l1, l2 = self.l1, self.l2
+        m = self._mech
+        if self._linkage:
+            t1, t2 = m.joint_angles()
+            phi, d = 0.5 * (t1 + t2), 0.5 * (t1 - t2)
+        else:
+            s = m.state()
+            dx, dy = s[4] - s[0], s[5] - s[1]
+            r0 = _hypot(dx, dy)
+            phi = _atan2(dy, dx)
+            d = kin.delta_of_radius(max(r0, 1e-12), l1, l2)
+            t1, t2 = phi + d, phi - d
+        cd, sd = _cos(d), _sin(d)
+        sl = l1 * sd
+        root = _sqrt(l2 * l2 - sl * sl)
+        r = l1 * cd + root
+        rp = -l1 * r * sd / root
+        c, s_ = _cos(phi), _sin(phi)
+        self.theta_1, self.theta_2 = t1, t2
+        if self._linkage:
+            tau1, tau2 = m.tau
+            ft, fr = (tau1 + tau2) / r, (tau1 - tau2) / rp
+            self.F_E_act_x, self.F_E_act_y = fr * c - ft * s_, fr * s_ + ft * c
+            m_r, m_t = arm_masses(r, l1, l2, self.m_link1, self.m_link2, self.m_handle, self.J_motor)
+            self.M_arm_xx = m_r * c * c + m_t * s_ * s_
+            self.M_arm_xy = (m_r - m_t) * c * s_
+            self.M_arm_yy = m_r * s_ * s_ + m_t * c * c
+            self.F_E_weak = 2.0 * self.tau_max / _hypot(r, rp)
+        else:
+            fx, fy = self.F_E_act_x, self.F_E_act_y
+            ft, fr = r * (c * fy - s_ * fx), rp * (c * fx + s_ * fy)
+            tau1, tau2 = 0.5 * (ft + fr), 0.5 * (ft - fr)
+            self.M_arm_xx = self.M_arm_yy = self.m_E
+            self.M_arm_xy = 0.0
+            self.F_E_weak = self.F_E_max
+        self.tau_1, self.tau_2 = tau1, tau2
+        self.w = 0.5 * r * abs(rp)
 
     # ------------------------------------------------------------------
     def true_state(self):
@@ -226,5 +320,6 @@ class Plant(Component):
             ``x_L``, ``v_L``, ``x_E``, ``v_E`` as (x, y) tuples of float, m and m/s.
         """
         m = self._mech
+        ee = m.handle if self._linkage else m.ee
         return {"x_L": tuple(m.carriage.position), "v_L": tuple(m.carriage.velocity),
-                "x_E": tuple(m.ee.position), "v_E": tuple(m.ee.velocity)}
+                "x_E": tuple(ee.position), "v_E": tuple(ee.velocity)}

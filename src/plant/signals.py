@@ -30,6 +30,39 @@ PARAMETERS = flatten(
     P("F_E_max", "Real", "N", g.F_E_MAX,
       "Limit of the norm of the manipulator actuator force (Sec. IV.A: 150 N); F_E_cmd is clipped to it.",
       0.0, 1.0e5),
+    # -- manipulator as a linkage (Sec. IV.A; docs/plant.md "Linkage") --------
+    P("arm_model", "Integer", "", 0,
+      "Manipulator model: 0 = lumped (m_E on a slide-joint annulus), 1 = linkage (the coaxial five-bar "
+      "as five pymunk bodies, J^T torque mapping, per-motor limits).", 0, 1),
+    P("m_link1", "Real", "kg", 1.5,
+      "Linkage: mass of each proximal (inner) link, a uniform rod of length l1.", 0.0, 100.0),
+    P("m_link2", "Real", "kg", 3.5,
+      "Linkage: mass of each distal (outer) link, a uniform rod of length l2.", 0.0, 100.0),
+    P("m_handle", "Real", "kg", 2.0,
+      "Linkage: mass of the handle with the force sensor at the distal pivot (2 m_link1 + 2 m_link2 "
+      "+ m_handle = the paper's 12 kg of moving parts).", 0.0, 100.0),
+    P("J_motor", "Real", "kg.m2", 0.123,
+      "Linkage: drive inertia reflected to each proximal joint (rotor through the circular guide); "
+      "sized so that the Cartesian inertia at r_opt = 0.805 m is at most 150 N / 12.5 m/s^2 = 12 kg.",
+      0.0, 100.0),
+    P("tau_max", "Real", "N.m", 64.5,
+      "Linkage: torque limit of each motor; 150 N in the weakest direction at r_opt = 0.805 m "
+      "(tau = J^T F_E_cmd is clipped per motor).", 0.0, 1.0e4),
+    P("omega_max", "Real", "rad/s", 3.49,
+      "Linkage: speed limit of each motor (its torque fades to 0 over the last 5 %); 0.98 m/s in the "
+      "weakest direction at r_opt = 0.805 m.", 0.0, 1.0e3),
+    P("force_bandwidth", "Real", "Hz", 0.0,
+      "Linkage: corner frequency of a first-order lag of each motor torque (Sec. IV.A: about 8 Hz); "
+      "0 = no lag.", 0.0, 1.0e4),
+    P("stop_margin", "Real", "m", 1.0e-3,
+      "Linkage: the stretched and folded stops sit this far inside r_e and r_i (in radius), away from "
+      "the singular configurations.", 1.0e-4, 0.05),
+    P("linkage_iterations", "Integer", "", 20,
+      "Linkage: pymunk solver iterations per sub-step (the closed chain needs more than the lumped model).",
+      1, 500),
+    P("chain_correction", "Real", "1", 0.02,
+      "Linkage: fraction of a pivot error of the closed chain removed per sub-step (larger values "
+      "inject energy near the stretched stop).", 0.0, 0.5),
     # -- PPU gantry (Secs. II, IV.A-B) ---------------------------------------
     P("m_Lx", "Real", "kg", 120.0,
       "Mass moved by the PPU x axis (bridge + carriage + manipulator base); must exceed m_Ly.",
@@ -130,6 +163,28 @@ OUTPUTS = flatten(
     O("r_opt_computed", "Real", "m", 0.8193,
       "Radius maximising Yoshikawa's manipulability for l1, l2 (eq. 4; constant, set at initialisation).",
       0.0, 5.0),
+    O("theta_1", "Real", "rad", 0.0,
+      "Angle of proximal link 1 in the floor frame (joint encoder; theta_1 > theta_2; lumped model: "
+      "inverse kinematics of the true x_E - x_L).", -1.0e4, 1.0e4),
+    O("theta_2", "Real", "rad", 0.0,
+      "Angle of proximal link 2 in the floor frame (see theta_1).", -1.0e4, 1.0e4),
+    O("tau_1", "Real", "N.m", 0.0,
+      "Torque of motor 1 applied during the last sub-step (lumped model: J^T F_E_act).", -1.0e5, 1.0e5),
+    O("tau_2", "Real", "N.m", 0.0,
+      "Torque of motor 2 applied during the last sub-step (lumped model: J^T F_E_act).", -1.0e5, 1.0e5),
+    O("M_arm_xx", "Real", "kg", 12.0,
+      "Cartesian inertia of the arm at the handle, J^-T M(q) J^-1, xx element, floor frame "
+      "(lumped model: m_E).", 0.0, 1.0e9),
+    O("M_arm_xy", "Real", "kg", 0.0,
+      "Cartesian inertia of the arm at the handle, xy element (lumped model: 0).", -1.0e9, 1.0e9),
+    O("M_arm_yy", "Real", "kg", 12.0,
+      "Cartesian inertia of the arm at the handle, yy element (lumped model: m_E).", 0.0, 1.0e9),
+    O("F_E_weak", "Real", "N", 150.0,
+      "Largest handle force the motors can render in every direction at the current configuration, "
+      "2 tau_max / sqrt(r^2 + r'^2) (lumped model: F_E_max).", 0.0, 1.0e9),
+    O("w", "Real", "m2", 0.0,
+      "Yoshikawa manipulability |det J| from the joint angles (eq. 4; lumped model: from the true r).",
+      0.0, 10.0),
     O("at_inner_stop", "Boolean", "", False,
       "True when r is within stop_tol of the inner workspace radius r_i = l2 - l1."),
     O("at_outer_stop", "Boolean", "", False,
