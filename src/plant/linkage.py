@@ -37,7 +37,7 @@ import pymunk
 from pymunk._chipmunk_cffi import lib as _cp
 
 from . import kinematics as kin
-from .mechanics import gantry, new_space, set_error_bias
+from .mechanics import IMPACT_MAX_PIECES, IMPACT_TRAVEL, gantry, impact_pieces, new_space, set_error_bias
 
 _get_pos = _cp.cpBodyGetPosition
 _get_vel = _cp.cpBodyGetVelocity
@@ -46,10 +46,12 @@ _get_angvel = _cp.cpBodyGetAngularVelocity
 _set_force = _cp.cpBodySetForce
 _set_torque = _cp.cpBodySetTorque
 _space_step = _cp.cpSpaceStep
-_cos, _sin, _sqrt, _exp = math.cos, math.sin, math.sqrt, math.exp
+_cos, _sin, _sqrt, _exp, _ceil = math.cos, math.sin, math.sqrt, math.exp, math.ceil
 
 #: Fraction of the speed range over which a motor's torque fades to zero at ``omega_max``.
 SPEED_KNEE = 0.05
+#: Impact refinement of the arm's stops: largest change of the opening ``theta1 - theta2`` per piece, rad.
+IMPACT_ANGLE = 2.0e-3
 
 
 def stop_angles(l1: float, l2: float, margin: float):
@@ -106,6 +108,7 @@ class GantryLinkage:
         self.force_bandwidth = float(force_bandwidth)
         self.stop_correction = float(stop_correction)
         self.chain_correction = float(chain_correction)
+        self.box = tuple(float(b) for b in box)
         space = new_space(iterations)
         inf = float("inf")
         self.bridge, self.carriage, self.rail_x, self.rail_y = gantry(space, m_Lx, m_Ly, box, x_L0)
@@ -145,6 +148,7 @@ class GantryLinkage:
         self.tau_lag = [0.0, 0.0]       # lag states (clipped command through the lag)
         self.tau = [0.0, 0.0]           # torques applied during the last sub-step
         self._h = None
+        self._settle = 0                # pieces of the next sub-step after an impact (0: none)
         self._alpha = 1.0
         self._bind_raw()
 
@@ -206,19 +210,57 @@ class GantryLinkage:
         """
         if h != self._h:
             self._set_substep(h)
+        self._steps(n, h, fLx, fLy, fEx, fEy, fUx, fUy, True)
+        ca, ha = self._cp_carriage, self._cp_handle
+        pL, vL, pE, vE = _get_pos(ca), _get_vel(ca), _get_pos(ha), _get_vel(ha)
+        return pL.x, pL.y, vL.x, vL.y, pE.x, pE.y, vE.x, vE.y
+
+    def _steps(self, n, h, fLx, fLy, fEx, fEy, fUx, fUy, check) -> None:
+        """``n`` sub-steps of ``h``; with ``check``, a sub-step that would pass a stop is split.
+
+        Impact refinement as in :class:`plant.mechanics.GantryScara`: the carriage
+        against the box and the opening ``theta1 - theta2`` against its stops;
+        each piece moves the carriage at most :data:`plant.mechanics.IMPACT_TRAVEL`
+        and the opening at most :data:`IMPACT_ANGLE`, and the sub-step after an
+        impact is split too (pymunk's warm start).
+        """
         sp, br, ca, ha, p1, p2 = (self._cp_space, self._cp_bridge, self._cp_carriage, self._cp_handle,
                                   self._cp_p1, self._cp_p2)
-        get_vel, get_angle, get_angvel = _get_vel, _get_angle, _get_angvel
+        get_vel, get_pos, get_angle, get_angvel = _get_vel, _get_pos, _get_angle, _get_angvel
         set_force, set_torque, step = _set_force, _set_torque, _space_step
         cos, sin, sqrt = _cos, _sin, _sqrt
         cLx, cLy, cE = self.c_Lx, self.c_Ly, self.c_E
         l1, l2l2 = self.l1, self.l2 * self.l2
         tm, wm, alpha = self.tau_max, self.omega_max, self._alpha
         knee = 1.0 / (SPEED_KNEE * wm)
+        x_min, x_max, y_min, y_max = self.box
+        lo, hi = self.stop_lo, self.stop_hi
         y1, y2 = self.tau_lag
-        t1 = t2 = 0.0
+        t1, t2 = self.tau
         for _ in range(n):
             a1, a2 = get_angle(p1), get_angle(p2)
+            w1, w2 = get_angvel(p1), get_angvel(p2)
+            vL = get_vel(ca)
+            if check:
+                pL = get_pos(ca)
+                on = a1 - a2 + (w1 - w2) * h
+                if self._settle or not (x_min < pL.x + vL.x * h < x_max and y_min < pL.y + vL.y * h < y_max
+                                        and lo < on < hi):
+                    tr = IMPACT_TRAVEL
+                    ki = min(IMPACT_MAX_PIECES, max(1, int(_ceil(max(
+                        impact_pieces(pL.x, vL.x, h, x_min, x_max, tr),
+                        impact_pieces(pL.y, vL.y, h, y_min, y_max, tr),
+                        impact_pieces(a1 - a2, w1 - w2, h, lo, hi, IMPACT_ANGLE))))))
+                    k = max(self._settle, ki)
+                    self._settle = k if ki > 1 else 0
+                    if k > 1:
+                        self.tau_lag[0], self.tau_lag[1] = y1, y2
+                        self._set_substep(h / k)
+                        self._steps(k, h / k, fLx, fLy, fEx, fEy, fUx, fUy, False)
+                        self._set_substep(h)
+                        y1, y2 = self.tau_lag
+                        t1, t2 = self.tau
+                        continue
             phi, d = 0.5 * (a1 + a2), 0.5 * (a1 - a2)
             cd, sd = cos(d), sin(d)
             s = l1 * sd
@@ -236,7 +278,6 @@ class GantryLinkage:
             y1 += alpha * (u1 - y1)
             y2 += alpha * (u2 - y2)
             t1, t2 = y1, y2
-            w1, w2 = get_angvel(p1), get_angvel(p2)
             if t1 * w1 > 0.0:
                 k = (wm - abs(w1)) * knee
                 if k < 1.0:
@@ -247,7 +288,6 @@ class GantryLinkage:
                     t2 = t2 * k if k > 0.0 else 0.0
             set_torque(p1, t1)
             set_torque(p2, t2)
-            vL = get_vel(ca)
             vE = get_vel(ha)
             set_force(br, (fLx - cLx * vL.x, 0.0))
             set_force(ca, (0.0, fLy - cLy * vL.y))
@@ -255,8 +295,6 @@ class GantryLinkage:
             step(sp, h)
         self.tau_lag[0], self.tau_lag[1] = y1, y2
         self.tau[0], self.tau[1] = t1, t2
-        pL, vL, pE, vE = _get_pos(ca), get_vel(ca), _get_pos(ha), get_vel(ha)
-        return pL.x, pL.y, vL.x, vL.y, pE.x, pE.y, vE.x, vE.y
 
     def state(self):
         """Positions and velocities of the carriage (PPU axis) and the handle.

@@ -35,6 +35,40 @@ _get_pos = _cp.cpBodyGetPosition
 _get_vel = _cp.cpBodyGetVelocity
 _set_force = _cp.cpBodySetForce
 _space_step = _cp.cpSpaceStep
+_ceil = math.ceil
+
+#: Impact refinement: a sub-step that would carry a body past a stop is split so that
+#: each piece travels at most this far (pymunk's stops act only once penetrated, so a
+#: stop is passed by at most one piece of travel), m.
+IMPACT_TRAVEL = 2.5e-4
+#: Largest number of pieces of one sub-step.
+IMPACT_MAX_PIECES = 256
+
+
+def impact_pieces(x: float, v: float, h: float, lo: float, hi: float, travel: float) -> float:
+    """Pieces needed so that a coordinate at ``x`` moving at ``v`` enters a stop by at most ``travel``.
+
+    Parameters
+    ----------
+    x, v : float
+        Coordinate and its rate.
+    h : float
+        Sub-step, s.
+    lo, hi : float
+        Stops of the coordinate.
+    travel : float
+        Largest travel per piece.
+
+    Returns
+    -------
+    float
+        ``|v| h / travel`` if ``x + v h`` lies outside ``[lo, hi]``, else 0 (the
+        caller takes the ceiling of the largest value over all stops).
+    """
+    xn = x + v * h
+    if lo < xn < hi:
+        return 0.0
+    return abs(v) * h / travel
 
 
 def new_space(iterations: int) -> pymunk.Space:
@@ -115,6 +149,8 @@ class GantryScara:
                  iterations=10, stop_correction=0.1):
         self.c_Lx, self.c_Ly, self.c_E = float(c_Lx), float(c_Ly), float(c_E)
         self.stop_correction = float(stop_correction)
+        self.box = tuple(float(b) for b in box)
+        self.r_i, self.r_e = float(r_i), float(r_e)
         space = new_space(iterations)
         inf = float("inf")
         self.bridge, self.carriage, self.rail_x, self.rail_y = gantry(space, m_Lx, m_Ly, box, x_L0)
@@ -126,6 +162,7 @@ class GantryScara:
         space.add(self.bridge, self.carriage, self.ee, self.rail_x, self.rail_y, self.annulus)
         self.space = space
         self._h = None
+        self._settle = 0          # pieces of the next sub-step after an impact (0: none)
         self._bind_raw()
 
     _RAW = ("_cp_space", "_cp_bridge", "_cp_carriage", "_cp_ee")
@@ -182,15 +219,61 @@ class GantryScara:
         cLx, cLy, cE = self.c_Lx, self.c_Ly, self.c_E
         eEx, eEy = fEx + fUx, fEy + fUy
         nfEx = -fEx
+        get_pos = _get_pos
+        x_min, x_max, y_min, y_max = self.box
+        r_i, r_e = self.r_i, self.r_e
         for _ in range(n):
             vL = get_vel(ca)
             vE = get_vel(ee)
+            pL = get_pos(ca)
+            pE = get_pos(ee)
+            # impact refinement (fast test: every coordinate stays inside its stops)
+            xn, yn = pL.x + vL.x * h, pL.y + vL.y * h
+            dxn, dyn = pE.x + vE.x * h - xn, pE.y + vE.y * h - yn
+            rn2 = dxn * dxn + dyn * dyn
+            if self._settle or not (x_min < xn < x_max and y_min < yn < y_max and r_i * r_i < rn2 < r_e * r_e):
+                ki = self._pieces(pL, vL, pE, vE, h)
+                k = max(self._settle, ki)
+                self._settle = k if ki > 1 else 0
+                if k > 1:
+                    self._split(k, h, fLx, fLy, fEx, fEy, fUx, fUy)
+                    continue
             set_force(br, (fLx - cLx * vL.x, 0.0))
             set_force(ca, (nfEx, fLy - cLy * vL.y - fEy))
             set_force(ee, (eEx - cE * vE.x, eEy - cE * vE.y))
             step(sp, h)
         pL, vL, pE, vE = _get_pos(ca), get_vel(ca), _get_pos(ee), get_vel(ee)
         return pL.x, pL.y, vL.x, vL.y, pE.x, pE.y, vE.x, vE.y
+
+    def _pieces(self, pL, vL, pE, vE, h) -> int:
+        """Pieces of the sub-step ``h`` so that no stop is entered by more than :data:`IMPACT_TRAVEL`."""
+        x_min, x_max, y_min, y_max = self.box
+        tr = IMPACT_TRAVEL
+        dx, dy = pE.x - pL.x, pE.y - pL.y
+        r = math.hypot(dx, dy)
+        rd = ((vE.x - vL.x) * dx + (vE.y - vL.y) * dy) / r if r > 0.0 else 0.0
+        k = max(impact_pieces(pL.x, vL.x, h, x_min, x_max, tr), impact_pieces(pL.y, vL.y, h, y_min, y_max, tr),
+                impact_pieces(r, rd, h, self.r_i, self.r_e, tr))
+        return min(IMPACT_MAX_PIECES, max(1, int(_ceil(k))))
+
+    def _split(self, k, h, fLx, fLy, fEx, fEy, fUx, fUy) -> None:
+        """One sub-step ``h`` as ``k`` pieces (the constraints' bias set for the piece).
+
+        pymunk warm-starts each step with the constraint impulses of the last one
+        scaled by ``h / h_last``; scaled by ``k``, an impact impulse would push the
+        body off the stop.  So the sub-step after a split is split too
+        (``_settle``): its cached impulses are those of the body resting on the stop.
+        """
+        self._set_substep(h / k)
+        sp, br, ca, ee = self._cp_space, self._cp_bridge, self._cp_carriage, self._cp_ee
+        for _ in range(k):
+            vL = _get_vel(ca)
+            vE = _get_vel(ee)
+            _set_force(br, (fLx - self.c_Lx * vL.x, 0.0))
+            _set_force(ca, (-fEx, fLy - self.c_Ly * vL.y - fEy))
+            _set_force(ee, (fEx + fUx - self.c_E * vE.x, fEy + fUy - self.c_E * vE.y))
+            _space_step(sp, h / k)
+        self._set_substep(h)
 
     def state(self):
         """Positions and velocities of the carriage (PPU axis) and the end-effector.
