@@ -152,6 +152,41 @@ def closed_loop(ssp_dir: Path, horizon: float, repeat: int) -> List[dict]:
     return rows
 
 
+def arm_models(ssp_dir: Path, horizon: float, repeat: int) -> List[dict]:
+    """The plant's step with the lumped arm and with the linkage (issue 13), in the S1 closed loop.
+
+    The direct runner, no recording; the Plant's ``do_step`` is timed inside the
+    loop, so both models see the same closed-loop inputs.  The linkage is the
+    default arm model only if its step costs at most twice the lumped model's.
+    """
+    ssp = ssp_dir / "s1_rope.ssp"
+    best = {}
+    for _ in range(repeat):
+        for model, label in ((0, "lumped"), (1, "linkage")):
+            with tempfile.TemporaryDirectory() as tmp:
+                desc = open_ssp(ssp, tmp)
+                desc.components["Plant"].parameters["arm_model"] = model
+                units = master.build_units(desc, "direct", Path(tmp))
+                plant = units["Plant"].model
+                spent = [0.0]
+                step = plant.do_step
+
+                def timed(t, dt, _step=step, _spent=spent, _clock=time.perf_counter):
+                    c = _clock()
+                    _step(t, dt)
+                    _spent[0] += _clock() - c
+                plant.do_step = timed
+                m = master.Master(units, desc.connections, "jacobi")
+                try:
+                    m.run(0.0, horizon, 1e-3, None)
+                finally:
+                    m.terminate()
+                us = spent[0] / round(horizon / 1e-3) * 1e6
+                best[label] = min(best.get(label, us), us)
+    return [{"arm_model": label, "plant_step_us_min": us, "ratio_to_lumped": us / best["lumped"]}
+            for label, us in best.items()]
+
+
 def _goals(rows: List[dict]) -> str:
     """The targets of issue 8, checked against this run's numbers, and where the time goes."""
     lines = ["\n### Targets\n"]
@@ -271,6 +306,7 @@ def run_all(ssp_dir: Path, out: Path, horizon: float = 5.0, repeat: int = 3) -> 
                           "cpus": __import__("os").cpu_count()},
               "horizon_s": horizon, "repeat": repeat, "step_size_s": 1e-3}
     result["closed_loop"] = closed_loop(ssp_dir, horizon, repeat)
+    result["arm_models"] = arm_models(ssp_dir, horizon, repeat)
     result["per_fmu"] = per_fmu(ssp_dir)
     result["memory"] = peak_memory(ssp_dir, horizon)
     result["profile"] = profile(ssp_dir, min(horizon, 2.0))
@@ -288,6 +324,8 @@ def run_all(ssp_dir: Path, out: Path, horizon: float = 5.0, repeat: int = 3) -> 
                                          "real_time_factor_best", "ratio_to_ours_jacobi",
                                          "stepping_us_per_step_min", "stepping_real_time_factor", "error"]),
           _goals(result["closed_loop"]),
+          "\n## Plant: lumped arm vs linkage (S1 closed loop, direct runner, Plant.do_step alone)\n",
+          _table(result["arm_models"], ["arm_model", "plant_step_us_min", "ratio_to_lumped"]),
           "\n## Per FMU (1 ms steps, s1_rope parameters)\n",
           _table(result["per_fmu"], ["fmu", "instantiate_ms", "doStep_us", "get_outputs_us", "outputs",
                                      "set_real_inputs_us", "real_inputs"]),

@@ -18,6 +18,8 @@ def test_bench_writes_every_row(ssp_dir, tmp_path):
             assert rows[label]["us_per_step_min"] > 0 and rows[label]["real_time_factor_best"] > 0
         for r in rows.values():
             assert "us_per_step_min" in r or r.get("error")
+    assert [r["arm_model"] for r in data["arm_models"]] == ["lumped", "linkage"]
+    assert all(r["plant_step_us_min"] > 0 for r in data["arm_models"])
     assert {r["fmu"] for r in data["per_fmu"]} == {"UserModel", "Plant", "Admittance", "Prepositioner", "Target"}
     assert data["memory"]["exit_code"] == 0 and data["memory"]["max_rss_MiB"] > 10
     shares = [v["share"] for v in data["profile"].values()]
