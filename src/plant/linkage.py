@@ -22,9 +22,11 @@ the singular configurations ``delta = 0`` and ``delta = pi`` are never reached.
 Each sub-step, as the device's driver does, the Cartesian command ``F`` is
 mapped to joint torques ``tau = J(q)^T F`` with the measured joint angles,
 each torque is clipped to ``+-tau_max``, passed through the first-order
-actuator lag (``force_bandwidth``), and cut to zero when its motor turns at
-``omega_max`` in the torque's direction (the drive's voltage limit: the torque
-fades linearly over the last ``SPEED_KNEE`` of the speed range).  The torque
+actuator lag (``force_bandwidth``), and clipped to the drive's voltage limit:
+at joint rate ``w`` the torque lies in
+``[-tau_max (omega_max + w), tau_max (omega_max - w)] / (SPEED_KNEE omega_max)``
+(and in ``+-tau_max``), so a motor reaches ``omega_max`` only unloaded and
+brakes above it.  The torque
 acts on the proximal link; its reaction on the carriage is taken by the
 carriage's rails (infinite moment), the pivot forces on the carriage are the
 reaction forces that move the PPU.
@@ -48,8 +50,10 @@ _set_torque = _cp.cpBodySetTorque
 _space_step = _cp.cpSpaceStep
 _cos, _sin, _sqrt, _exp, _ceil = math.cos, math.sin, math.sqrt, math.exp, math.ceil
 
-#: Fraction of the speed range over which a motor's torque fades to zero at ``omega_max``.
-SPEED_KNEE = 0.05
+#: A motor's torque range shrinks linearly over the last ``SPEED_KNEE`` of its speed range: at
+#: ``omega_max`` it can only brake (the line of a voltage-limited DC drive, stall torque
+#: ``tau_max / SPEED_KNEE``).
+SPEED_KNEE = 0.2
 #: Impact refinement of the arm's stops: largest change of the opening ``theta1 - theta2`` per piece, rad.
 IMPACT_ANGLE = 2.0e-3
 
@@ -232,7 +236,7 @@ class GantryLinkage:
         cLx, cLy, cE = self.c_Lx, self.c_Ly, self.c_E
         l1, l2l2 = self.l1, self.l2 * self.l2
         tm, wm, alpha = self.tau_max, self.omega_max, self._alpha
-        knee = 1.0 / (SPEED_KNEE * wm)
+        tk = tm / (SPEED_KNEE * wm)
         x_min, x_max, y_min, y_max = self.box
         lo, hi = self.stop_lo, self.stop_hi
         y1, y2 = self.tau_lag
@@ -277,15 +281,23 @@ class GantryLinkage:
             u2 = u2 if u2 < tm else tm
             y1 += alpha * (u1 - y1)
             y2 += alpha * (u2 - y2)
-            t1, t2 = y1, y2
-            if t1 * w1 > 0.0:
-                k = (wm - abs(w1)) * knee
-                if k < 1.0:
-                    t1 = t1 * k if k > 0.0 else 0.0
-            if t2 * w2 > 0.0:
-                k = (wm - abs(w2)) * knee
-                if k < 1.0:
-                    t2 = t2 * k if k > 0.0 else 0.0
+            # the drive's voltage limit: tau in [-tm (wm + w) / (knee wm), tm (wm - w) / (knee wm)]
+            hi = tk * (wm - w1)
+            hi = hi if hi < tm else tm
+            hi = hi if hi > -tm else -tm
+            lo = -tk * (wm + w1)
+            lo = lo if lo > -tm else -tm
+            lo = lo if lo < tm else tm
+            t1 = y1 if y1 < hi else hi
+            t1 = t1 if t1 > lo else lo
+            hi = tk * (wm - w2)
+            hi = hi if hi < tm else tm
+            hi = hi if hi > -tm else -tm
+            lo = -tk * (wm + w2)
+            lo = lo if lo > -tm else -tm
+            lo = lo if lo < tm else tm
+            t2 = y2 if y2 < hi else hi
+            t2 = t2 if t2 > lo else lo
             set_torque(p1, t1)
             set_torque(p2, t2)
             vE = get_vel(ha)

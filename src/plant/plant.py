@@ -15,7 +15,7 @@ from interface import geometry as g
 from . import kinematics as kin
 from .capability import arm_masses
 from .clearance import clearances
-from .linkage import GantryLinkage
+from .linkage import SPEED_KNEE, GantryLinkage
 from .mechanics import GantryScara
 from .sensors import ForceSensor
 from .signals import SIGNALS
@@ -92,6 +92,15 @@ class Plant(Component):
             if c * h / m > 0.5:
                 raise ParameterError(name, c, f"explicit friction unstable: {name} * dt_sub_max / mass "
                                               f"= {c * h / m:.3g} > 0.5; lower dt_sub_max")
+        if self.arm_model == LINKAGE:
+            # the speed limit acts as an explicit damper of slope tau_max / (SPEED_KNEE omega_max)
+            b = self.tau_max / (SPEED_KNEE * self.omega_max)
+            inertia = self.J_motor + self.m_link1 * self.l1 ** 2 / 3.0
+            if b * h / inertia > 1.0:
+                raise ParameterError("tau_max, omega_max, J_motor", (self.tau_max, self.omega_max, self.J_motor),
+                                     f"explicit speed limit unstable: tau_max / ({SPEED_KNEE} omega_max) * "
+                                     f"dt_sub_max / (J_motor + m_link1 l1^2 / 3) = {b * h / inertia:.3g} > 1; "
+                                     "lower dt_sub_max or raise omega_max")
 
     # ------------------------------------------------------------------
     def initialize(self) -> None:

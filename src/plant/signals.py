@@ -31,7 +31,7 @@ PARAMETERS = flatten(
       "Limit of the norm of the manipulator actuator force (Sec. IV.A: 150 N); F_E_cmd is clipped to it.",
       0.0, 1.0e5),
     # -- manipulator as a linkage (Sec. IV.A; docs/plant.md "Linkage") --------
-    P("arm_model", "Integer", "", 0,
+    P("arm_model", "Integer", "", 1,
       "Manipulator model: 0 = lumped (m_E on a slide-joint annulus), 1 = linkage (the coaxial five-bar "
       "as five pymunk bodies, J^T torque mapping, per-motor limits).", 0, 1),
     P("m_link1", "Real", "kg", 1.5,
@@ -49,8 +49,8 @@ PARAMETERS = flatten(
       "Linkage: torque limit of each motor; 150 N in the weakest direction at r_opt = 0.805 m "
       "(tau = J^T F_E_cmd is clipped per motor).", 0.0, 1.0e4),
     P("omega_max", "Real", "rad/s", 3.49,
-      "Linkage: speed limit of each motor (its torque fades to 0 over the last 5 %); 0.98 m/s in the "
-      "weakest direction at r_opt = 0.805 m.", 0.0, 1.0e3),
+      "Linkage: speed limit of each motor (its torque range shrinks to 0 over the last 20 %, and it "
+      "brakes above); 0.98 m/s in the weakest direction at r_opt = 0.805 m.", 0.0, 1.0e3),
     P("force_bandwidth", "Real", "Hz", 0.0,
       "Linkage: corner frequency of a first-order lag of each motor torque (Sec. IV.A: about 8 Hz); "
       "0 = no lag.", 0.0, 1.0e4),

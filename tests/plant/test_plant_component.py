@@ -77,7 +77,7 @@ def test_encoder_outputs_are_quantised():
 
 
 def test_actuator_forces_are_clipped():
-    p = Plant()
+    p = Plant(arm_model=0)
     p.F_E_cmd_x, p.F_E_cmd_y = 300.0, -400.0       # |F| = 500 N > 150 N
     p.F_L_cmd_x, p.F_L_cmd_y = -2500.0, 700.0
     p.do_step(0.0, 1e-3)
@@ -117,6 +117,12 @@ def test_clearance_outputs():
     ({"encoder_resolution": -1e-4}, "encoder_resolution"),
     ({"c_Lx": 1e5, "dt_sub_max": 0.01}, "c_Lx"),
     ({"nonsense": 1.0}, "nonsense"),
+    ({"arm_model": 1, "m_link1": 0.0}, "m_link1"),
+    ({"arm_model": 1, "tau_max": 0.0}, "tau_max"),
+    ({"arm_model": 1, "stop_margin": 0.05, "l1": 0.04, "l2": 0.1, "x_E0_x": 1.9}, "stop_margin"),
+    ({"arm_model": 1, "x_E0_x": 2.0 - 0.9925}, "x_E0_x"),    # r inside r_e but beyond the stretched stop
+    ({"arm_model": 1, "J_motor": 0.0, "dt_sub_max": 0.005}, "tau_max"),   # explicit speed limit unstable
+    ({"arm_model": 2}, "arm_model"),
 ])
 def test_bad_parameters_raise_parameter_error_naming_the_variable(params, name):
     with pytest.raises(ParameterError) as err:

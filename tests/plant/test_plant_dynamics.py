@@ -1,4 +1,9 @@
-"""Closed-box physics of the plant: end stops, rest, momentum, step-size independence (Secs. II, IV.A)."""
+"""Closed-box physics of the plant, lumped arm model: end stops, rest, momentum, step-size independence.
+
+Secs. II, IV.A.  The linkage (the default arm model) has its own tests in test_plant_linkage.py;
+the box stops are tested here on both.
+"""
+import functools
 import math
 
 import numpy as np
@@ -6,6 +11,8 @@ import pytest
 
 from interface import geometry as g
 from plant import Plant
+
+Lumped = functools.partial(Plant, arm_model=0)
 
 
 def kinetic_energy(p):
@@ -37,7 +44,7 @@ def run(p, T, dt, inputs=None, record=None):
 @pytest.mark.parametrize("direction, stop", [(-1.0, "outer"), (+1.0, "inner")])
 def test_radial_force_drives_ee_to_the_stop_and_it_stays(dt, direction, stop):
     # EE starts at r = 0.805 towards -x; F = 100 N along -x pushes outward, along +x inward
-    p = Plant()
+    p = Lumped()
     F = 100.0
     p.F_E_cmd_x = direction * F
     T = 3.0
@@ -66,9 +73,10 @@ def test_radial_force_drives_ee_to_the_stop_and_it_stays(dt, direction, stop):
     assert ke[-1] < ke[int(1.5 / dt)]
 
 
+@pytest.mark.parametrize("arm_model", [0, 1])
 @pytest.mark.parametrize("dt", [1e-3, 1e-2])
-def test_ppu_commanded_beyond_its_box_stops_at_the_box(dt):
-    p = Plant()
+def test_ppu_commanded_beyond_its_box_stops_at_the_box(dt, arm_model):
+    p = Plant(arm_model=arm_model)
     p.F_L_cmd_x, p.F_L_cmd_y = 5000.0, -5000.0       # clipped to +-1000 N
     xs = run(p, 3.0, dt, record=lambda q: (q.true_state()["x_L"], q.ppu_at_limit, q.x_L_x, q.x_L_y))
     x = np.array([s[0] for s in xs])
@@ -88,7 +96,7 @@ def test_ppu_commanded_beyond_its_box_stops_at_the_box(dt):
 
 
 def test_ppu_started_on_a_corner_flags_the_limit():
-    p = Plant(x_L0_x=g.BOX_X_MIN, x_L0_y=g.BOX_Y_MAX, x_E0_x=g.BOX_X_MIN + 0.805, x_E0_y=g.BOX_Y_MAX)
+    p = Lumped(x_L0_x=g.BOX_X_MIN, x_L0_y=g.BOX_Y_MAX, x_E0_x=g.BOX_X_MIN + 0.805, x_E0_y=g.BOX_Y_MAX)
     assert p.ppu_at_limit is True
     run(p, 0.2, 1e-3)
     assert p.true_state()["x_L"] == (g.BOX_X_MIN, g.BOX_Y_MAX)
@@ -96,7 +104,7 @@ def test_ppu_started_on_a_corner_flags_the_limit():
 
 @pytest.mark.parametrize("dt", [1e-3, 1e-2])
 def test_zero_commands_leave_everything_exactly_at_rest(dt):
-    p = Plant()
+    p = Lumped()
     s0 = p.true_state()
     out0 = {k: v for k, v in p.values("output").items() if not k.startswith("F_H")}
     run(p, 1.0, dt)
@@ -107,7 +115,7 @@ def test_zero_commands_leave_everything_exactly_at_rest(dt):
 
 
 def test_user_body_is_a_sensor_not_an_obstacle():
-    p = Plant(force_noise_std=0.0)
+    p = Lumped(force_noise_std=0.0)
     s0 = p.true_state()
     p.x_head_x, p.x_head_y = 2.0, 2.0          # body right on the PPU
     run(p, 0.1, 1e-3)
@@ -117,7 +125,7 @@ def test_user_body_is_a_sensor_not_an_obstacle():
 
 def test_static_hand_force_read_back_by_the_force_sensor():
     std, n = 0.1, 3000
-    p = Plant(force_noise_std=std, seed=11)
+    p = Lumped(force_noise_std=std, seed=11)
     p.F_U_x, p.F_U_y = 8.0, -5.0
     p.F_E_cmd_x, p.F_E_cmd_y = -8.0, 5.0        # controller holds the handle still
     f = np.array(run(p, n * 1e-3, 1e-3, record=lambda q: (q.F_H_x, q.F_H_y)))
@@ -130,7 +138,7 @@ def test_static_hand_force_read_back_by_the_force_sensor():
 
 def test_internal_actuator_force_conserves_momentum():
     # zero friction, no stop hit: the manipulator force and its reaction are internal
-    p = Plant(c_Lx=0.0, c_Ly=0.0, c_E=0.0)
+    p = Lumped(c_Lx=0.0, c_Ly=0.0, c_E=0.0)
 
     def inputs(q, t):
         q.F_E_cmd_x = 20.0 * math.cos(2 * math.pi * 0.8 * t)
@@ -157,7 +165,7 @@ def test_1ms_and_10ms_communication_steps_agree():
         q.F_L_cmd_y = -50.0 * math.cos(math.pi * t)
         q.F_U_x = 3.0 * math.cos(1.2 * math.pi * t)
 
-    a, b = Plant(force_noise_std=0.0), Plant(force_noise_std=0.0)
+    a, b = Lumped(force_noise_std=0.0), Lumped(force_noise_std=0.0)
     ra = run(a, 2.0, 1e-3, inputs, lambda q: (q.true_state(), true_r(q)))[9::10]
     rb = run(b, 2.0, 1e-2, inputs, lambda q: (q.true_state(), true_r(q)))
     assert len(ra) == len(rb) == 200

@@ -21,7 +21,7 @@ from user_model.scenarios import S1, S2_OUTSIDE
 
 def test_plant_outputs_equal_the_reference_functions():
     rng = np.random.default_rng(3)
-    p = Plant()
+    p = Plant(arm_model=0)
     for k in range(400):
         p.F_E_cmd_x, p.F_E_cmd_y = rng.normal(0, 80, 2)
         p.F_L_cmd_x, p.F_L_cmd_y = rng.normal(0, 300, 2)
@@ -124,3 +124,34 @@ def test_components_copy_and_continue_identically(copier):
         assert b.values("output") == c.values("output")
         if cls is Plant:
             assert a.true_state() != b.true_state()      # the copies moved, the original did not
+
+
+def test_linkage_outputs_equal_the_reference_functions():
+    """The linkage's written-out J^T mapping and outputs against plant.kinematics and plant.capability."""
+    from plant.capability import arm_masses
+
+    rng = np.random.default_rng(7)
+    p = Plant(arm_model=1)
+    for k in range(400):
+        fE = rng.normal(0, 40, 2)
+        p.F_E_cmd_x, p.F_E_cmd_y = fE
+        p.F_L_cmd_x, p.F_L_cmd_y = rng.normal(0, 200, 2)
+        p.F_U_x, p.F_U_y = rng.normal(0, 10, 2)
+        J0 = kin.jacobian(p.theta_1, p.theta_2, p.l1, p.l2)     # the sub-step starts here
+        p.do_step(k * 1e-3, 1e-3)
+        tau = np.clip(J0.T @ fE, -p.tau_max, p.tau_max)
+        if max(abs(b.angular_velocity) for b in p._mech.prox) < 0.5 * p.omega_max:
+            assert (p.tau_1, p.tau_2) == pytest.approx(tuple(tau), rel=1e-12, abs=1e-12)
+        t1, t2 = p.theta_1, p.theta_2
+        J = kin.jacobian(t1, t2, p.l1, p.l2)
+        assert p.w == pytest.approx(kin.manipulability_joint(t1, t2, p.l1, p.l2), rel=1e-12)
+        r = kin.radius_of_delta(0.5 * (t1 - t2), p.l1, p.l2)
+        m_r, m_t = arm_masses(r, p.l1, p.l2, p.m_link1, p.m_link2, p.m_handle, p.J_motor)
+        c, s = math.cos(0.5 * (t1 + t2)), math.sin(0.5 * (t1 + t2))
+        M = m_r * np.outer((c, s), (c, s)) + m_t * np.outer((-s, c), (-s, c))
+        assert (p.M_arm_xx, p.M_arm_xy, p.M_arm_yy) == pytest.approx((M[0, 0], M[0, 1], M[1, 1]), rel=1e-9,
+                                                                     abs=1e-12)
+        # the force the motors exert at the handle is J^-T tau
+        assert (p.F_E_act_x, p.F_E_act_y) == pytest.approx(tuple(np.linalg.solve(J.T, (p.tau_1, p.tau_2))),
+                                                           rel=1e-9, abs=1e-9)
+        assert abs(p.tau_1) <= p.tau_max and abs(p.tau_2) <= p.tau_max
