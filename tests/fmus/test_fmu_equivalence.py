@@ -54,6 +54,21 @@ def test_fmu_equals_component(fmu_dir, tmp_path, name):
     assert a == b  # exact equality, every output, every step
 
 
+@pytest.mark.parametrize("arm_model", [0, 1])
+def test_plant_fmu_equals_component_for_both_arm_models(fmu_dir, tmp_path, arm_model):
+    cls = component_class("HmiPlant")
+    params = {"arm_model": arm_model}
+    fmu = FMUUnit("HmiPlant", fmu_dir / "HmiPlant.fmu", params, tmp_path, 0.0, 1.0)
+    direct = DirectUnit("HmiPlant", cls, params)
+    for u in (fmu, direct):
+        u.signals = cls.SIGNALS
+    try:
+        a = _drive(fmu, 300)
+    finally:
+        fmu.terminate()
+    assert a == _drive(direct, 300)
+
+
 def _bad_real_input(cls):
     return next(s.name for s in cls.SIGNALS if s.causality == "input" and s.type == "Real")
 
