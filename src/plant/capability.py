@@ -129,3 +129,23 @@ def design_motors(r: float, l1: float, l2: float, m1: float, m2: float, m_h: flo
     # m_r and m_t grow by 2 J_m / r'^2 and 2 J_m / r^2: the larger reaches the target first
     J = min(max(0.0, 0.5 * (target - m_r) * rp * rp), max(0.0, 0.5 * (target - m_t) * r * r))
     return tau_max, omega_max, J
+
+
+def table(radii=(0.45, 0.55, 0.65, 0.75, 0.805, 0.8193, 0.85, 0.9, 0.95, 0.98)) -> str:
+    """Markdown table of the default linkage's capability across ``r`` (docs/plant.md).
+
+    ``python -c "from plant.capability import table; print(table())"``.
+    """
+    from .signals import SIGNALS
+
+    d = {s.name: s.start for s in SIGNALS}
+    l1, l2 = d["l1"], d["l2"]
+    rows = ["| r (m) | F_weak (N) | v_weak (m/s) | a under 150 N, weakest (m/s^2) | m_r (kg) | m_t (kg) | w / w_max |",
+            "|---|---|---|---|---|---|---|"]
+    w_max = kin.manipulability(kin.r_opt_computed(l1, l2), l1, l2)
+    for r in radii:
+        m_r, m_t = arm_masses(r, l1, l2, d["m_link1"], d["m_link2"], d["m_handle"], d["J_motor"])
+        rows.append(f"| {r:.4g} | {weakest_force(r, l1, l2, d['tau_max']):.1f} | "
+                    f"{weakest_speed(r, l1, l2, d['omega_max']):.3f} | {150.0 / max(m_r, m_t):.2f} | "
+                    f"{m_r:.2f} | {m_t:.2f} | {kin.manipulability(r, l1, l2) / w_max:.3f} |")
+    return "\n".join(rows)
