@@ -49,7 +49,7 @@ def test_csv_header_names_components_and_units(ssp_dir, tmp_path):
 def test_parameter_override_changes_the_run(ssp_dir, tmp_path):
     base = master.simulate(ssp_dir / "s1_rope.ssp", tmp_path / "a.csv", stop_time=0.3, workdir=tmp_path)
     over = master.simulate(ssp_dir / "s1_rope.ssp", tmp_path / "b.csv", stop_time=0.3, workdir=tmp_path,
-                           overrides=["Plant.m_E=20.0"])
+                           overrides=["Plant.m_Lx=200.0"])
     assert base.csv.read_bytes() != over.csv.read_bytes()
     with pytest.raises(CosimError, match="no parameter"):
         master.simulate(ssp_dir / "s1_rope.ssp", tmp_path / "c.csv", stop_time=0.1, workdir=tmp_path,
