@@ -45,7 +45,7 @@ def run(p, T, dt, inputs=None, record=None):
 def test_radial_force_drives_ee_to_the_stop_and_it_stays(dt, direction, stop):
     # EE starts at r = 0.805 towards -x; F = 100 N along -x pushes outward, along +x inward
     p = Lumped()
-    F = 100.0
+    F = p.F_E_max                                   # the largest force the actuator gives (150 N)
     p.F_E_cmd_x = direction * F
     T = 3.0
     rec = run(p, T, dt, record=lambda q: (true_r(q), kinetic_energy(q), q.at_outer_stop, q.at_inner_stop,
@@ -58,9 +58,9 @@ def test_radial_force_drives_ee_to_the_stop_and_it_stays(dt, direction, stop):
     travel = abs(target - g.R_OPT_PAPER)
     v_impact = math.sqrt(2.0 * F * (1.0 / p.m_E + 1.0 / p.m_Ly) * travel)   # upper bound, no friction
     if stop == "outer":
-        assert r.max() <= p.r_e + v_impact * p.dt_sub_max
+        assert r.max() <= p.r_e + min(v_impact * p.dt_sub_max, 1e-3)      # hard stops: at most 1 mm past
     else:
-        assert r.min() >= p.r_i - v_impact * p.dt_sub_max
+        assert r.min() >= p.r_i - min(v_impact * p.dt_sub_max, 1e-3)
     # the last second: at the stop within 1 mm, flag set
     last = slice(int(2.0 / dt), None)
     assert np.all(np.abs(r[last] - target) < 1e-3)
@@ -80,9 +80,10 @@ def test_ppu_commanded_beyond_its_box_stops_at_the_box(dt, arm_model):
     p.F_L_cmd_x, p.F_L_cmd_y = 5000.0, -5000.0       # clipped to +-1000 N
     xs = run(p, 3.0, dt, record=lambda q: (q.true_state()["x_L"], q.ppu_at_limit, q.x_L_x, q.x_L_y))
     x = np.array([s[0] for s in xs])
-    # physically inside the box up to one sub-step of travel at the impact speed (<= 5 m/s)
-    assert x[:, 0].max() <= p.x_L_max + 5.0 * p.dt_sub_max
-    assert x[:, 1].min() >= p.y_L_min - 5.0 * p.dt_sub_max
+    # hard stops: at most 1 mm past the box under the PPU's force limit (the impact speed is ~4 m/s,
+    # one 1 ms sub-step of travel would be 4 mm)
+    assert x[:, 0].max() <= p.x_L_max + 1e-3
+    assert x[:, 1].min() >= p.y_L_min - 1e-3
     assert x[-1, 0] == pytest.approx(p.x_L_max, abs=5e-4)
     assert x[-1, 1] == pytest.approx(p.y_L_min, abs=5e-4)
     assert xs[-1][1] is True

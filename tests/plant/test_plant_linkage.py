@@ -318,3 +318,29 @@ def test_first_order_force_lag_has_the_bandwidth():
     # then J(q)^T F_E_cmd at the configuration reached (the unbalanced user force moved the arm a little)
     J = kin.jacobian(p.theta_1, p.theta_2, L1, L2)
     assert (p.tau_1, p.tau_2) == pytest.approx(tuple(J.T @ (0.0, 50.0)), rel=0.01)
+
+
+def test_1ms_and_10ms_communication_steps_agree():
+    """The driver maps J^T F every sub-step, so 10 ms communication steps give the 1 ms trajectory."""
+    def inputs(q, t):
+        q.F_E_cmd_x = 10.0 * math.cos(math.pi * t)
+        q.F_E_cmd_y = -8.0 * math.cos(0.8 * math.pi * t)
+        q.F_L_cmd_x = 60.0 * math.cos(0.6 * math.pi * t)
+        q.F_L_cmd_y = -50.0 * math.cos(math.pi * t)
+        q.F_U_x = 3.0 * math.cos(1.2 * math.pi * t)
+
+    out = {}
+    for dt in (1e-3, 1e-2):
+        p = linkage()
+        rec = []
+        for k in range(int(round(2.0 / dt))):
+            inputs(p, (k // int(round(1e-2 / dt))) * 1e-2 + 5e-3)     # the same held inputs per 10 ms
+            p.do_step(k * dt, dt)
+            rec.append(p.true_state())
+        out[dt] = rec[int(round(1e-2 / dt)) - 1::int(round(1e-2 / dt))]
+    moved = 0.0
+    for a, b in zip(out[1e-3], out[1e-2]):
+        for key in ("x_L", "x_E"):
+            assert a[key] == pytest.approx(b[key], abs=1e-12), key
+        moved = max(moved, math.dist(a["x_E"], out[1e-3][0]["x_E"]))
+    assert moved > 0.05
