@@ -39,7 +39,8 @@ import pymunk
 from pymunk._chipmunk_cffi import lib as _cp
 
 from . import kinematics as kin
-from .mechanics import IMPACT_MAX_PIECES, IMPACT_TRAVEL, gantry, impact_pieces, new_space, set_error_bias
+from .mechanics import (IMPACT_MAX_PIECES, IMPACT_TRAVEL, RawHandles, gantry, impact_pieces, new_space,
+                        set_error_bias)
 
 _get_pos = _cp.cpBodyGetPosition
 _get_vel = _cp.cpBodyGetVelocity
@@ -70,7 +71,7 @@ def stop_angles(l1: float, l2: float, margin: float):
             2.0 * kin.delta_of_radius(l2 - l1 + margin, l1, l2))
 
 
-class GantryLinkage:
+class GantryLinkage(RawHandles):
     """Rigid-body model of the PPU and the five-bar arm.
 
     Parameters
@@ -164,16 +165,6 @@ class GantryLinkage:
         self._cp_bridge, self._cp_carriage, self._cp_handle = \
             self.bridge._body, self.carriage._body, self.handle._body
         self._cp_p1, self._cp_p2 = self.prox[0]._body, self.prox[1]._body
-
-    def __getstate__(self):
-        state = self.__dict__.copy()
-        for k in self._RAW:
-            state.pop(k, None)
-        return state
-
-    def __setstate__(self, state):
-        self.__dict__.update(state)
-        self._bind_raw()
 
     def _set_substep(self, h: float) -> None:
         set_error_bias((self.rail_x, self.rail_y, self.stops), self.stop_correction, h)

@@ -123,7 +123,29 @@ def set_error_bias(constraints, correction: float, h: float) -> None:
         j.error_bias = bias
 
 
-class GantryScara:
+class RawHandles:
+    """Base of the pymunk worlds: raw Chipmunk handles (``_RAW``, set by ``_bind_raw``) survive copies.
+
+    pymunk pickles the space and the bodies; the raw handles are dropped and rebound to the copies.
+    """
+
+    _RAW: tuple = ()
+
+    def _bind_raw(self) -> None:
+        raise NotImplementedError
+
+    def __getstate__(self):
+        state = self.__dict__.copy()
+        for k in self._RAW:
+            state.pop(k, None)
+        return state
+
+    def __setstate__(self, state):
+        self.__dict__.update(state)
+        self._bind_raw()
+
+
+class GantryScara(RawHandles):
     """Rigid-body model of the PPU and the manipulator's end-effector.
 
     Parameters
@@ -172,17 +194,6 @@ class GantryScara:
         self._cp_space = self.space._space
         self._cp_bridge, self._cp_carriage, self._cp_ee = \
             self.bridge._body, self.carriage._body, self.ee._body
-
-    def __getstate__(self):
-        # pymunk pickles the space and the bodies; the raw handles are rebound to the copies
-        state = self.__dict__.copy()
-        for k in self._RAW:
-            state.pop(k, None)
-        return state
-
-    def __setstate__(self, state):
-        self.__dict__.update(state)
-        self._bind_raw()
 
     def _set_substep(self, h: float) -> None:
         """Make every constraint remove ``stop_correction`` of its error per sub-step ``h``."""

@@ -51,15 +51,6 @@ def steps(p, n, dt, inputs=None, t0=0.0):
         p.do_step(t0 + k * dt, dt)
 
 
-def kinetic_energy(p):
-    e = 0.0
-    for b in p._mech.space.bodies:
-        e += 0.5 * b.mass * b.velocity.dot(b.velocity)
-        if math.isfinite(b.moment):
-            e += 0.5 * b.moment * b.angular_velocity ** 2
-    return e
-
-
 # ---------------------------------------------------------------- kinematics
 @pytest.mark.parametrize("seed", [1, 2])
 def test_joint_angles_and_handle_follow_the_closed_form_kinematics(seed):
