@@ -119,8 +119,8 @@ class AdmittanceController(Component):
        e_drift``, the drift feedforward velocity of Sec. III.A) by the largest
        ``k`` with ``|k (v + w) - v_L| <= v_E_max`` (:func:`_scale_into`: the
        limit slows the reference along the user's intent and never adds the
-       PPU's motion to it; ``v_L`` and ``a_L`` count only up to ``v_E_max``
-       and ``a_E_max``, assumption AD9).  ``limit_frame`` 0 takes ``v_L = a_L = 0``
+       PPU's motion to it; when no such ``k`` exists the limit leaves the
+       reference alone, assumption AD9).  ``limit_frame`` 0 takes ``v_L = a_L = 0``
        (limits over the floor).  When a limit acts, ``x`` is re-integrated
        with the trapezoidal rule from the limited velocities.
     3. ``x += w dt`` (the reference moves toward the proxy).
@@ -293,7 +293,7 @@ class AdmittanceController(Component):
 
 
 def _scale_into(ux: float, uy: float, wx: float, wy: float, c: float) -> float:
-    """Largest ``k`` in [0, 1] with ``|k u - w'| <= c``: how far a limit in a moving frame lets ``u`` go.
+    """Largest ``k`` in [0, 1] with ``|k u - w| <= c``: how far a limit in a moving frame lets ``u`` go.
 
     Parameters
     ----------
@@ -307,33 +307,36 @@ def _scale_into(ux: float, uy: float, wx: float, wy: float, c: float) -> float:
     Returns
     -------
     float
-        1.0 when ``u`` is within the limit, else the largest feasible ``k``.
+        1.0 when ``u`` is within the limit; else the largest feasible ``k``; 1.0 when no ``k`` in
+        [0, 1] is feasible (assumption AD9).
 
     Notes
     -----
     The limit only scales ``u`` (never turns it towards ``w``): the reference is slowed along the
     user's intent and does not inherit the PPU's motion, which would feed back through the
-    prepositioner.  The frame's motion counts only up to the limit (assumption AD9):
-    ``w' = w min(1, c / |w|)``.  A base moving faster than ``c`` drags the handle over the floor
-    whatever the arm does; no ``k`` in [0, 1] would satisfy ``|k u - w| <= c`` and slowing the
-    user's reference would only feed the PPU's velocity noise into the admittance state.  With
-    ``|w'| <= c``, ``k = 0`` is always feasible, and ``|k u - w'|^2 <= c^2`` is the quadratic
-    ``|u|^2 k^2 - 2 (u.w') k + |w'|^2 - c^2 <= 0`` with roots ``k_- <= 0 <= k_+``.
+    prepositioner.  ``|k u - w|^2 <= c^2`` is the quadratic
+    ``|u|^2 k^2 - 2 (u.w) k + |w|^2 - c^2 <= 0`` with roots ``k_-, k_+``.  When it has no root in
+    [0, 1] the frame moves (or accelerates) away from every slowed reference faster than the arm
+    can follow it: slowing the user's intent cannot make the motion feasible, the arm is dragged
+    whatever the reference, and a cut here would be written into the admittance state step after
+    step (the PPU's velocity noise winding the user's reference down).  The limit then leaves
+    ``u`` alone and the drives' own limits (the plant) decide what the handle does.
     """
-    ww = wx * wx + wy * wy
-    if ww > c * c:
-        s = c / math.sqrt(ww)
-        wx, wy, ww = wx * s, wy * s, c * c
     dx, dy = ux - wx, uy - wy
     if dx * dx + dy * dy <= c * c:
         return 1.0
     uu = ux * ux + uy * uy
-    if uu <= 0.0:                           # u = 0 (|w'| = c up to rounding): nothing to scale
+    if uu <= 0.0:
         return 1.0
     uw = ux * wx + uy * wy
-    disc = max(0.0, uw * uw - uu * (ww - c * c))   # >= uw^2 since |w'| <= c
-    k_hi = (uw + math.sqrt(disc)) / uu
-    return min(1.0, max(0.0, k_hi))
+    disc = uw * uw - uu * (wx * wx + wy * wy - c * c)
+    if disc < 0.0:                        # infeasible for every k: the limit cannot help
+        return 1.0
+    sq = math.sqrt(disc)
+    k_lo, k_hi = (uw - sq) / uu, (uw + sq) / uu
+    if k_lo > 1.0 or k_hi < 0.0:          # feasible only beyond the user's intent or against it
+        return 1.0
+    return min(1.0, k_hi)
 
 
 def _clip(ax: float, ay: float, lim: float) -> Tuple[float, float]:

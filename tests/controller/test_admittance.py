@@ -321,3 +321,33 @@ def test_arm_acceleration_is_relative_to_the_accelerating_ppu():
         if k > 1:
             assert abs(a - 20.0) <= 12.5 + 1e-6                # relative to the PPU
     assert c.v_E_ref_x > 12.5 * 0.1                            # faster than the arm alone could accelerate
+
+
+@pytest.mark.parametrize("dt", [1e-3, 1e-2])
+@pytest.mark.parametrize("seed", [0, 1])
+def test_a_ppu_faster_than_the_arm_does_not_wind_the_users_reference_down(dt, seed):
+    """AD9: a base jerking sideways faster than the arm's 0.98 m/s cannot be undone by slowing the user.
+
+    The user pushes 6 N along x (0.6 m/s at D_m = 10); every 20 ms the PPU's y velocity is drawn anew: half the
+    time a jump of 1.0-1.8 m/s either way (bang-bang corrections on a noisy head: no slowed reference keeps
+    the arm within 0.98 m/s of it), half the time a gentle 0.3 m/s, where the limit is satisfiable and must
+    hold.  The reference keeps the admittance's own speed F/D along x.
+    """
+    rng = np.random.default_rng(seed)
+    c = AdmittanceController()
+    fast = rng.uniform(1.0, 1.8, size=200) * rng.choice([-1.0, 1.0], size=200)
+    jumps = np.where(np.arange(200) % 2 == 0, fast, 0.3)
+    n = int(round(2.0 / dt))
+    vx = []
+    for k in range(n):
+        t = k * dt
+        c.v_L_x, c.v_L_y = 0.0, float(jumps[int(t / 0.02 + 1e-9)])
+        c.F_ref_x = c.F_ref_y = 0.0
+        c.F_H_x, c.F_H_y = -6.0, 0.0
+        c.x_E_x, c.x_E_y = c.x_E_ref_x, c.x_E_ref_y
+        c.v_E_x, c.v_E_y = c.v_E_ref_x, c.v_E_ref_y
+        c.do_step(t, dt)
+        vx.append(c.v_E_ref_x)
+        if abs(c.v_L_y) <= 0.98:          # feasible: the limit holds in the arm's frame
+            assert math.hypot(c.v_E_ref_x - c.v_L_x, c.v_E_ref_y - c.v_L_y) <= 0.98 + 1e-9
+    assert np.mean(vx[n // 2:]) == pytest.approx(0.6, rel=0.02)
