@@ -114,8 +114,11 @@ def tasks(walks: Optional[Sequence[str]] = None, method_names: Optional[Sequence
     return out
 
 
-def run_task(task: dict, ssp_dir, backend: str = "direct", keep_data: bool = False) -> dict:
+def run_task(task: dict, ssp_dir, backend: str = "direct", keep_data: bool = False, overrides=()) -> dict:
     """One battery run: the walk's archive with the method and seed set; metrics, optionally data.
+
+    ``overrides`` (``Component.name=value``) apply to every run after the method and seed
+    (e.g. ``Plant.arm_model=0``).
 
     Returns
     -------
@@ -138,7 +141,7 @@ def run_task(task: dict, ssp_dir, backend: str = "direct", keep_data: bool = Fal
         if not ssp.is_file():
             raise CosimError(f"{ssp} is missing: run 'make ssp' first")
         simulate(ssp, None, backend=backend, stop_time=task["stop_time"], step_size=task["step_size"],
-                 overrides=[f"Prepositioner.method={task['code']}", f"UserModel.seed={task['seed']}"],
+                 overrides=[f"Prepositioner.method={task['code']}", f"UserModel.seed={task['seed']}", *overrides],
                  make_recorder=make_recorder)
         rec = recs[0]
         data = rec.data()
@@ -277,7 +280,8 @@ def write_figures(results: List[dict], out_dir: Path) -> List[Path]:
 
 
 def run_battery(ssp_dir, out_dir, walks=None, method_names=None, step_sizes=None, horizon=None, seeds=None,
-                workers: int = 2, backend: str = "direct", figures: bool = True, log=print) -> List[dict]:
+                workers: int = 2, backend: str = "direct", figures: bool = True, log=print,
+                overrides=()) -> List[dict]:
     """Run the battery and write table and figures; returns the aggregated rows."""
     out_dir = Path(out_dir)
     ts = tasks(walks, method_names, step_sizes, horizon, seeds)
@@ -285,7 +289,7 @@ def run_battery(ssp_dir, out_dir, walks=None, method_names=None, step_sizes=None
         f"methods x steps x seeds) on {workers} process(es), backend {backend}")
     smallest = min(t["step_size"] for t in ts) if ts else None
     args = [(t, str(ssp_dir), backend, figures and t["step_size"] == smallest and
-             t["seed"] == _first_seed(t["walk"])) for t in ts]
+             t["seed"] == _first_seed(t["walk"]), tuple(overrides)) for t in ts]
     t0 = time.perf_counter()
     results = []
     if workers <= 1:
