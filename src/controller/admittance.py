@@ -129,9 +129,13 @@ class AdmittanceController(Component):
        component is removed when it is clamped.
     5. ``a_ref`` = acceleration of eq. (1) at the new state (outward
        components removed when clamped, scaled so that ``|a_ref - a_L| <= a_E_max``).
-    6. ``F_E_cmd = m_E a_ref + Kp_E (x_E_ref - x_E - v_E dt)
-       + Kd_E (v_E_ref - v_E) + F_H`` (the last term cancels the user's push
+    6. ``F_E_cmd = (Lambda / m_E) [m_E a_ref + Kp_E (x_E_ref - x_E - v_E dt)
+       + Kd_E (v_E_ref - v_E)] + F_H`` (the last term cancels the user's push
        ``-F_H`` acting on the end-effector), clipped to ``|F| <= F_E_max``.
+       ``Lambda`` is the arm's measured Cartesian inertia (inputs ``M_arm_*``;
+       ``m_E I`` on the point mass, where the factor is exactly 1): the gains
+       are tuned for ``m_E`` and the loop is the same in every direction of
+       the linkage (assumption AD10).
     """
 
     SIGNALS = SIGNALS
@@ -275,6 +279,9 @@ class AdmittanceController(Component):
         m, Kp, Kd = self.m_E, self.Kp_E, self.Kd_E
         fx = m * ax + Kp * (rx - xpx) + Kd * (vtx - vEx)
         fy = m * ay + Kp * (ry - xpy) + Kd * (vty - vEy)
+        # ... on the arm's Cartesian inertia Lambda(q): F = (Lambda / m_E) f (AD10; = f on a point mass m_E)
+        lxx, lxy, lyy = self.M_arm_xx / m, self.M_arm_xy / m, self.M_arm_yy / m
+        fx, fy = lxx * fx + lxy * fy, lxy * fx + lyy * fy
         if self.compensate_F_H:
             fx += F_H_x
             fy += F_H_y

@@ -351,3 +351,29 @@ def test_a_ppu_faster_than_the_arm_does_not_wind_the_users_reference_down(dt, se
         if abs(c.v_L_y) <= 0.98:          # feasible: the limit holds in the arm's frame
             assert math.hypot(c.v_E_ref_x - c.v_L_x, c.v_E_ref_y - c.v_L_y) <= 0.98 + 1e-9
     assert np.mean(vx[n // 2:]) == pytest.approx(0.6, rel=0.02)
+
+
+def _hold_on_point_mass(m, M_arm, dt=1e-2, T=1.0):
+    """Hold a 1 cm offset handle of mass m (Jacobi: the force of step k was computed from step k-1)."""
+    c = AdmittanceController(M_m=1e3, D_m=1e4)       # a stiff admittance: the reference stays put
+    c.M_arm_xx, c.M_arm_xy, c.M_arm_yy = M_arm, 0.0, M_arm
+    x, v = c.x_E_ref_x + 0.01, 0.0
+    errs = []
+    for k in range(int(round(T / dt))):
+        c.x_E_x, c.x_E_y, c.v_E_x, c.v_E_y = x, c.x_E_ref_y, v, 0.0
+        f = c.F_E_cmd_x                               # computed last step
+        c.do_step(k * dt, dt)
+        a = f / m
+        x, v = x + v * dt + 0.5 * a * dt * dt, v + a * dt
+        errs.append(abs(x - c.x_E_ref_x))
+    return np.array(errs)
+
+
+def test_computed_torque_on_the_arms_inertia_is_stable_where_the_nominal_mass_is_not():
+    """AD10: at 10 ms the m_E-tuned loop is unstable on the linkage's light direction (5.5 kg) unless it uses Lambda."""
+    assert position_loop_spectral_radius(5.5, 10800.0, 720.0, 1e-2) > 1.0   # the premise
+    good = _hold_on_point_mass(5.5, 5.5)
+    bad = _hold_on_point_mass(5.5, 12.0)
+    assert good[-10:].max() < 1e-4 and bad[-10:].max() > 1e-3   # decays vs a sustained oscillation
+    heavy = _hold_on_point_mass(85.0, 85.0)           # near the inner stop the radial inertia is large
+    assert heavy[-10:].max() < 1e-4

@@ -33,6 +33,7 @@ WIRING: List[Tuple[str, List[str], str]] = [
     ("UserModel", _xy("x_head_meas") + ["head_valid"], "Prepositioner"),
     ("Plant", _xy("x_E", "v_E"), "UserModel"),
     ("Plant", _xy("x_E", "v_E", "F_H", "v_L"), "Admittance"),
+    ("Plant", ["M_arm_xx", "M_arm_xy", "M_arm_yy"], "Admittance"),
     ("Plant", _xy("x_E", "v_E", "x_L", "v_L"), "Prepositioner"),
     ("Plant", _xy("x_E", "v_E"), "Target"),
     ("Target", _xy("F_ref", "e_drift"), "Admittance"),
