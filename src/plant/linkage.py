@@ -273,22 +273,23 @@ class GantryLinkage(RawHandles):
             y1 += alpha * (u1 - y1)
             y2 += alpha * (u2 - y2)
             # the drive's voltage limit: tau in [-tm (wm + w) / (knee wm), tm (wm - w) / (knee wm)]
-            hi = tk * (wm - w1)
-            hi = hi if hi < tm else tm
-            hi = hi if hi > -tm else -tm
-            lo = -tk * (wm + w1)
-            lo = lo if lo > -tm else -tm
-            lo = lo if lo < tm else tm
-            t1 = y1 if y1 < hi else hi
-            t1 = t1 if t1 > lo else lo
-            hi = tk * (wm - w2)
-            hi = hi if hi < tm else tm
-            hi = hi if hi > -tm else -tm
-            lo = -tk * (wm + w2)
-            lo = lo if lo > -tm else -tm
-            lo = lo if lo < tm else tm
-            t2 = y2 if y2 < hi else hi
-            t2 = t2 if t2 > lo else lo
+            # (tlo, thi: not lo, hi, the opening's stops the next sub-step's impact check reads)
+            thi = tk * (wm - w1)
+            thi = thi if thi < tm else tm
+            thi = thi if thi > -tm else -tm
+            tlo = -tk * (wm + w1)
+            tlo = tlo if tlo > -tm else -tm
+            tlo = tlo if tlo < tm else tm
+            t1 = y1 if y1 < thi else thi
+            t1 = t1 if t1 > tlo else tlo
+            thi = tk * (wm - w2)
+            thi = thi if thi < tm else tm
+            thi = thi if thi > -tm else -tm
+            tlo = -tk * (wm + w2)
+            tlo = tlo if tlo > -tm else -tm
+            tlo = tlo if tlo < tm else tm
+            t2 = y2 if y2 < thi else thi
+            t2 = t2 if t2 > tlo else tlo
             set_torque(p1, t1)
             set_torque(p2, t2)
             vE = get_vel(ha)
