@@ -138,7 +138,8 @@ def run_task(task: dict, ssp_dir, backend: str = "direct", keep_data: bool = Fal
         if not ssp.is_file():
             raise CosimError(f"{ssp} is missing: run 'make ssp' first")
         simulate(ssp, None, backend=backend, stop_time=task["stop_time"], step_size=task["step_size"],
-                 overrides=[f"Prepositioner.method={task['code']}", f"UserModel.seed={task['seed']}"],
+                 overrides=[f"Prepositioner.method={task['code']}", f"UserModel.seed={task['seed']}",
+                            *task.get("overrides", ())],
                  make_recorder=make_recorder)
         rec = recs[0]
         data = rec.data()
@@ -277,10 +278,16 @@ def write_figures(results: List[dict], out_dir: Path) -> List[Path]:
 
 
 def run_battery(ssp_dir, out_dir, walks=None, method_names=None, step_sizes=None, horizon=None, seeds=None,
-                workers: int = 2, backend: str = "direct", figures: bool = True, log=print) -> List[dict]:
-    """Run the battery and write table and figures; returns the aggregated rows."""
+                workers: int = 2, backend: str = "direct", figures: bool = True, log=print,
+                overrides: Sequence[str] = ()) -> List[dict]:
+    """Run the battery and write table and figures; returns the aggregated rows.
+
+    ``overrides`` (``Component.name=value``) apply to every run, after the method and the seed.
+    """
     out_dir = Path(out_dir)
     ts = tasks(walks, method_names, step_sizes, horizon, seeds)
+    for t in ts:
+        t["overrides"] = list(overrides)
     log(f"battery: {len(ts)} runs ({len({t['walk'] for t in ts})} walks x {len({t['method'] for t in ts})} "
         f"methods x steps x seeds) on {workers} process(es), backend {backend}")
     smallest = min(t["step_size"] for t in ts) if ts else None

@@ -19,6 +19,8 @@ def add_parser(sub) -> None:
     p.add_argument("--workers", type=int, default=min(2, os.cpu_count() or 1), help="processes (default 2)")
     p.add_argument("--backend", choices=("direct", "fmu"), default="direct",
                    help="the components in-process (default, fast) or the FMUs through fmpy")
+    p.add_argument("--param", action="append", default=[], metavar="Component.name=value",
+                   help="override a parameter in every run (repeatable; a walk parameter re-derives the start values)")
     p.add_argument("--no-figures", dest="figures", action="store_false", help="skip the figures")
     p.set_defaults(func=cmd_battery)
 
@@ -30,7 +32,7 @@ def cmd_battery(args) -> int:
     step_sizes = [s * 1e-3 for s in args.step_ms] if args.step_ms else None
     rows = run_battery(args.ssp_dir, args.out, walks=args.walks, method_names=args.methods, step_sizes=step_sizes,
                        horizon=args.horizon, seeds=args.seeds, workers=args.workers, backend=args.backend,
-                       figures=args.figures)
+                       figures=args.figures, overrides=args.param)
     print()
     print(format_table(rows))
     print()
