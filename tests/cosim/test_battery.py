@@ -194,7 +194,8 @@ def scenario_parameters_user(name):
 
 
 @pytest.mark.parametrize("param,name", [("Plant.x_E0_x=2.3", "Plant.x_E0_x"), ("Target.R=1.2", "Target.R"),
-                                        ("Prepositioner.x_head0_y=1.0", "Prepositioner.x_head0_y")])
+                                        ("Prepositioner.x_head0_y=1.0", "Prepositioner.x_head0_y"),
+                                        ("Plant.r_body=0.3", "Plant.r_body")])
 def test_an_inconsistent_run_is_refused_in_one_line_unless_allowed(ssp_dir, tmp_path, param, name):
     args = ["run", str(ssp_dir / "s1_rope.ssp"), "--backend", "direct", "--stop-time", "0.01", "--out",
             str(tmp_path), "--no-progress", "--param", param]
@@ -223,3 +224,12 @@ def test_the_fmu_backend_gives_the_same_battery_rows(ssp_dir):
     b = battery.run_task(t, ssp_dir, backend="fmu")
     assert a["error"] is None and b["error"] is None
     assert a["metrics"] == b["metrics"]
+
+
+def test_two_processes_give_the_same_rows_as_one(ssp_dir, tmp_path):
+    kw = dict(walks=["noisy_square"], method_names=["rope", "virtual"], step_sizes=[1e-2], horizon=1.0, seeds=2,
+              figures=False, log=lambda *_: None)
+    one = battery.run_battery(ssp_dir, tmp_path / "a", workers=1, **kw)
+    two = battery.run_battery(ssp_dir, tmp_path / "b", workers=2, **kw)
+    assert one == two and len(one) == 2 and all(r["seeds"] == 2 for r in one)
+    assert (tmp_path / "a" / "battery.csv").read_bytes() == (tmp_path / "b" / "battery.csv").read_bytes()

@@ -155,7 +155,8 @@ def derived_parameters(params) -> Dict[str, object]:
         The end-effector start ``x_E0`` of plant, admittance, prepositioner and target at the hand
         goal of :func:`user_model.user.initial_state`, the PPU start ``x_L0`` (plant,
         prepositioner) ``r_opt`` ahead of it (clipped into the box), the prepositioner's initial
-        head ``x_head0`` at the true head, and, for a Motion Compression target
+        head ``x_head0`` at the true head, the plant's body radius ``r_body`` (the user's), and, for a
+        Motion Compression target
         (``Target.mapping == 1``), the target circle ``R, c_x, c_y, direction, phi0`` equal to the
         user's path circle.
 
@@ -179,8 +180,9 @@ def derived_parameters(params) -> Dict[str, object]:
     for comp in ("Plant", "Prepositioner"):
         derived[f"{comp}.x_L0_x"], derived[f"{comp}.x_L0_y"] = l0
     derived["Prepositioner.x_head0_x"], derived["Prepositioner.x_head0_y"] = head0
+    m = UserModel(**user)
+    derived["Plant.r_body"] = m.r_body          # one body: the plant's clearance sensor sees the user's disc
     if params.get("Target.mapping") == 1:
-        m = UserModel(**user)
         for k in _MC_CIRCLE:
             derived[f"Target.{k}"] = getattr(m, k)
     return derived
