@@ -9,6 +9,7 @@ import sys
 import numpy as np
 import pytest
 
+from cosim.battery import criteria, report
 from cosim.battery import run as battery
 from cosim.engine import metrics
 from cosim.model.scenarios import METHODS, SCENARIOS, scenario_parameters
@@ -77,12 +78,12 @@ def test_every_walk_runs_with_every_method(short_runs):
 
 
 def test_table_and_pass_summary_name_every_walk_and_method(short_runs):
-    rows = battery.aggregate(short_runs)
+    rows = criteria.aggregate(short_runs)
     assert len(rows) == 2 * len(WALKS) * len(METHODS)
-    text = battery.format_table(rows)
+    text = report.format_table(rows)
     for w in WALKS:
         assert w in text
-    summary = battery.pass_summary(rows)
+    summary = report.pass_summary(rows)
     for m in METHODS:
         assert f"{m} at 10 ms passes" in summary and f"{m} at 1 ms passes" in summary
 
@@ -105,14 +106,14 @@ def _m(**kw):
     (dict(time_held_back_s=1.5), ["time_held_back_s"]),
 ])
 def test_pass_criteria(kw, failed):
-    assert battery.passes(_m(**kw)) == failed
+    assert criteria.passes(_m(**kw)) == failed
 
 
 def test_worst_seed_decides(short_runs):
     a = dict(walk="w", method="rope", step_size=1e-3, seed=1, error=None,
              metrics={"all": _m(time_at_inner_stop_s=0.0, min_user_clearance_m=0.3)})
     b = dict(a, seed=2, metrics={"all": _m(time_at_inner_stop_s=0.2, min_user_clearance_m=0.1)})
-    row, = battery.aggregate([a, b])
+    row, = criteria.aggregate([a, b])
     assert row["time_at_inner_stop_s"] == 0.2 and row["min_user_clearance_m"] == 0.1
     assert not row["passed"] and row["seeds"] == 2
 

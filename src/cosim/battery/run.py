@@ -6,12 +6,11 @@ method added there is in the battery), at the step sizes of :data:`cosim.model.w
 walk's seeds, on ``--workers`` processes.  It writes one table (walk x method x step, the metrics of
 :mod:`cosim.engine.metrics`, worst over the seeds), one figure per walk in the layout of the paper's
 Figs. 6/7 (one column per method, 1 ms, first seed), and prints which walks each method passes
-(:data:`PASS_CRITERIA`).  The runs keep only the columns the metrics and figures need, in memory.
+(:data:`cosim.battery.criteria.PASS_CRITERIA`).  The runs keep only the columns the metrics and figures
+need, in memory.
 """
 from __future__ import annotations
 
-import csv
-import json
 import time
 from array import array
 from concurrent.futures import ProcessPoolExecutor
@@ -22,6 +21,8 @@ import numpy as np
 
 from ..engine import metrics
 from ..errors import CosimError
+from .criteria import aggregate, passes
+from .report import write_figures, write_table
 
 #: Columns a battery run keeps (metrics and figures).
 COLUMNS = ("Plant.x_E_x", "Plant.x_E_y", "Plant.x_L_x", "Plant.x_L_y", "Plant.v_L_x", "Plant.v_L_y",
@@ -30,26 +31,16 @@ COLUMNS = ("Plant.x_E_x", "Plant.x_E_y", "Plant.x_L_x", "Plant.x_L_y", "Plant.v_
            "UserModel.x_hand_goal_y", "UserModel.s_walked", "UserModel.e_hand", "UserModel.held_back",
            "Prepositioner.kappa")
 
-#: Pass criteria on the whole run: metric, bound, and whether the bound is a fraction of the run time.
-PASS_CRITERIA = (
-    ("time_at_inner_stop_s", "<=", 0.0, False),
-    ("time_at_outer_stop_s", "<=", 0.0, False),
-    ("time_near_workspace_limit_s", "<=", 0.01, True),
-    ("min_user_clearance_m", ">=", 0.05, False),
-    ("time_ppu_on_box_limit_s", "<=", 0.05, True),
-    ("time_held_back_s", "<=", 0.01, True),
-)
-
-#: Metrics of the table, in order (whole run); "worst over seeds" is max for these, min for MIN_IS_WORST.
-TABLE_METRICS = ("time_at_inner_stop_s", "time_at_outer_stop_s", "time_near_workspace_limit_s",
-                 "time_demand_outside_annulus_s", "worst_demand_outside_annulus_m", "time_held_back_s",
-                 "max_e_hand_m", "time_ppu_on_box_limit_s", "min_user_clearance_m", "time_user_contact_s",
-                 "max_ppu_speed_m_s", "max_ppu_accel_m_s2")
-MIN_IS_WORST = {"min_user_clearance_m", "r_min_m", "margin_m", "min_user_to_floor_edge_m"}
-
-
 class MemoryRecorder:
-    """Keeps the :data:`COLUMNS` of every step in memory (the master's recorder interface)."""
+    """Keeps some columns of every step in memory (the master's recorder interface: ``write``, ``close``).
+
+    Parameters
+    ----------
+    columns : sequence of str
+        The master's output columns (``Component.variable``), in the order of the values written.
+    keep : sequence of str, optional
+        The columns to keep (default :data:`COLUMNS`); those the system lacks are left out.
+    """
 
     def __init__(self, columns: Sequence[str], keep: Optional[Sequence[str]] = None):
         self.names = [c for c in (COLUMNS if keep is None else keep) if c in columns]
@@ -65,6 +56,7 @@ class MemoryRecorder:
         pass
 
     def data(self) -> Dict[str, np.ndarray]:
+        """The kept columns and ``time`` as arrays, keyed as :func:`cosim.engine.record.read_csv` keys them."""
         a = np.frombuffer(self.rows, dtype=float).reshape(len(self.t), len(self.names))
         out = {"time": np.frombuffer(self.t, dtype=float).copy()}
         for j, n in enumerate(self.names):
@@ -156,125 +148,6 @@ def run_task(task: dict, ssp_dir, backend: str = "direct", keep_data: bool = Fal
 
 def _run_star(args):
     return run_task(*args)
-
-
-def passes(m: dict) -> List[str]:
-    """The pass criteria a run's whole-run metrics ``m`` fails (empty: it passes)."""
-    failed = []
-    dur = m.get("duration_s") or 0.0
-    for key, op, bound, frac in PASS_CRITERIA:
-        v = m.get(key)
-        if v is None:
-            continue
-        lim = bound * dur if frac else bound
-        ok = v <= lim + 1e-12 if op == "<=" else v >= lim
-        if not ok:
-            failed.append(key)
-    return failed
-
-
-def aggregate(results: List[dict]) -> List[dict]:
-    """One row per walk x method x step: worst value over the seeds, pass only if every seed passes."""
-    groups: Dict[tuple, List[dict]] = {}
-    for r in results:
-        groups.setdefault((r["walk"], r["method"], r["step_size"]), []).append(r)
-    rows = []
-    for (w, m, h), rs in groups.items():
-        row = dict(walk=w, method=m, step_ms=round(h * 1e3, 6), seeds=len(rs))
-        errors = [r["error"] for r in rs if r["error"]]
-        row["error"] = errors[0] if errors else ""
-        ok = [r["metrics"]["all"] for r in rs if not r["error"] and r["metrics"] and r["metrics"]["all"]]
-        failed = set()
-        for mm in ok:
-            failed.update(passes(mm))
-        row["duration_s"] = max((mm["duration_s"] for mm in ok), default=None)
-        for k in TABLE_METRICS:
-            vals = [mm[k] for mm in ok if mm.get(k) is not None]
-            row[k] = (min(vals) if k in MIN_IS_WORST else max(vals)) if vals else None
-        row["passed"] = bool(ok) and not errors and not failed
-        row["failed"] = ",".join(sorted(failed)) if not errors else "error"
-        rows.append(row)
-    from ..model.walks import WALKS
-
-    order = {w: i for i, w in enumerate(WALKS)}
-    mo = {m: i for i, m in enumerate(methods())}
-    rows.sort(key=lambda r: (order.get(r["walk"], 99), r["step_ms"], mo.get(r["method"], 99)))
-    return rows
-
-
-def format_table(rows: List[dict], step_ms: Optional[float] = None) -> str:
-    """A plain-text table: walk, method, step, the table metrics, pass/fail."""
-    short = {"time_at_inner_stop_s": "inner_s", "time_at_outer_stop_s": "outer_s",
-             "time_near_workspace_limit_s": "near2cm_s", "time_demand_outside_annulus_s": "dem_out_s",
-             "worst_demand_outside_annulus_m": "dem_out_m", "time_held_back_s": "held_s",
-             "max_e_hand_m": "e_hand_m", "time_ppu_on_box_limit_s": "box_s", "min_user_clearance_m": "clear_m",
-             "time_user_contact_s": "contact_s", "max_ppu_speed_m_s": "v_L_max", "max_ppu_accel_m_s2": "a_L_max"}
-    cols = ["walk", "method", "step_ms", "dur_s"] + [short[k] for k in TABLE_METRICS] + ["pass"]
-    lines = []
-    sel = [r for r in rows if step_ms is None or r["step_ms"] == step_ms]
-    wl = max([len(r["walk"]) for r in sel] + [4])
-    ml = max([len(r["method"]) for r in sel] + [6])
-    head = f"{'walk':<{wl}} {'method':<{ml}} {'step':>4} {'dur_s':>5} " + " ".join(f"{c:>9}" for c in cols[4:-1]) + "  pass"
-    lines.append(head)
-    for r in sel:
-        cells = []
-        for k in TABLE_METRICS:
-            v = r[k]
-            cells.append(f"{'-' if v is None else f'{v:.3f}':>9}")
-        verdict = "yes" if r["passed"] else ("ERROR" if r["error"] else "no")
-        dur = "-" if r["duration_s"] is None else f"{r['duration_s']:.0f}"
-        lines.append(f"{r['walk']:<{wl}} {r['method']:<{ml}} {r['step_ms']:>4g} {dur:>5} " + " ".join(cells)
-                     + f"  {verdict}")
-    return "\n".join(lines)
-
-
-def pass_summary(rows: List[dict]) -> str:
-    """Per method and step: which walks it passes."""
-    out = []
-    steps = sorted({r["step_ms"] for r in rows})
-    for m in [m for m in methods() if any(r["method"] == m for r in rows)]:
-        for h in steps:
-            sel = [r for r in rows if r["method"] == m and r["step_ms"] == h]
-            ok = [r["walk"] for r in sel if r["passed"]]
-            out.append(f"{m} at {h:g} ms passes {len(ok)}/{len(sel)}: {', '.join(ok) or '-'}")
-    return "\n".join(out)
-
-
-def write_table(rows: List[dict], out_dir: Path) -> List[Path]:
-    """``battery.csv`` (one row per walk x method x step), ``battery.json``, ``battery.txt``."""
-    out_dir.mkdir(parents=True, exist_ok=True)
-    cols = list(rows[0]) if rows else []
-    p_csv = out_dir / "battery.csv"
-    with open(p_csv, "w", newline="") as f:
-        w = csv.DictWriter(f, fieldnames=cols)
-        w.writeheader()
-        w.writerows(rows)
-    p_json = out_dir / "battery.json"
-    p_json.write_text(json.dumps(rows, indent=1) + "\n")
-    p_txt = out_dir / "battery.txt"
-    p_txt.write_text(format_table(rows) + "\n\n" + pass_summary(rows) + "\n")
-    return [p_csv, p_json, p_txt]
-
-
-def write_figures(results: List[dict], out_dir: Path) -> List[Path]:
-    """One PNG per walk: Figs. 6/7 layout, one column per method (smallest step, first seed)."""
-    from ..engine import plots
-    from ..model.scenarios import METHOD_TITLES
-    from ..model.walks import WALKS
-
-    made = []
-    by_walk: Dict[str, Dict[str, dict]] = {}
-    for r in results:
-        if r.get("data") is None:
-            continue
-        cur = by_walk.setdefault(r["walk"], {}).get(r["method"])
-        if cur is None or (r["step_size"], r["seed"]) < (cur["step_size"], cur["seed"]):
-            by_walk[r["walk"]][r["method"]] = r
-    for w, per in by_walk.items():
-        runs = {f"{m}: {METHOD_TITLES.get(m, m)}": per[m]["data"] for m in methods() if m in per}
-        walls = plots.walls_from_string(WALKS[w]["walls"])
-        made.append(plots.plot_runs(runs, out_dir / f"{w}.png", walls=walls))
-    return made
 
 
 def run_battery(ssp_dir, out_dir, walks=None, method_names=None, step_sizes=None, horizon=None, seeds=None,

@@ -27,7 +27,8 @@ def add_parser(sub) -> None:
 
 def cmd_battery(args) -> int:
     """``cosim battery``: run, write, print the table and the pass summary."""
-    from ..battery.run import format_table, pass_summary, run_battery
+    from ..battery.report import format_table, pass_summary
+    from ..battery.run import run_battery
 
     step_sizes = [s * 1e-3 for s in args.step_ms] if args.step_ms else None
     rows = run_battery(args.ssp_dir, args.out, walks=args.walks, method_names=args.methods, step_sizes=step_sizes,

@@ -1,0 +1,85 @@
+"""What the walk battery writes: the table (text, CSV, JSON), the pass summary, one figure per walk."""
+from __future__ import annotations
+
+import csv
+import json
+from pathlib import Path
+from typing import Dict, List, Optional
+
+from .criteria import TABLE_METRICS
+
+def format_table(rows: List[dict], step_ms: Optional[float] = None) -> str:
+    """A plain-text table: walk, method, step, the table metrics, pass/fail."""
+    short = {"time_at_inner_stop_s": "inner_s", "time_at_outer_stop_s": "outer_s",
+             "time_near_workspace_limit_s": "near2cm_s", "time_demand_outside_annulus_s": "dem_out_s",
+             "worst_demand_outside_annulus_m": "dem_out_m", "time_held_back_s": "held_s",
+             "max_e_hand_m": "e_hand_m", "time_ppu_on_box_limit_s": "box_s", "min_user_clearance_m": "clear_m",
+             "time_user_contact_s": "contact_s", "max_ppu_speed_m_s": "v_L_max", "max_ppu_accel_m_s2": "a_L_max"}
+    cols = ["walk", "method", "step_ms", "dur_s"] + [short[k] for k in TABLE_METRICS] + ["pass"]
+    lines = []
+    sel = [r for r in rows if step_ms is None or r["step_ms"] == step_ms]
+    wl = max([len(r["walk"]) for r in sel] + [4])
+    ml = max([len(r["method"]) for r in sel] + [6])
+    head = f"{'walk':<{wl}} {'method':<{ml}} {'step':>4} {'dur_s':>5} " + " ".join(f"{c:>9}" for c in cols[4:-1]) + "  pass"
+    lines.append(head)
+    for r in sel:
+        cells = []
+        for k in TABLE_METRICS:
+            v = r[k]
+            cells.append(f"{'-' if v is None else f'{v:.3f}':>9}")
+        verdict = "yes" if r["passed"] else ("ERROR" if r["error"] else "no")
+        dur = "-" if r["duration_s"] is None else f"{r['duration_s']:.0f}"
+        lines.append(f"{r['walk']:<{wl}} {r['method']:<{ml}} {r['step_ms']:>4g} {dur:>5} " + " ".join(cells)
+                     + f"  {verdict}")
+    return "\n".join(lines)
+
+
+def pass_summary(rows: List[dict]) -> str:
+    """Per method and step: which walks it passes."""
+    out = []
+    steps = sorted({r["step_ms"] for r in rows})
+    from ..model.scenarios import METHODS
+
+    for m in [m for m in METHODS if any(r["method"] == m for r in rows)]:
+        for h in steps:
+            sel = [r for r in rows if r["method"] == m and r["step_ms"] == h]
+            ok = [r["walk"] for r in sel if r["passed"]]
+            out.append(f"{m} at {h:g} ms passes {len(ok)}/{len(sel)}: {', '.join(ok) or '-'}")
+    return "\n".join(out)
+
+
+def write_table(rows: List[dict], out_dir: Path) -> List[Path]:
+    """``battery.csv`` (one row per walk x method x step), ``battery.json``, ``battery.txt``."""
+    out_dir.mkdir(parents=True, exist_ok=True)
+    cols = list(rows[0]) if rows else []
+    p_csv = out_dir / "battery.csv"
+    with open(p_csv, "w", newline="") as f:
+        w = csv.DictWriter(f, fieldnames=cols)
+        w.writeheader()
+        w.writerows(rows)
+    p_json = out_dir / "battery.json"
+    p_json.write_text(json.dumps(rows, indent=1) + "\n")
+    p_txt = out_dir / "battery.txt"
+    p_txt.write_text(format_table(rows) + "\n\n" + pass_summary(rows) + "\n")
+    return [p_csv, p_json, p_txt]
+
+
+def write_figures(results: List[dict], out_dir: Path) -> List[Path]:
+    """One PNG per walk: Figs. 6/7 layout, one column per method (smallest step, first seed)."""
+    from ..engine import plots
+    from ..model.scenarios import METHOD_TITLES, METHODS
+    from ..model.walks import WALKS
+
+    made = []
+    by_walk: Dict[str, Dict[str, dict]] = {}
+    for r in results:
+        if r.get("data") is None:
+            continue
+        cur = by_walk.setdefault(r["walk"], {}).get(r["method"])
+        if cur is None or (r["step_size"], r["seed"]) < (cur["step_size"], cur["seed"]):
+            by_walk[r["walk"]][r["method"]] = r
+    for w, per in by_walk.items():
+        runs = {f"{m}: {METHOD_TITLES.get(m, m)}": per[m]["data"] for m in METHODS if m in per}
+        walls = plots.walls_from_string(WALKS[w]["walls"])
+        made.append(plots.plot_runs(runs, out_dir / f"{w}.png", walls=walls))
+    return made
