@@ -234,3 +234,11 @@ def test_two_processes_give_the_same_rows_as_one(ssp_dir, tmp_path):
     two = battery.run_battery(ssp_dir, tmp_path / "b", workers=2, **kw)
     assert one == two and len(one) == 2 and all(r["seeds"] == 2 for r in one)
     assert (tmp_path / "a" / "battery.csv").read_bytes() == (tmp_path / "b" / "battery.csv").read_bytes()
+
+
+def test_min_clearance_leaves_out_the_sample_before_the_first_exchange():
+    t = np.arange(0.0, 1.0 + 1e-9, 0.01)
+    d = _ring(t, np.full_like(t, 0.8))
+    d["Plant.clearance_user"] = np.where(t == 0.0, -0.2, 0.1 + t)
+    d["Plant.clearance_user"][50] = 0.02
+    assert metrics.compute(d)["all"]["min_user_clearance_m"] == pytest.approx(0.02)

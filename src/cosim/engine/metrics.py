@@ -149,8 +149,16 @@ def time_user_contact_s(run, m):
 
 
 def min_user_clearance_m(run, m):
-    """Smallest distance (m) between the user's body disc and the device's links and carriage (``Plant.clearance_user``)."""
-    return float(run.d["Plant.clearance_user"][m].min()) if run.has("Plant.clearance_user") else None
+    """Smallest distance (m) between the user's body disc and the device's links and carriage (``Plant.clearance_user``).
+
+    The sample at the start time is left out: the plant computes it from the start value of its
+    ``x_head`` input, before the master has passed it the user's head for the first time.
+    """
+    if not run.has("Plant.clearance_user"):
+        return None
+    m = m.copy()
+    m[0] = m[0] and len(m) == 1
+    return float(run.d["Plant.clearance_user"][m].min()) if m.any() else None
 
 
 def min_user_to_floor_edge_m(run, m):
