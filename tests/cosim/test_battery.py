@@ -9,6 +9,7 @@ import sys
 import numpy as np
 import pytest
 
+from cosim.battery import criteria, report
 from cosim.battery import run as battery
 from cosim.engine import metrics
 from cosim.model.scenarios import METHODS, SCENARIOS, scenario_parameters
@@ -77,12 +78,12 @@ def test_every_walk_runs_with_every_method(short_runs):
 
 
 def test_table_and_pass_summary_name_every_walk_and_method(short_runs):
-    rows = battery.aggregate(short_runs)
+    rows = criteria.aggregate(short_runs)
     assert len(rows) == 2 * len(WALKS) * len(METHODS)
-    text = battery.format_table(rows)
+    text = report.format_table(rows)
     for w in WALKS:
         assert w in text
-    summary = battery.pass_summary(rows)
+    summary = report.pass_summary(rows)
     for m in METHODS:
         assert f"{m} at 10 ms passes" in summary and f"{m} at 1 ms passes" in summary
 
@@ -105,14 +106,14 @@ def _m(**kw):
     (dict(time_held_back_s=1.5), ["time_held_back_s"]),
 ])
 def test_pass_criteria(kw, failed):
-    assert battery.passes(_m(**kw)) == failed
+    assert criteria.passes(_m(**kw)) == failed
 
 
 def test_worst_seed_decides(short_runs):
     a = dict(walk="w", method="rope", step_size=1e-3, seed=1, error=None,
              metrics={"all": _m(time_at_inner_stop_s=0.0, min_user_clearance_m=0.3)})
     b = dict(a, seed=2, metrics={"all": _m(time_at_inner_stop_s=0.2, min_user_clearance_m=0.1)})
-    row, = battery.aggregate([a, b])
+    row, = criteria.aggregate([a, b])
     assert row["time_at_inner_stop_s"] == 0.2 and row["min_user_clearance_m"] == 0.1
     assert not row["passed"] and row["seeds"] == 2
 
@@ -194,7 +195,8 @@ def scenario_parameters_user(name):
 
 
 @pytest.mark.parametrize("param,name", [("Plant.x_E0_x=2.3", "Plant.x_E0_x"), ("Target.R=1.2", "Target.R"),
-                                        ("Prepositioner.x_head0_y=1.0", "Prepositioner.x_head0_y")])
+                                        ("Prepositioner.x_head0_y=1.0", "Prepositioner.x_head0_y"),
+                                        ("Plant.r_body=0.3", "Plant.r_body")])
 def test_an_inconsistent_run_is_refused_in_one_line_unless_allowed(ssp_dir, tmp_path, param, name):
     args = ["run", str(ssp_dir / "s1_rope.ssp"), "--backend", "direct", "--stop-time", "0.01", "--out",
             str(tmp_path), "--no-progress", "--param", param]
@@ -223,3 +225,20 @@ def test_the_fmu_backend_gives_the_same_battery_rows(ssp_dir):
     b = battery.run_task(t, ssp_dir, backend="fmu")
     assert a["error"] is None and b["error"] is None
     assert a["metrics"] == b["metrics"]
+
+
+def test_two_processes_give_the_same_rows_as_one(ssp_dir, tmp_path):
+    kw = dict(walks=["noisy_square"], method_names=["rope", "virtual"], step_sizes=[1e-2], horizon=1.0, seeds=2,
+              figures=False, log=lambda *_: None)
+    one = battery.run_battery(ssp_dir, tmp_path / "a", workers=1, **kw)
+    two = battery.run_battery(ssp_dir, tmp_path / "b", workers=2, **kw)
+    assert one == two and len(one) == 2 and all(r["seeds"] == 2 for r in one)
+    assert (tmp_path / "a" / "battery.csv").read_bytes() == (tmp_path / "b" / "battery.csv").read_bytes()
+
+
+def test_min_clearance_leaves_out_the_sample_before_the_first_exchange():
+    t = np.arange(0.0, 1.0 + 1e-9, 0.01)
+    d = _ring(t, np.full_like(t, 0.8))
+    d["Plant.clearance_user"] = np.where(t == 0.0, -0.2, 0.1 + t)
+    d["Plant.clearance_user"][50] = 0.02
+    assert metrics.compute(d)["all"]["min_user_clearance_m"] == pytest.approx(0.02)
