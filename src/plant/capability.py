@@ -60,8 +60,15 @@ def arm_masses(r: float, l1: float, l2: float, m1: float, m2: float, m_h: float,
     ``delta'``, ``m_r = 2 (m1 l1^2/3 + J_m + m2 |v_g|^2 + m2 l2^2 omega^2 / 12) / r'^2 + m_h``.
     """
     d = kin.delta_of_radius(r, l1, l2)
-    cd, sd = math.cos(d), math.sin(d)
-    rp = kin._drdelta(d, r, l1)
+    return arm_masses_at(math.cos(d), math.sin(d), r, kin._drdelta(d, r, l1), l1, l2, m1, m2, m_h, J_m)
+
+
+def arm_masses_at(cd: float, sd: float, r: float, rp: float, l1: float, l2: float, m1: float, m2: float,
+                  m_h: float, J_m: float) -> Tuple[float, float]:
+    """:func:`arm_masses` for a configuration already known as ``cos(delta)``, ``sin(delta)``, ``r``, ``r'``.
+
+    The plant's hot path has these from the joint angles (no ``acos``).
+    """
     ex, ey = l1 * cd, l1 * sd                      # elbow 1 (phi = 0)
     gx, gy = 0.5 * (ex + r), 0.5 * ey              # distal centre
     j1 = m1 * l1 * l1 / 3.0 + J_m

@@ -157,7 +157,7 @@ class GantryLinkage(RawHandles):
         self._alpha = 1.0
         self._bind_raw()
 
-    _RAW = ("_cp_space", "_cp_bridge", "_cp_carriage", "_cp_handle", "_cp_p1", "_cp_p2")
+    _RAW = ("_cp_space", "_cp_bridge", "_cp_carriage", "_cp_handle", "_cp_p1", "_cp_p2", "_cp_d1", "_cp_d2")
 
     def _bind_raw(self) -> None:
         """Raw Chipmunk handles of the space and the bodies for the hot path."""
@@ -165,6 +165,7 @@ class GantryLinkage(RawHandles):
         self._cp_bridge, self._cp_carriage, self._cp_handle = \
             self.bridge._body, self.carriage._body, self.handle._body
         self._cp_p1, self._cp_p2 = self.prox[0]._body, self.prox[1]._body
+        self._cp_d1, self._cp_d2 = self.dist[0]._body, self.dist[1]._body
 
     def _set_substep(self, h: float) -> None:
         set_error_bias((self.rail_x, self.rail_y, self.stops), self.stop_correction, h)
@@ -317,7 +318,7 @@ class GantryLinkage(RawHandles):
 
     def elbows(self):
         """``(e1x, e1y, e2x, e2y)``: the distal links' elbow ends, m."""
-        e1, e2 = self.dist[0].position, self.dist[1].position
+        e1, e2 = _get_pos(self._cp_d1), _get_pos(self._cp_d2)
         return e1.x, e1.y, e2.x, e2.y
 
     def momentum(self):

@@ -13,7 +13,7 @@ from interface import Component, ParameterError
 from interface import geometry as g
 
 from . import kinematics as kin
-from .capability import arm_masses
+from .capability import arm_masses_at
 from .clearance import clearances
 from .linkage import SPEED_KNEE, GantryLinkage
 from .mechanics import GantryScara
@@ -276,7 +276,7 @@ class Plant(Component):
         ``r' = -l1 r sin(delta) / sqrt(l2^2 - l1^2 sin^2 delta)``;
         ``F_E_act = J^-T tau``: ``F.e_t = (tau_1 + tau_2) / r``,
         ``F.e_r = (tau_1 - tau_2) / r'``; ``Lambda = m_r e_r e_r^T + m_t e_t e_t^T``
-        (:func:`plant.capability.arm_masses`); ``F_E_weak = 2 tau_max / sqrt(r^2 + r'^2)``;
+        (:func:`plant.capability.arm_masses_at`); ``F_E_weak = 2 tau_max / sqrt(r^2 + r'^2)``;
         ``w = r |r'| / 2``.  Lumped model: ``theta`` by inverse kinematics of the
         true ``x_E - x_L``, ``tau = J^T F_E_act``, ``Lambda = m_E I``,
         ``F_E_weak = F_E_max``, ``w`` from the true ``r``.
@@ -304,7 +304,7 @@ class Plant(Component):
             tau1, tau2 = m.tau
             ft, fr = (tau1 + tau2) / r, (tau1 - tau2) / rp
             self.F_E_act_x, self.F_E_act_y = fr * c - ft * s_, fr * s_ + ft * c
-            m_r, m_t = arm_masses(r, l1, l2, self.m_link1, self.m_link2, self.m_handle, self.J_motor)
+            m_r, m_t = arm_masses_at(cd, sd, r, rp, l1, l2, self.m_link1, self.m_link2, self.m_handle, self.J_motor)
             self.M_arm_xx = m_r * c * c + m_t * s_ * s_
             self.M_arm_xy = (m_r - m_t) * c * s_
             self.M_arm_yy = m_r * s_ * s_ + m_t * c * c
