@@ -8,7 +8,7 @@ PYTHON       ?= $(shell command -v python3.11 || command -v python3)
 VENV         := .venv
 PY           := $(VENV)/bin/python
 STAMP        := $(VENV)/.installed
-FMU_NAMES    := HmiPlant HmiAdmittance HmiPrepositioner HmiUser HmiTarget HmiUserReplay
+FMU_NAMES    := $(shell $(PYTHON) fmus/build.py --list-names)   # src/cosim/model/catalog.py
 FMUS         := $(FMU_NAMES:%=build/fmus/%.fmu)
 SSP_STAMP    := build/ssp/.packed
 export PYTHONPATH := $(CURDIR)/src:$(CURDIR)/fmus

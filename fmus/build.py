@@ -41,42 +41,36 @@ from xml.etree import ElementTree as ET
 
 ROOT = Path(__file__).resolve().parent.parent
 SRC = ROOT / "src"
-FMUS = ROOT / "fmus"
+FMUS_DIR = ROOT / "fmus"
 sys.path.insert(0, str(SRC))
 
 from interface.signals import UNITS, Signal  # noqa: E402
 from native_loader import make_native_loadable  # noqa: E402
 
-#: name -> (component import path, bundled src packages, third-party packages imported)
-CATALOG: Dict[str, dict] = {
-    "HmiPlant": dict(component="plant.plant:Plant", packages=["interface", "plant"],
-                     requires=["numpy", "pymunk", "cffi"]),
-    "HmiAdmittance": dict(component="controller.admittance:AdmittanceController",
-                          packages=["interface", "controller"], requires=["numpy", "scipy"]),
-    "HmiPrepositioner": dict(component="controller.prepositioner:Prepositioner",
-                             packages=["interface", "controller"], requires=["numpy", "scipy"]),
-    "HmiUser": dict(component="user_model.user:UserModel", packages=["interface", "user_model"],
-                    requires=["numpy"]),
-    "HmiTarget": dict(component="environment.environment:TargetEnvironment",
-                      packages=["interface", "environment"], requires=["numpy"]),
-    "HmiUserReplay": dict(component="user_model.replay:ReplayUser", packages=["interface", "user_model"],
-                          requires=["numpy"]),
-}
+from cosim.model.catalog import FMUS, fmu_class  # noqa: E402
+
+#: the FMUs and what they bundle: src/cosim/model/catalog.py, the one component catalogue
+CATALOG = FMUS
 
 FMI_TYPES = ("Real", "Integer", "Boolean", "String")
+component_class = fmu_class
 
 
-def component_class(name: str):
-    """The component class an FMU of :data:`CATALOG` wraps."""
-    mod, cls = CATALOG[name]["component"].split(":")
-    return getattr(importlib.import_module(mod), cls)
+def check_script(name: str) -> None:
+    """Refuse to build when ``fmus/<name>.py`` does not wrap the catalogue's component class."""
+    mod, cls = CATALOG[name].component.split(":")
+    text = (FMUS_DIR / f"{name}.py").read_text()
+    if f"from {mod} import {cls}" not in text or f"class {name}(" not in text:
+        raise SystemExit(f"error: fmus/{name}.py must define class {name} wrapping {mod}.{cls} "
+                         "(the component of src/cosim/model/catalog.py)")
 
 
 def bundled_sources(name: str) -> List[Path]:
     """Every file whose change requires rebuilding FMU ``name``."""
-    files = [FMUS / f"{name}.py", FMUS / "hmi_fmu_face.py", FMUS / "build.py", ROOT / "constraints.txt",
-             FMUS / "native_loader.py", FMUS / "native" / "pyglobal.c"]
-    for pkg in CATALOG[name]["packages"]:
+    files = [FMUS_DIR / f"{name}.py", FMUS_DIR / "hmi_fmu_face.py", FMUS_DIR / "build.py", ROOT / "constraints.txt",
+             SRC / "cosim" / "model" / "catalog.py",
+             FMUS_DIR / "native_loader.py", FMUS_DIR / "native" / "pyglobal.c"]
+    for pkg in CATALOG[name].packages:
         files += sorted(p for p in (SRC / pkg).rglob("*.py") if "__pycache__" not in p.parts)
     return files
 
@@ -165,6 +159,7 @@ def build(name: str, out: Path) -> Path:
     from pythonfmu.builder import FmuBuilder
 
     spec = CATALOG[name]
+    check_script(name)
     cls = component_class(name)
     digest = hashlib.sha256()
     for f in bundled_sources(name):
@@ -172,12 +167,12 @@ def build(name: str, out: Path) -> Path:
     guid = str(uuid.uuid5(uuid.NAMESPACE_URL, f"hmi-sim/{name}/{digest.hexdigest()}"))
     out.mkdir(parents=True, exist_ok=True)
     target = out / f"{name}.fmu"
-    requirements = "\n".join(pinned(spec["requires"])) + "\n"
+    requirements = "\n".join(pinned(list(spec.requires))) + "\n"
     with tempfile.TemporaryDirectory(prefix=f"build_{name}_") as tmp:
         stage = Path(tmp) / "stage"
         stage.mkdir()
-        files = [shutil.copy2(FMUS / "hmi_fmu_face.py", stage)]
-        for pkg in spec["packages"]:
+        files = [shutil.copy2(FMUS_DIR / "hmi_fmu_face.py", stage)]
+        for pkg in spec.packages:
             shutil.copytree(SRC / pkg, stage / pkg, ignore=shutil.ignore_patterns("__pycache__", "*.pyc"))
             files.append(stage / pkg)
         (stage / "requirements.txt").write_text(requirements)
@@ -191,7 +186,7 @@ def build(name: str, out: Path) -> Path:
             f"{sys.version_info.major}.{sys.version_info.minor}, 64-bit Linux) and import these packages:\n"
             + requirements)
         script = Path(tmp) / f"{name}.py"
-        shutil.copy2(FMUS / f"{name}.py", script)
+        shutil.copy2(FMUS_DIR / f"{name}.py", script)
         raw = Path(tmp) / "raw"
         built = FmuBuilder.build_FMU(script, dest=raw, project_files=files, documentation_folder=doc)
         sys.modules.pop(name, None)
@@ -200,7 +195,7 @@ def build(name: str, out: Path) -> Path:
             for item in sorted(zin.infolist(), key=lambda i: i.filename):
                 data = zin.read(item.filename)
                 if item.filename == "modelDescription.xml":
-                    data = complete_model_description(data, cls, guid, script_doc(FMUS / f"{name}.py"))
+                    data = complete_model_description(data, cls, guid, script_doc(FMUS_DIR / f"{name}.py"))
                 info = zipfile.ZipInfo(item.filename, date_time=(2026, 1, 1, 0, 0, 0))
                 info.compress_type = zipfile.ZIP_DEFLATED
                 info.external_attr = item.external_attr
@@ -227,7 +222,11 @@ def main(argv=None) -> int:
     parser.add_argument("names", nargs="*", help=f"FMUs to build (default: all of {', '.join(CATALOG)})")
     parser.add_argument("--out", type=Path, default=ROOT / "build" / "fmus", help="output folder")
     parser.add_argument("--list-sources", metavar="NAME", help="print the files FMU NAME bundles and exit")
+    parser.add_argument("--list-names", action="store_true", help="print the names of every FMU and exit")
     args = parser.parse_args(argv)
+    if args.list_names:
+        print(" ".join(CATALOG))
+        return 0
     if args.list_sources:
         print(" ".join(str(p.relative_to(ROOT)) for p in bundled_sources(args.list_sources)))
         return 0

@@ -13,6 +13,7 @@ import pytest
 from fmpy import read_model_description
 from fmpy.validation import validate_fmu
 
+from cosim.model.catalog import FMUS, fmu_class as component_class
 from project_paths import FMU_NAMES, ROOT
 
 
@@ -50,9 +51,6 @@ def test_model_description_is_complete(fmu_dir, name):
 
 def test_signal_table_matches_model_description(fmu_dir):
     """The XML is generated from the signal table: same names, causalities, starts and units."""
-    sys.path.insert(0, str(ROOT / "fmus"))
-    from build import component_class
-
     for name in FMU_NAMES:
         md = read_model_description(str(fmu_dir / f"{name}.fmu"))
         xml = {v.name: v for v in md.modelVariables}
@@ -137,8 +135,8 @@ def test_build_is_reproducible(tmp_path):
 @pytest.mark.parametrize("changed,rebuilt", [
     ("src/environment/walls.py", {"HmiTarget"}),
     ("src/controller/rope.py", {"HmiAdmittance", "HmiPrepositioner"}),
-    ("src/interface/signals.py", {"HmiPlant", "HmiAdmittance", "HmiPrepositioner", "HmiUser", "HmiTarget",
-                                  "HmiUserReplay"}),
+    ("src/interface/signals.py", set(FMUS)),
+    ("src/cosim/model/catalog.py", set(FMUS)),
 ])
 def test_make_rebuilds_only_the_fmus_that_bundle_a_changed_file(fmu_dir, changed, rebuilt):
     """`make -n -W FILE fmus`: what make would rebuild if FILE changed (nothing is touched)."""

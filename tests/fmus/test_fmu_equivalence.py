@@ -2,16 +2,13 @@
 from __future__ import annotations
 
 import math
-import sys
 
 import pytest
 
-from project_paths import FMU_NAMES, ROOT
-from cosim.errors import SimulationError
 from cosim.engine.units import DirectUnit, FMUUnit
-
-sys.path.insert(0, str(ROOT / "fmus"))
-from build import component_class  # noqa: E402
+from cosim.errors import SimulationError
+from cosim.model.catalog import fmu_class as component_class
+from project_paths import FMU_NAMES
 
 AMPLITUDE = {"m": 0.05, "m/s": 0.2, "N": 5.0}
 

@@ -7,17 +7,13 @@ signals of the same name unless :data:`WIRING` says otherwise.
 """
 from __future__ import annotations
 
-import importlib
 from typing import Dict, List, Tuple
 
-#: instance name in the SSD -> FMU name (build/fmus/<FMU>.fmu) and component class.
-COMPONENTS: Dict[str, Tuple[str, str]] = {
-    "UserModel": ("HmiUser", "user_model.user:UserModel"),
-    "Plant": ("HmiPlant", "plant.plant:Plant"),
-    "Admittance": ("HmiAdmittance", "controller.admittance:AdmittanceController"),
-    "Prepositioner": ("HmiPrepositioner", "controller.prepositioner:Prepositioner"),
-    "Target": ("HmiTarget", "environment.environment:TargetEnvironment"),
-}
+from .catalog import FMUS, INSTANCES, fmu_class
+
+#: instance name in the SSD -> FMU name (build/fmus/<FMU>.fmu) and component class (from :mod:`.catalog`).
+COMPONENTS: Dict[str, Tuple[str, str]] = {inst: (fmu, FMUS[fmu].component) for inst, fmu in INSTANCES.items()}
+
 
 #: Gauss-Seidel order: the user acts, the environment and the controllers react, the plant moves last.
 GAUSS_SEIDEL_ORDER: Tuple[str, ...] = ("UserModel", "Target", "Admittance", "Prepositioner", "Plant")
@@ -48,5 +44,4 @@ def connections() -> List[Tuple[str, str, str, str]]:
 
 def component_class(instance: str):
     """The plain-Python class behind an SSD component instance."""
-    mod, cls = COMPONENTS[instance][1].split(":")
-    return getattr(importlib.import_module(mod), cls)
+    return fmu_class(INSTANCES[instance])
