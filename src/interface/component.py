@@ -17,6 +17,7 @@ import keyword
 import math
 from typing import Dict, Tuple
 
+from . import values
 from .errors import InputError, ParameterError
 from .signals import Signal, by_causality
 
@@ -153,16 +154,6 @@ def _finite_check(names: Tuple[str, ...]):
 
 def _coerce(s: Signal, value):
     try:
-        if s.type == "Real":
-            return float(value)
-        if s.type == "Integer":
-            if isinstance(value, float) and not value.is_integer():
-                raise ValueError
-            return int(value)
-        if s.type == "Boolean":
-            if isinstance(value, str):
-                return value.strip().lower() in ("1", "true", "yes")
-            return bool(value)
-        return str(value)
+        return values.coerce(s.type, value)
     except (TypeError, ValueError):
         raise ParameterError(s.name, value, f"is not a valid {s.type}") from None

@@ -27,6 +27,8 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Callable, Dict, List, Optional
 
+from interface import values as codec
+
 from ..errors import CosimError
 from ..model import system
 from ..ssp.read import SystemDescription, open_ssp
@@ -64,20 +66,10 @@ def parse_overrides(items) -> Dict[str, Dict[str, object]]:
 
 
 def _typed(value, type_: str):
-    if not isinstance(value, str):
-        return value
     try:
-        if type_ == "Real":
-            return float(value)
-        if type_ == "Integer":
-            return int(value)
-        if type_ == "Boolean":
-            if value.strip().lower() not in ("0", "1", "true", "false"):
-                raise ValueError
-            return value.strip().lower() in ("1", "true")
-    except ValueError:
+        return codec.coerce(type_, value)
+    except (TypeError, ValueError):
         raise CosimError(f"value {value!r} is not a valid {type_}") from None
-    return value
 
 
 def apply_overrides(desc: SystemDescription, overrides: Dict[str, Dict[str, object]]) -> None:

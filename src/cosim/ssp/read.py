@@ -24,6 +24,8 @@ from typing import Dict, List, Optional, Tuple
 
 from lxml import etree
 
+from interface import values as codec
+
 from ..errors import SSPError
 from .namespace import NS
 
@@ -63,23 +65,16 @@ class SystemDescription:
     warnings: List[str] = field(default_factory=list)
 
 
-def _value(type_: str, text: str):
-    if type_ == "Real":
-        return float(text)
-    if type_ == "Integer":
-        return int(text)
-    if type_ == "Boolean":
-        return text.strip().lower() in ("true", "1")
-    return text
-
-
 def _parameter_set(el) -> Tuple[str, Dict[str, object]]:
     values = {}
     for p in el.findall("ssv:Parameters/ssv:Parameter", NS):
         for type_ in ("Real", "Integer", "Boolean", "String", "Enumeration"):
             v = p.find(f"ssv:{type_}", NS)
             if v is not None:
-                values[p.get("name")] = _value(type_, v.get("value"))
+                try:
+                    values[p.get("name")] = codec.parse(type_, v.get("value"))
+                except (TypeError, ValueError):
+                    raise SSPError(f"parameter {p.get('name')}: {v.get('value')!r} is not a valid {type_}") from None
                 break
     return el.get("name") or "", values
 

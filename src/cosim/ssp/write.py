@@ -22,6 +22,7 @@ from typing import Dict, Iterable, Mapping, Optional
 
 from lxml import etree
 
+from interface import values
 from interface.signals import UNITS
 
 from ..errors import CosimError
@@ -33,20 +34,13 @@ DEFAULT_STEP = 1e-3
 
 
 def _num(v: float) -> str:
-    return repr(float(v))
+    return values.format_value("Real", v)
 
 
 def _typed(parent, prefix: str, type_: str, unit: Optional[str] = None, value=None):
     el = etree.SubElement(parent, q(prefix, type_))
     if value is not None:
-        if type_ == "Real":
-            el.set("value", _num(value))
-        elif type_ == "Boolean":
-            el.set("value", "true" if value else "false")
-        elif type_ == "Integer":
-            el.set("value", str(int(value)))
-        else:
-            el.set("value", str(value))
+        el.set("value", values.format_value(type_, value))
     if unit and type_ == "Real":
         el.set("unit", unit)
     return el

@@ -4,6 +4,8 @@ from __future__ import annotations
 import math
 from typing import Dict, Optional, Tuple
 
+from interface import values
+
 from ..errors import CosimError
 
 
@@ -19,26 +21,12 @@ def parameter_table() -> Dict[str, Tuple[str, str]]:
 
 
 def coerce(name: str, value, type_: str):
-    """A TOML value as the parameter's FMI type (1 and 1.0 become the same Real)."""
+    """A TOML value as the parameter's FMI type (:func:`interface.values.coerce`; Reals finite)."""
     try:
-        if type_ == "Real":
-            if isinstance(value, bool):
-                raise ValueError
-            v = float(value)
-            if not math.isfinite(v):
-                raise ValueError
-            return v
-        if type_ == "Integer":
-            if isinstance(value, bool) or (isinstance(value, float) and not value.is_integer()):
-                raise ValueError
-            return int(value)
-        if type_ == "Boolean":
-            if isinstance(value, bool):
-                return value
-            if isinstance(value, int) and value in (0, 1):
-                return bool(value)
+        v = values.coerce(type_, value)
+        if type_ == "Real" and not math.isfinite(v):
             raise ValueError
-        return str(value)
+        return v
     except (TypeError, ValueError):
         raise CosimError(f"{name}: {value!r} is not a valid {type_}") from None
 
@@ -47,14 +35,4 @@ def format_override(name: str, value, type_: Optional[str] = None) -> str:
     """``Component.name=value`` with the value written exactly (``repr`` of a float)."""
     if type_ is None:
         type_ = parameter_table()[name][1]
-    if type_ == "Real":
-        text = repr(float(value))
-    elif type_ == "Integer":
-        text = str(int(value))
-    elif type_ == "Boolean":
-        text = "true" if value else "false"
-    else:
-        text = str(value)
-    return f"{name}={text}"
-
-
+    return f"{name}={values.format_value(type_, value)}"
