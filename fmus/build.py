@@ -28,7 +28,6 @@ from __future__ import annotations
 import argparse
 import hashlib
 import html
-import importlib
 import shutil
 import sys
 import sysconfig
@@ -36,7 +35,7 @@ import tempfile
 import uuid
 import zipfile
 from pathlib import Path
-from typing import Dict, List
+from typing import List
 from xml.etree import ElementTree as ET
 
 ROOT = Path(__file__).resolve().parent.parent

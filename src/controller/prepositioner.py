@@ -22,7 +22,7 @@ from interface import Component, ParameterError
 
 from . import rope
 from .head_fusion import HeadFusion
-from .prepositioner_signals import SIGNALS
+from .prepositioner_signals import SIGNALS, Method, Startup
 
 _PI = math.pi
 _TWO_PI = rope.TWO_PI
@@ -59,12 +59,12 @@ class Prepositioner(Component):
             raise ParameterError("r_opt", self.r_opt,
                                  f"must lie strictly inside the manipulator workspace "
                                  f"(r_i, r_e) = ({r_i:.3f}, {r_e:.3f}) m")
-        if self.method not in (0, 1, 2, 3):
-            raise ParameterError("method", self.method, "unknown method; use 0, 1, 2 or 3")
-        if self.method in (1, 2, 3) and not self.L_tail > 0.0:
+        if self.method not in set(Method):
+            raise ParameterError("method", self.method, f"unknown method; use {Method.listing()}")
+        if self.method in (Method.ROPE, Method.VIRTUAL, Method.FUSED) and not self.L_tail > 0.0:
             raise ParameterError("L_tail", self.L_tail,
                                  f"the tail rope must be longer than 0 for method {self.method}")
-        if self.method in (2, 3):
+        if self.method in (Method.VIRTUAL, Method.FUSED):
             if not self.L_head > 0.0:
                 raise ParameterError("L_head", self.L_head,
                                      f"the head rope must be longer than 0 for method {self.method}")
@@ -91,8 +91,8 @@ class Prepositioner(Component):
             raise ParameterError("x_L0, x_E0", (self.x_L0_x, self.x_L0_y),
                                  "initial PPU and end-effector positions must differ "
                                  "(they define the initial forward direction)")
-        if self.method != 2 and math.hypot(self.x_head0_x - self.x_E0_x,
-                                           self.x_head0_y - self.x_E0_y) < 1e-6:
+        if self.method != Method.VIRTUAL and math.hypot(self.x_head0_x - self.x_E0_x,
+                                                        self.x_head0_y - self.x_E0_y) < 1e-6:
             raise ParameterError("x_head0", (self.x_head0_x, self.x_head0_y),
                                  "the initial head guess must differ from x_E0")
 
@@ -104,19 +104,19 @@ class Prepositioner(Component):
         n = math.hypot(fx, fy)
         fwd_x, fwd_y = fx / n, fy / n                 # initial facing direction
         self._dx, self._dy = dx, dy                   # last hand position
-        if self.method == 2:
+        if self.method == Method.VIRTUAL:
             hx, hy = dx - self.L_head * fwd_x, dy - self.L_head * fwd_y
         else:
             hx, hy = self.x_head0_x, self.x_head0_y
         self._hx, self._hy = hx, hy
         self._fusion = None
-        if self.method == 3:
+        if self.method == Method.FUSED:
             self._fusion = HeadFusion(hx, hy, dx, dy, self.gate, self.tau_fusion, self.t_hold,
                                       self.t_reacq, self.L_head, self.r_safety)
         # tail: at the head (slack start) or taut straight behind the head
-        self._released = self.startup != 2
+        self._released = self.startup != Startup.HELD
         self._sx0 = self._sy0 = None                  # head position at the first step
-        if self.method == 0 or self.startup == 1:
+        if self.method == Method.MAXDIST or self.startup == Startup.SLACK:
             self._tx, self._ty = hx, hy
         else:
             ux, uy = dx - hx, dy - hy
@@ -154,11 +154,11 @@ class Prepositioner(Component):
         dx, dy = self.x_E_x, self.x_E_y
         method = self.method
         sx = sy = 0.0
-        if method == 2:
+        if method == Method.VIRTUAL:
             self._hx, self._hy, sx, sy = _virtual_head_step(
                 self._hx, self._hy, self._dx, self._dy, dx, dy, self.L_head, self.r_safety)
             self.head_accepted = False
-        elif method == 3:
+        elif method == Method.FUSED:
             f = self._fusion
             sx, sy = f.update(dx, dy, self.x_head_meas_x, self.x_head_meas_y,
                               bool(self.head_valid), dt)
@@ -249,7 +249,7 @@ class Prepositioner(Component):
         m = _sqrt(bx * bx + by * by)
         if m > _EPS:
             self._bx, self._by = bx / m, by / m
-        if self.method == 0:
+        if self.method == Method.MAXDIST:
             self._tx, self._ty = hx, hy
             self.kappa, self.lambda_hand = _PI, _PI
             self.rope_slack, self.kappa_bounded = False, False
@@ -296,7 +296,7 @@ class Prepositioner(Component):
                 dist = _hypot(tx - hx, ty - hy)
             self._tx, self._ty = tx, ty
             slack = dist < self._slack_length
-            if self.startup == 1:
+            if self.startup == Startup.SLACK:
                 w = rope.startup_weight(dist, self.L_blend)
                 lam = _PI + w * (kappa - _PI)
             else:

@@ -9,7 +9,26 @@ from __future__ import annotations
 import math
 
 from interface import geometry as g
+from interface.codes import Code
 from interface.signals import I, O, P, flatten, vec
+
+
+class Method(Code):
+    """``Prepositioner.method``: how the PPU reference is placed (docs/prepositioner.md, adding a method)."""
+
+    MAXDIST = 0, "maximum distance (rope length 0, measured head)", "maximum distance (L = 0)"
+    ROPE = 1, "5 m tail rope on the measured head (Sec. III.C)", "rope, measured head"
+    VIRTUAL = 2, "virtual head on the hand (no head measurement, Sec. III.D)", "virtual head, no head measurement"
+    FUSED = 3, "measured and virtual head fused (gated filter)", "measured + virtual head, noisy tracking"
+
+
+class Startup(Code):
+    """``Prepositioner.startup``: how the tail rope starts (not in the paper)."""
+
+    TAUT = 0, "taut rope straight behind the initial facing"
+    SLACK = 1, "tail starts at the head with a slack rope, lambda blended from pi over L_blend"
+    HELD = 2, ("tail held taut straight behind the head (kappa = pi) until the head has moved s_release "
+               "from its start, then released")
 
 _XL0 = (2.0, 2.0)
 _XE0 = (_XL0[0] - g.R_OPT_PAPER, _XL0[1])          # (1.195, 2.0)
@@ -19,16 +38,10 @@ _LO, _HI = -10.0, _FMAX + 10.0                      # generous ranges for positi
 
 SIGNALS = flatten(
     # ------------------------------------------------------------ method
-    P("method", "Integer", "", 2,
-      "Prepositioning method: 0 = maximum distance (rope length 0, measured head), "
-      "1 = 5 m tail rope on the measured head (Sec. III.C), 2 = virtual head on the hand "
-      "(no head measurement, Sec. III.D), 3 = measured and virtual head fused (gated filter).",
-      0, 3),
-    P("startup", "Integer", "", 2,
-      "Start-up of the tail rope (not in the paper): 0 = taut rope straight behind the initial "
-      "facing; 1 = tail starts at the head with a slack rope, lambda blended from pi over "
-      "L_blend; 2 = tail held taut straight behind the head (kappa = pi) until the head has "
-      "moved s_release from its start, then released.", 0, 2),
+    P("method", "Integer", "", int(Method.VIRTUAL), f"Prepositioning method: {Method.describe()}.",
+      *Method.bounds()),
+    P("startup", "Integer", "", int(Startup.HELD), "Start-up of the tail rope (not in the paper): "
+      f"{Startup.describe('; ')}.", *Startup.bounds()),
     P("s_release", "Real", "m", 0.2,
       "Start-up 2: head displacement from its start after which the tail rope is released.",
       0.0, 10.0),

@@ -12,7 +12,7 @@ import math
 from interface import Component, ParameterError
 
 from .motion_compression import CircleMap, IdentityMapping, MotionCompression, PathFrame
-from .signals import SIGNALS
+from .signals import SIGNALS, ForceMap, Mapping
 from .walls import parse_walls, wall_force
 
 
@@ -46,24 +46,25 @@ class TargetEnvironment(Component):
 
     def validate(self) -> None:
         """Check the mapping parameters and parse the walls."""
-        if self.mapping not in (0, 1):
-            raise ParameterError("mapping", self.mapping, "unknown mapping: use 0 = identity or "
-                                                          "1 = Motion Compression onto a circle")
+        if self.mapping not in set(Mapping):
+            raise ParameterError("mapping", self.mapping,
+                                 f"unknown mapping: use {Mapping.describe(' or ')}")
         if self.direction not in (1, -1):
             raise ParameterError("direction", self.direction,
                                  "must be +1 (counter-clockwise) or -1 (clockwise)")
         if not self.R > 0.0:
             raise ParameterError("R", self.R, "the radius of the user path must be positive")
-        if self.mapping == 1 and not self.rho_min < self.R:
+        if self.mapping == Mapping.MOTION_COMPRESSION and not self.rho_min < self.R:
             raise ParameterError("rho_min, R", (self.rho_min, self.R), "rho_min must be below R")
         self._walls = parse_walls(self.walls, "walls")
 
     def initialize(self) -> None:
         """Build the mapping, place the proxy at the mapped start and set the t = 0 outputs."""
         path = PathFrame(self.target_x0, self.target_y0, self.target_heading)
-        if self.mapping == 1:
+        if self.mapping == Mapping.MOTION_COMPRESSION:
             circle = CircleMap(self.R, self.c_x, self.c_y, self.direction, self.phi0, self.rho_min)
-            self._map = MotionCompression(path, circle, self.phi0, exact_force=(self.force_map == 0))
+            self._map = MotionCompression(path, circle, self.phi0,
+                                          exact_force=(self.force_map == ForceMap.VIRTUAL_WORK))
         else:
             self._map = IdentityMapping(path)
         self._path = path

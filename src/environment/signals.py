@@ -3,8 +3,23 @@ from __future__ import annotations
 
 import math
 
+from interface.codes import Code
 from interface.geometry import FLOOR_X, FLOOR_Y
 from interface.signals import I, O, P, flatten, vec
+
+
+class Mapping(Code):
+    """``Target.mapping``: how the user's floor maps onto the target world."""
+
+    IDENTITY = 0, "identity (walls on the floor, scenario S2)"
+    MOTION_COMPRESSION = 1, "Motion Compression of a straight target path onto a circle of radius R (Sec. I.A, S1)"
+
+
+class ForceMap(Code):
+    """``Target.force_map``: the force back-transformation of Motion Compression."""
+
+    VIRTUAL_WORK = 0, "virtual-work preserving F_u = J^-T F_t"
+    ROTATION = 1, "rotation into the local tangent frame only (length scale rho/R ignored)"
 
 X_E0 = (1.195, 2.0)          # default start of the end-effector, user frame, m
 BIG = 1.0e4                  # bound of target-frame coordinates, m (the target world is unbounded)
@@ -12,10 +27,8 @@ F_BIG = 1.0e5                # bound of wall forces, N
 
 SIGNALS = flatten(
     # -- mapping --------------------------------------------------------------
-    P("mapping", "Integer", "", 0,
-      "User-to-target mapping: 0 = identity (walls on the floor, scenario S2), "
-      "1 = Motion Compression of a straight target path onto a circle of radius R (Sec. I.A, S1).",
-      0, 1),
+    P("mapping", "Integer", "", int(Mapping.IDENTITY), f"User-to-target mapping: {Mapping.describe()}.",
+      *Mapping.bounds()),
     P("R", "Real", "m", 1.5,
       "Radius of the circular user path of Motion Compression (mapping 1), user frame; must be > 0.",
       0.0, 100.0),
@@ -37,9 +50,8 @@ SIGNALS = flatten(
     P("target_heading", "Real", "rad", 0.0,
       "Direction of the straight target path in the target frame (0 = +X).",
       -2 * math.pi, 2 * math.pi),
-    P("force_map", "Integer", "", 0,
-      "Force back-transformation (mapping 1): 0 = virtual-work preserving F_u = J^-T F_t, "
-      "1 = rotation into the local tangent frame only (length scale rho/R ignored).", 0, 1),
+    P("force_map", "Integer", "", int(ForceMap.VIRTUAL_WORK),
+      f"Force back-transformation (mapping 1): {ForceMap.describe()}.", *ForceMap.bounds()),
     P("rho_min", "Real", "m", 0.05,
       "Smallest distance from the circle centre used in the mapping's length scale rho/R "
       "(bounds the force map near the centre; mapping 1).", 1e-3, 10.0),

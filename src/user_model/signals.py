@@ -8,8 +8,24 @@ from __future__ import annotations
 
 import math
 
+from interface.codes import Code
 from interface.geometry import FLOOR_X, FLOOR_Y
 from interface.signals import I, O, P, flatten, vec
+
+
+class PathKind(Code):
+    """``UserModel.path_kind``: the path of the walk."""
+
+    CIRCLE = 0, ("S1, straight target path walked on a circular user path (Motion Compression, "
+                 "Sec. I.A / IV.B)")
+    POLYLINE = 1, "polyline of `waypoints` with turns smoothed by arcs of radius r_turn (S2 and user-scripted walks)"
+
+
+class YieldMode(Code):
+    """``UserModel.yield_mode``: how the walk reacts to being held back."""
+
+    WALK_ON = 0, "walk on regardless (scripted walk)"
+    SLOW_DOWN = 1, "slow the walk linearly from held_back_dist to a stop at yield_dist"
 
 #: Default waypoint walk: along two walls meeting at an outside corner
 #: (left turn, hand held to the left), scenario S2 of Sec. IV.B.
@@ -27,10 +43,8 @@ _XMIN, _XMAX = -10.0, max(FLOOR_X, FLOOR_Y) + 10.0
 
 SIGNALS = flatten(
     # ---------------------------------------------------------------- path
-    P("path_kind", "Integer", "", 0,
-      "Path of the walk: 0 = S1, straight target path walked on a circular user path "
-      "(Motion Compression, Sec. I.A / IV.B); 1 = polyline of `waypoints` with turns smoothed "
-      "by arcs of radius r_turn (S2 and user-scripted walks).", 0, 1),
+    P("path_kind", "Integer", "", int(PathKind.CIRCLE), f"Path of the walk: {PathKind.describe('; ')}.",
+      *PathKind.bounds()),
     P("path_length", "Real", "m", 20.0,
       "Length of the straight target path of S1, conserved by Motion Compression on the "
       "circular user path (Sec. IV.B: 20 m); path_kind 0 only.", 0.1, 1000.0),
@@ -88,9 +102,8 @@ SIGNALS = flatten(
     P("held_back_dist", "Real", "m", 0.15,
       "Hand-goal-to-handle distance above which the user counts as held back by the device.",
       0.001, 2.0),
-    P("yield_mode", "Integer", "", 0,
-      "Reaction of the walk to being held back: 0 = walk on regardless (scripted walk); "
-      "1 = slow the walk linearly from held_back_dist to a stop at yield_dist.", 0, 1),
+    P("yield_mode", "Integer", "", int(YieldMode.WALK_ON),
+      f"Reaction of the walk to being held back: {YieldMode.describe('; ')}.", *YieldMode.bounds()),
     P("yield_dist", "Real", "m", 0.3,
       "Hand-goal-to-handle distance at which a yielding user (yield_mode 1) stands still.",
       0.001, 5.0),

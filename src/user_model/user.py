@@ -15,7 +15,7 @@ from interface.geometry import BOX_X_MAX, BOX_X_MIN, BOX_Y_MAX, BOX_Y_MIN, FLOOR
 
 from .hand import HandGoal, arm_force
 from .paths import Path, circle_path, parse_waypoints, waypoint_path
-from .signals import SIGNALS
+from .signals import SIGNALS, PathKind, YieldMode
 from .speed_profile import SpeedProfile
 from .tracker import HeadTracker
 
@@ -40,7 +40,7 @@ def build_path(m) -> Path:
         Bad ``direction``, malformed ``waypoints``, too big ``r_turn``, or a
         path that with ``r_body`` leaves the floor.
     """
-    if m.path_kind == 0:
+    if m.path_kind == PathKind.CIRCLE:
         if m.direction not in (1, -1):
             raise ParameterError("direction", m.direction, "must be +1 (CCW) or -1 (CW)")
         path = circle_path(m.path_length, m.R, m.c_x, m.c_y, m.direction, m.phi0)
@@ -82,7 +82,7 @@ class UserModel(Component):
 
     def validate(self) -> None:
         """Check parameter combinations; build the path (it checks the floor fit)."""
-        if self.yield_mode == 1 and not self.yield_dist > self.held_back_dist:
+        if self.yield_mode == YieldMode.SLOW_DOWN and not self.yield_dist > self.held_back_dist:
             raise ParameterError("yield_dist, held_back_dist", (self.yield_dist, self.held_back_dist),
                                  "yield_mode 1 needs yield_dist > held_back_dist")
         self._path = build_path(self)
@@ -126,7 +126,7 @@ class UserModel(Component):
         """Advance the user from ``t`` to ``t + dt`` with the handle state held as input."""
         ex, ey = self.x_E_x, self.x_E_y
         t1 = t + dt
-        if self.yield_mode == 1:
+        if self.yield_mode == YieldMode.SLOW_DOWN:
             e0 = math.hypot(self.x_hand_goal_x - ex, self.x_hand_goal_y - ey)
             h, y1 = self.held_back_dist, self.yield_dist
             g = 1.0 if e0 <= h else (0.0 if e0 >= y1 else (y1 - e0) / (y1 - h))

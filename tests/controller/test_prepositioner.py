@@ -5,6 +5,7 @@ import numpy as np
 import pytest
 
 from controller.prepositioner import Prepositioner
+from controller.prepositioner_signals import Method
 from interface import ParameterError
 from interface import geometry as g
 
@@ -239,14 +240,14 @@ def test_no_direct_feedthrough_and_t0_from_parameters():
     (dict(r_opt=0.40), "r_opt"),
     (dict(r_opt=1.0), "r_opt"),
     (dict(l1=0.3, l2=0.4, r_opt=0.805), "r_opt"),
-    (dict(method=1, L_tail=0.0), "L_tail"),
-    (dict(method=2, L_head=0.0), "L_head"),
-    (dict(method=3, r_safety=0.0), "r_safety"),
-    (dict(method=2, r_safety=0.5, L_head=0.5), "r_safety, L_head"),
+    (dict(method=Method.ROPE, L_tail=0.0), "L_tail"),
+    (dict(method=Method.VIRTUAL, L_head=0.0), "L_head"),
+    (dict(method=Method.FUSED, r_safety=0.0), "r_safety"),
+    (dict(method=Method.VIRTUAL, r_safety=0.5, L_head=0.5), "r_safety, L_head"),
     (dict(kappa_min=3.2), "kappa_min, kappa_max"),
     (dict(kappa_max=3.0), "kappa_min, kappa_max"),
-    (dict(method=4), "method"),
-    (dict(method=-1), "method"),
+    (dict(method=max(Method) + 1), "method"),
+    (dict(method=min(Method) - 1), "method"),
     (dict(x_L0_x=3.5), "x_L0_x, x_L0_y"),
     (dict(x_L0_x=1.195), "x_L0, x_E0"),
     (dict(x_L_min=2.0, x_L_max=2.1, box_margin=0.1), "x_L_min, x_L_max"),

@@ -10,6 +10,7 @@ import pytest
 from fmpy.ssp.ssd import read_ssd
 
 from project_paths import ROOT
+from controller.prepositioner_signals import Method
 from cosim.model.scenarios import SCENARIOS
 from cosim.ssp.read import open_ssp
 from cosim.ssp.write import signal_types, ssd_tree, ssv_tree, to_bytes
@@ -25,7 +26,7 @@ def test_every_ssp_validates_and_binds_its_parameters(ssp_dir, tmp_path, name):
     assert desc.stop_time == SCENARIOS[name]["stop_time"]
     assert desc.parameter_sets == [name]
     assert not desc.warnings
-    method = {"maxdist": 0, "rope": 1, "virtual": 2, "fused": 3}[SCENARIOS[name]["method"]]
+    method = int(Method[SCENARIOS[name]["method"].upper()])
     assert desc.components["Prepositioner"].parameters["method"] == method
 
 

@@ -2,15 +2,12 @@
 from __future__ import annotations
 
 import csv
-import math
 
-import pytest
 
 from cosim.engine import master, metrics
 from cosim.study.expand import run_overrides
 from cosim.study.journal import read_journal
 from cosim.study.run import run_study
-from cosim.study.spec import load_study
 from cosim.study.tables import read_table
 from interface import geometry as g
 

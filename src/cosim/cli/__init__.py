@@ -13,6 +13,7 @@ import argparse
 import sys
 
 from ..errors import CosimError
+from ..model.scenarios import METHODS
 from . import commands
 from .study import add_parser as add_study_parser
 
@@ -70,8 +71,7 @@ def parser() -> argparse.ArgumentParser:
                        "side, print both metric tables, write plots.")
     p.add_argument("--ssp-dir", default="build/ssp")
     p.add_argument("--out", default="results")
-    p.add_argument("--methods", nargs="+", default=["maxdist", "rope", "virtual"],
-                   choices=["maxdist", "rope", "virtual", "fused"])
+    p.add_argument("--methods", nargs="+", default=["maxdist", "rope", "virtual"], choices=list(METHODS))
     p.add_argument("--no-animate", dest="animate", action="store_false", help="skip the GIF")
     _add_run_options(p)
     p.set_defaults(func=commands.cmd_main)

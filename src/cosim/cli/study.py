@@ -1,4 +1,4 @@
-"""``python -m cosim study run|recommend|bench``: parse and dispatch to :mod:`cosim.study` and :mod:`cosim.bench.closed_loop.study`."""
+"""``python -m cosim study run|recommend|bench``: parse, dispatch to :mod:`cosim.study`, :mod:`cosim.bench.study`."""
 from __future__ import annotations
 
 import argparse

@@ -14,12 +14,14 @@ from __future__ import annotations
 
 from typing import Dict
 
+from controller.prepositioner_signals import Method
+from environment.signals import Mapping
 from user_model.scenarios import NOISY_TRACKING, S1, S2_OUTSIDE
 from user_model.user import initial_state
 
-METHODS = {"maxdist": 0, "rope": 1, "virtual": 2, "fused": 3}
-METHOD_TITLES = {"maxdist": "maximum distance (L = 0)", "rope": "rope, measured head",
-                 "virtual": "virtual head, no head measurement", "fused": "measured + virtual head, noisy tracking"}
+#: scenario method name -> Prepositioner.method, one per member of :class:`controller.prepositioner_signals.Method`
+METHODS: Dict[str, int] = {m.key: int(m) for m in Method}
+METHOD_TITLES: Dict[str, str] = {m.key: m.title for m in Method}
 
 #: S2 walls (user frame = target frame): the block's bottom face y = 1.15 and right face x = 2.65,
 #: i.e. 0.35 m to the left of the user's path, 5 cm inside the hand goal, so the hand presses on them.
@@ -27,10 +29,10 @@ METHOD_TITLES = {"maxdist": "maximum distance (L = 0)", "rope": "rope, measured 
 S2_WALLS = "2.65,3.7,2.65,1.15;2.65,1.15,0.3,1.15"
 
 BASE = {
-    "S1": dict(user=S1, target=dict(mapping=1, R=S1["R"], c_x=S1["c_x"], c_y=S1["c_y"],
-                                    direction=S1["direction"], phi0=S1["phi0"]),
+    "S1": dict(user=S1, target=dict(mapping=int(Mapping.MOTION_COMPRESSION), R=S1["R"], c_x=S1["c_x"],
+                                    c_y=S1["c_y"], direction=S1["direction"], phi0=S1["phi0"]),
                stop_time=32.0, description="S1: 20 m straight target path on a 1.5 m circle"),
-    "S2": dict(user=S2_OUTSIDE, target=dict(mapping=0, walls=S2_WALLS),
+    "S2": dict(user=S2_OUTSIDE, target=dict(mapping=int(Mapping.IDENTITY), walls=S2_WALLS),
                stop_time=16.0, description="S2: the hand follows two virtual walls around an outside corner"),
 }
 
@@ -47,7 +49,7 @@ def scenario_parameters(name: str) -> Dict[str, object]:
     sc = SCENARIOS[name]
     base = BASE[sc["base"]]
     user = dict(base["user"])
-    if sc["method"] == "fused":
+    if METHODS[sc["method"]] == Method.FUSED:
         user.update(NOISY_TRACKING)
     user["seed"] = 1
     init = initial_state(user)
@@ -120,7 +122,7 @@ def consistent_parameters(name: str, overrides=None) -> Dict[str, object]:
     for comp in ("Plant", "Prepositioner"):
         derived[f"{comp}.x_L0_x"], derived[f"{comp}.x_L0_y"] = l0
     derived["Prepositioner.x_head0_x"], derived["Prepositioner.x_head0_y"] = head0
-    if params.get("Target.mapping") == 1:
+    if params.get("Target.mapping") == Mapping.MOTION_COMPRESSION:
         m = UserModel(**user)
         for k in _MC_CIRCLE:
             derived[f"Target.{k}"] = getattr(m, k)

@@ -1,4 +1,4 @@
-"""Write the SSP sources ``ssp/SystemStructure.ssd`` and ``ssp/params/*.ssv`` from the code (``python -m cosim generate``)."""
+"""Write the SSP sources ``ssp/SystemStructure.ssd`` and ``ssp/params/*.ssv`` from the code (``cosim generate``)."""
 from __future__ import annotations
 
 from pathlib import Path

@@ -29,7 +29,7 @@ Modules, one job each (each imports only modules before it in this list): :mod:`
 text), :mod:`.spec` (the TOML schema), :mod:`.expand` (runs and their parameters), :mod:`.execute`
 (one run in a worker), :mod:`.executors` (serial, local processes, Dask), :mod:`.journal`,
 :mod:`.tables`, :mod:`.plots`, :mod:`.recommend`, :mod:`.run` (:func:`run_study`, the whole study).
-The command line is :mod:`cosim.cli.study`; the benchmark :mod:`cosim.bench.closed_loop.study`.
+The command line is :mod:`cosim.cli.study`; the benchmark :mod:`cosim.bench.study`.
 """
 from .recommend import recommend
 from .run import run_study
