@@ -25,10 +25,7 @@ from .head_fusion import HeadFusion
 from .prepositioner_signals import SIGNALS, Method, Startup
 
 _PI = math.pi
-_TWO_PI = rope.TWO_PI
-_COS_PI, _SIN_PI = math.cos(_PI), math.sin(_PI)
 _EPS = rope.EPS_DIST
-_EPS2 = rope.EPS_DIST * rope.EPS_DIST
 _sqrt, _hypot, _atan2, _cos, _sin = math.sqrt, math.hypot, math.atan2, math.cos, math.sin
 _virtual_head_step = rope.virtual_head_step
 
@@ -239,21 +236,17 @@ class Prepositioner(Component):
 
         Notes
         -----
-        :func:`controller.rope.pull`, :func:`controller.rope.bound_tail` (with
-        :func:`controller.rope.head_angle`) and :func:`controller.rope.startup_weight`
-        are written out here, with the same floating-point operations, since this
-        runs every step.
+        :func:`controller.rope.pull` (eqs. 5-7), :func:`controller.rope.bound_tail` (with
+        :func:`controller.rope.head_angle`, eq. 8 and the bound of Sec. III.D),
+        :func:`controller.rope.startup_weight` and :func:`controller.rope.ppu_direction`
+        (eq. 4, lambda = kappa).  Written out, they saved less than 1 us a step
+        (``docs/prepositioner.md``), so they are called.
         """
         hx, hy, dx, dy = self._hx, self._hy, self._dx, self._dy
-        bx, by = hx - dx, hy - dy
-        m = _sqrt(bx * bx + by * by)
-        if m > _EPS:
-            self._bx, self._by = bx / m, by / m
         if self.method == Method.MAXDIST:
             self._tx, self._ty = hx, hy
-            self.kappa, self.lambda_hand = _PI, _PI
-            self.rope_slack, self.kappa_bounded = False, False
-            c, s = _COS_PI, _SIN_PI
+            kappa = lam = _PI
+            slack = bounded = False
         else:
             L = self.L_tail
             if not self._released:
@@ -265,49 +258,24 @@ class Prepositioner(Component):
                     self._released = True
                 if not self._released:
                     self._tx, self._ty = rope.place_tail(hx, hy, dx, dy, _PI, L)
-            tx, ty = self._tx, self._ty
-            # rope.pull(head, tail, L_tail)
-            vx, vy = tx - hx, ty - hy
-            d = _sqrt(vx * vx + vy * vy)
-            if d <= L:
-                pass
-            elif d <= _EPS:
-                tx, ty = hx, hy
-            else:
-                k = L / d
-                tx, ty = hx + vx * k, hy + vy * k
-            # rope.bound_tail(head, hand, tail, kappa_min, kappa_max) with rope.head_angle
-            ax, ay = tx - hx, ty - hy
-            ex, ey = dx - hx, dy - hy
-            if (ax * ax + ay * ay) <= _EPS2 or (ex * ex + ey * ey) <= _EPS2:
-                kappa = _PI
-            else:
-                kappa = _atan2(ax * ey - ay * ex, ax * ex + ay * ey)
-                if kappa < 0.0:
-                    kappa = kappa + _TWO_PI
-            kmin, kmax = self.kappa_min, self.kappa_max
-            if kmin <= kappa <= kmax:
-                bounded = False
-                dist = _hypot(ax, ay)
-            else:
-                kappa = kmin if kappa < kmin else kmax
-                tx, ty = rope.place_tail(hx, hy, dx, dy, kappa, _sqrt(ax * ax + ay * ay))
-                bounded = True
-                dist = _hypot(tx - hx, ty - hy)
+            tx, ty, _ = rope.pull(hx, hy, self._tx, self._ty, L)
+            tx, ty, kappa, bounded = rope.bound_tail(hx, hy, dx, dy, tx, ty, self.kappa_min, self.kappa_max)
             self._tx, self._ty = tx, ty
+            dist = _hypot(tx - hx, ty - hy)
             slack = dist < self._slack_length
             if self.startup == Startup.SLACK:
-                w = rope.startup_weight(dist, self.L_blend)
-                lam = _PI + w * (kappa - _PI)
+                lam = _PI + rope.startup_weight(dist, self.L_blend) * (kappa - _PI)
             else:
                 lam = kappa
-            self.kappa, self.lambda_hand = kappa, lam
-            self.rope_slack, self.kappa_bounded = slack, bounded
-            c, s = _cos(lam), _sin(lam)
-        # unit(D->E) turned counter-clockwise by lambda (inside the curve)
-        bx, by = self._bx, self._by
-        ux = c * bx - s * by
-        uy = s * bx + c * by
+        self.kappa, self.lambda_hand = kappa, lam
+        self.rope_slack, self.kappa_bounded = slack, bounded
+        # unit(D->E) turned counter-clockwise by lambda (inside the curve); the last valid
+        # direction D->E when hand and head coincide
+        ux, uy = rope.ppu_direction(dx, dy, hx, hy, lam, self._bx, self._by)
+        bx, by = hx - dx, hy - dy
+        m = _sqrt(bx * bx + by * by)
+        if m > _EPS:
+            self._bx, self._by = bx / m, by / m
         self._ux, self._uy = ux, uy
         if self._track_psi:
             self._psi_target = _atan2(uy, ux)

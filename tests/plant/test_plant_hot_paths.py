@@ -92,13 +92,31 @@ def test_motion_compression_equals_circle_and_path_maps(direction, exact):
     assert m.force_to_user(1.0, 2.0) == circle.vec_to_user(*path.vec_to_path(1.0, 2.0), 0.7, 0.1, exact)
 
 
-def test_rope_functions_unchanged_by_the_inlined_prepositioner():
-    """The prepositioner's inlined pull + bound_tail is checked by the scenario CSVs; here the
-    functions it mirrors keep their documented behaviour (kappa bounded, distance kept)."""
-    fx, fy, taut = rope.pull(0.0, 0.0, 3.0, 4.0, 2.0)
-    assert taut and math.isclose(math.hypot(fx, fy), 2.0)
-    nfx, nfy, k, bounded = rope.bound_tail(0.0, 0.0, 1.0, 0.0, 0.0, -1.0, 2.5, 3.5)
-    assert bounded and k == 2.5 and math.isclose(math.hypot(nfx, nfy), 1.0)
+@pytest.mark.parametrize("method", [1, 2, 3])
+def test_prepositioner_kappa_is_the_head_angle_of_its_own_rope(method):
+    """The prepositioner calls the rope functions (written out they saved < 1 us a step): its kappa is
+    the head angle of its head estimate, hand and tail, the tail stays on the rope, kappa in bounds."""
+    from controller.prepositioner import Prepositioner
+
+    rng = np.random.default_rng(method)
+    q = Prepositioner(method=method, kappa_min=2.4, kappa_max=3.9)
+    x, y, hd = q.x_E0_x, q.x_E0_y, 0.0
+    bounded = 0
+    for k in range(3000):
+        hd += rng.normal(0, 0.05)
+        x, y = x + 1e-3 * math.cos(hd), y + 1e-3 * math.sin(hd)
+        q.x_E_x, q.x_E_y = x, y
+        q.x_head_meas_x, q.x_head_meas_y = x - 0.45 * math.cos(hd), y - 0.45 * math.sin(hd)
+        q.do_step(k * 1e-3, 1e-3)
+        k_ref = rope.head_angle(q.x_head_est_x, q.x_head_est_y, q._dx, q._dy, q.x_tail_x, q.x_tail_y)
+        assert 2.4 <= q.kappa <= 3.9
+        if q.kappa_bounded:
+            bounded += 1
+            assert math.isclose(q.kappa, k_ref, abs_tol=1e-9)
+        else:
+            assert q.kappa == k_ref
+        assert math.hypot(q.x_tail_x - q.x_head_est_x, q.x_tail_y - q.x_head_est_y) <= q.L_tail * (1 + 1e-12)
+    assert bounded > 0      # the walk turns enough to hit the bound
 
 
 @pytest.mark.parametrize("copier", ["deepcopy", "pickle"])
