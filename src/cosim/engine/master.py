@@ -25,7 +25,7 @@ from __future__ import annotations
 import tempfile
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Callable, Dict, List, Optional
+from typing import Callable, Dict, List, Optional, Tuple
 
 from interface import values as codec
 
@@ -148,11 +148,15 @@ class Master:
 
     def run(self, t0: float, stop_time: float, step_size: float, recorder: Optional[CSVRecorder] = None,
             progress: Optional[Callable[[int], None]] = None, max_steps: Optional[int] = None,
-            should_stop: Optional[Callable[[], bool]] = None) -> int:
+            should_stop: Optional[Callable[[], bool]] = None,
+            clock: Optional[Callable[[int], Tuple[float, float]]] = None) -> int:
         """Step from ``t0`` to ``stop_time``; returns the number of steps taken.
 
         ``should_stop`` is polled between steps (never inside an FMU call); when it
         returns True the run ends with :class:`Interrupted` after the last complete step.
+        ``clock`` (``k -> (t_k, dt_k)``, :func:`cosim.thirdparty.compare.clock`) replaces the
+        times passed to the units' ``step`` (ours: ``t0 + k h`` and ``h``), to reproduce another
+        master; the recorded times stay ``t0 + k h``.
         """
         units = [self.units[n] for n in self.names]
         index = {n: i for i, n in enumerate(self.names)}
@@ -164,18 +168,22 @@ class Master:
             n_steps = min(n_steps, max_steps)
         gs = self.algorithm == "gauss-seidel"
         order = [index[n] for n in self.order]
+        dt = step_size
         for k in range(n_steps):
-            t = t0 + k * step_size
+            if clock is None:
+                t = t0 + k * step_size
+            else:
+                t, dt = clock(k)
             if gs:
                 for d in order:
                     units[d].set_inputs(self._inputs(d, outs))
-                    units[d].step(t, step_size)
+                    units[d].step(t, dt)
                     outs[d] = units[d].outputs()
             else:
                 for d in order:
                     units[d].set_inputs(self._inputs(d, outs))
                 for d in order:
-                    units[d].step(t, step_size)
+                    units[d].step(t, dt)
                 outs = [u.outputs() for u in units]
             if recorder:
                 recorder.write(t0 + (k + 1) * step_size, [v for o in outs for v in o])
