@@ -1,6 +1,7 @@
 # Semi-mobile haptic interface co-simulation: build, run, test.
 #   make run    - set up everything, run scenario S1 (baseline vs proposed), print metrics, write plots
 #   make test   - set up everything, run the test suite
+#   make generate - rewrite the generated ssp/ (SSD, parameter sets) and docs/signals.md from the code
 # Everything lands in .venv/ (pinned environment), build/ (FMUs, SSPs) and results/.
 
 SHELL        := /bin/bash
@@ -11,14 +12,19 @@ STAMP        := $(VENV)/.installed
 FMU_NAMES    := $(shell $(PYTHON) fmus/build.py --list-names)   # src/cosim/model/catalog.py
 FMUS         := $(FMU_NAMES:%=build/fmus/%.fmu)
 SSP_STAMP    := build/ssp/.packed
+GEN_STAMP    := build/.generated
+# What the generated files are made from: the signal tables, the component classes, the scenarios and
+# walks (and the user model that places their starts), the SSP writer.
+GEN_SOURCES  := $(shell find src/interface src/plant src/controller src/user_model src/environment \
+                  src/cosim/model src/cosim/ssp -name "*.py" -not -path "*/__pycache__/*")
 export PYTHONPATH := $(CURDIR)/src:$(CURDIR)/fmus
 export MPLBACKEND := Agg
 
-.PHONY: all venv fmus ssp run test bench battery docs clean help
+.PHONY: all venv fmus ssp generate run test bench battery docs clean help
 all: fmus ssp
 
 help:
-	@sed -n '1,4p' Makefile
+	@sed -n '1,5p' Makefile
 
 venv: $(STAMP)
 
@@ -44,9 +50,21 @@ build/fmus/%.fmu: $$(shell $(PYTHON) fmus/build.py --list-sources $$*) | $(STAMP
 
 ssp: $(SSP_STAMP)
 
-$(SSP_STAMP): $(FMUS) $(wildcard ssp/*.ssd ssp/*.ssv) $(shell find src/cosim -name "*.py")
+# The archives are packed from the FMUs and the generated sources (ssp/*.ssd, ssp/params/*.ssv).
+$(SSP_STAMP): $(FMUS) $(GEN_STAMP) $(wildcard ssp/*.ssd ssp/params/*.ssv) $(shell find src/cosim -name "*.py")
 	$(PY) -m cosim pack --fmus build/fmus --out build/ssp
 	@touch $@
+
+# Generated files are rewritten whenever what they are made from changes (same bytes when in sync).
+$(GEN_STAMP): $(GEN_SOURCES) | $(STAMP)
+	$(PY) -m cosim generate --ssp-dir ssp
+	$(PY) -m cosim docs --out docs/signals.md
+	@mkdir -p build && touch $@
+
+generate: | $(STAMP)
+	$(PY) -m cosim generate --ssp-dir ssp
+	$(PY) -m cosim docs --out docs/signals.md
+	@mkdir -p build && touch $(GEN_STAMP)
 
 run: $(SSP_STAMP)
 	$(PY) -m cosim main --ssp-dir build/ssp --out results
@@ -61,8 +79,7 @@ battery: $(SSP_STAMP)
 bench: $(SSP_STAMP)
 	$(PY) -m cosim bench --ssp-dir build/ssp --out results/bench
 
-docs: $(STAMP)
-	$(PY) -m cosim docs --out docs/signals.md
+docs: generate
 
 clean:
 	rm -rf build results .pytest_cache

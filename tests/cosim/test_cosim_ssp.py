@@ -13,7 +13,7 @@ from project_paths import ROOT
 from controller.prepositioner_signals import Method
 from cosim.model.scenarios import SCENARIOS
 from cosim.ssp.read import open_ssp
-from cosim.ssp.write import signal_types, ssd_tree, ssv_tree, to_bytes
+from cosim.ssp.write import ssv_tree
 
 
 @pytest.mark.parametrize("name", sorted(SCENARIOS))
@@ -30,15 +30,18 @@ def test_every_ssp_validates_and_binds_its_parameters(ssp_dir, tmp_path, name):
     assert desc.components["Prepositioner"].parameters["method"] == method
 
 
-def test_ssp_sources_are_in_sync_with_the_code(tmp_path):
-    from cosim.model.scenarios import scenario_parameters
+def _tree(folder: Path) -> dict:
+    return {p.relative_to(folder).as_posix(): p.read_bytes() for p in sorted(folder.rglob("*")) if p.is_file()}
 
-    assert (ROOT / "ssp" / "SystemStructure.ssd").read_bytes() == to_bytes(ssd_tree(stop_time=30.0))
-    types = signal_types()
-    for name in SCENARIOS:
-        expected = to_bytes(ssv_tree(name, scenario_parameters(name), types))
-        assert (ROOT / "ssp" / "params" / f"{name}.ssv").read_bytes() == expected, \
-            f"ssp/params/{name}.ssv is stale: run 'python -m cosim generate'"
+
+def test_ssp_sources_are_in_sync_with_the_code(tmp_path):
+    """The generator run into a temporary folder writes exactly the committed ssp/ (no file more or less)."""
+    subprocess.run([sys.executable, "-m", "cosim", "generate", "--ssp-dir", str(tmp_path / "ssp")], check=True,
+                   capture_output=True, cwd=ROOT, timeout=120)
+    generated, committed = _tree(tmp_path / "ssp"), _tree(ROOT / "ssp")
+    assert sorted(generated) == sorted(committed), "ssp/ has other files than the generator writes: run 'make generate'"
+    stale = [n for n in generated if generated[n] != committed[n]]
+    assert not stale, f"stale: {', '.join(stale)}: run 'make generate'"
 
 
 def _rewrite(src: Path, dst: Path, edit=None, drop=(), extra=()):
@@ -96,11 +99,12 @@ def test_not_a_zip_and_missing_file(tmp_path):
         assert proc.returncode == 2 and needle in proc.stderr and "Traceback" not in proc.stderr
 
 
-def test_signal_doc_is_in_sync_with_the_code():
-    from cosim.model.signal_doc import signal_doc
-
-    assert (ROOT / "docs" / "signals.md").read_text() == signal_doc(), "docs/signals.md is stale: run 'make docs'"
-
+def test_signal_doc_is_in_sync_with_the_code(tmp_path):
+    """The generator run into a temporary file writes exactly the committed docs/signals.md."""
+    subprocess.run([sys.executable, "-m", "cosim", "docs", "--out", str(tmp_path / "signals.md")], check=True,
+                   capture_output=True, cwd=ROOT, timeout=120)
+    assert (tmp_path / "signals.md").read_bytes() == (ROOT / "docs" / "signals.md").read_bytes(), \
+        "docs/signals.md is stale: run 'make generate'"
 
 def _ssd_with(ssp: Path, dst: Path, transform) -> Path:
     from lxml import etree
@@ -139,3 +143,23 @@ def test_inline_and_system_level_bindings_are_applied(ssp_dir, tmp_path):
     assert desc.components["Prepositioner"].parameters["L_tail"] == 3.25     # system level, hierarchical name
     only = open_ssp(bad, tmp_path / "only", parameter_set="inline")
     assert only.components["Plant"].parameters == {"m_E": 13.5}
+
+
+@pytest.mark.parametrize("changed,commands", [
+    ("ssp/params/s1_rope.ssv", {"pack"}),                       # a parameter set is repacked
+    ("ssp/SystemStructure.ssd", {"pack"}),
+    ("src/controller/prepositioner_signals.py", {"generate", "docs", "pack"}),   # a signal table
+    ("src/cosim/model/scenarios.py", {"generate", "docs", "pack"}),
+    ("src/user_model/scenarios.py", {"generate", "docs", "pack"}),
+])
+def test_make_regenerates_and_repacks_what_a_change_affects(changed, commands):
+    """`make -n -W FILE ssp`: what make would redo if FILE changed (nothing is touched)."""
+    import shutil
+
+    if shutil.which("make") is None:
+        pytest.skip("make is not installed")
+    subprocess.run(["make", "-s", "ssp"], cwd=ROOT, check=True, capture_output=True, timeout=900)
+    proc = subprocess.run(["make", "-n", "-W", changed, "ssp"], cwd=ROOT, capture_output=True, text=True, timeout=60)
+    assert proc.returncode == 0, proc.stderr
+    done = {cmd for cmd in ("generate", "docs", "pack") if f"-m cosim {cmd}" in proc.stdout}
+    assert done == commands
