@@ -69,7 +69,9 @@ generate: | $(STAMP)
 run: $(SSP_STAMP)
 	$(PY) -m cosim main --ssp-dir build/ssp --out results
 
+# The linter first (ruff, pinned; configuration in pyproject.toml), then the suite.
 test: $(SSP_STAMP)
+	$(PY) -m ruff check src fmus tests
 	$(PY) -m pytest -q
 
 # The walk battery: every walk x method at 1 ms and 10 ms (direct backend, 2 processes).

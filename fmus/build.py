@@ -43,10 +43,9 @@ SRC = ROOT / "src"
 FMUS_DIR = ROOT / "fmus"
 sys.path.insert(0, str(SRC))
 
-from interface.signals import UNITS, Signal  # noqa: E402
-from native_loader import make_native_loadable  # noqa: E402
-
-from cosim.model.catalog import FMUS, fmu_class  # noqa: E402
+from cosim.model.catalog import FMUS, fmu_class  # noqa: E402 (src/ is put on the path above)
+from interface.signals import UNITS, Signal  # noqa: E402 (as above)
+from native_loader import make_native_loadable  # noqa: E402 (as above)
 
 #: the FMUs and what they bundle: src/cosim/model/catalog.py, the one component catalogue
 CATALOG = FMUS

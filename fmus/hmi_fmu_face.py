@@ -84,7 +84,7 @@ def _install_fast_access(slave, component) -> None:
             g = operator.attrgetter(*names_of(vrs, want)) if vrs else (lambda m: ())
             if len(vrs) == 1:
                 g1 = g
-                g = lambda m: (g1(m),)  # noqa: E731
+                g = lambda m: (g1(m),)  # noqa: E731 (a getter like attrgetter's)
             getters[key] = g
         return g
 

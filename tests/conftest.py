@@ -11,7 +11,7 @@ import pytest
 from project_paths import FMU_DIR, ROOT, SSP_DIR
 
 sys.path.insert(0, str(ROOT / "fmus"))
-from build import CATALOG, bundled_sources  # noqa: E402  (fmus/ is not a package)
+from build import CATALOG, bundled_sources
 
 
 def _stale(target: Path, sources) -> bool:

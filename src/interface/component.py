@@ -142,12 +142,12 @@ def _finite_check(names: Tuple[str, ...]):
     fn = _FINITE_CHECKS.get(names)
     if fn is None:
         if not names:
-            fn = lambda obj: True  # noqa: E731
+            fn = lambda obj: True  # noqa: E731 (one of three same-shaped check functions)
         elif all(n.isidentifier() and not keyword.iskeyword(n) for n in names):
             src = "lambda obj: _isfinite(" + " + ".join(f"obj.{n}" for n in names) + ")"
             fn = eval(src, {"_isfinite": _isfinite})
         else:  # names that are not attribute syntax: the same sum, generically
-            fn = lambda obj: _isfinite(sum(getattr(obj, n) for n in names))  # noqa: E731
+            fn = lambda obj: _isfinite(sum(getattr(obj, n) for n in names))  # noqa: E731 (as above)
         _FINITE_CHECKS[names] = fn
     return fn
 

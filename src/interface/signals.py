@@ -113,12 +113,12 @@ def P(name, type_, unit, start, description, min=None, max=None) -> Signal:
     return Signal(name, "parameter", type_, unit, start, description, min, max)
 
 
-def I(name, type_, unit, start, description, min=None, max=None) -> Signal:  # noqa: E741,E743
+def I(name, type_, unit, start, description, min=None, max=None) -> Signal:  # noqa: E743 (I/O: the signal-table shorthands)
     """Shorthand for an input."""
     return Signal(name, "input", type_, unit, start, description, min, max)
 
 
-def O(name, type_, unit, start, description, min=None, max=None) -> Signal:  # noqa: E741,E743
+def O(name, type_, unit, start, description, min=None, max=None) -> Signal:  # noqa: E743 (I/O: the signal-table shorthands)
     """Shorthand for an output."""
     return Signal(name, "output", type_, unit, start, description, min, max)
 

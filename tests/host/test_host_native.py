@@ -35,8 +35,8 @@ from cosim.engine.units import FMUUnit
 from project_paths import FMU_NAMES, ROOT
 
 sys.path.insert(0, str(ROOT / "fmus"))
-import native_loader  # noqa: E402
-from native_loader import HELPER_NAME, make_native_loadable, python_runtime  # noqa: E402
+import native_loader
+from native_loader import HELPER_NAME, make_native_loadable, python_runtime
 
 pytestmark = pytest.mark.skipif(not sysconfig.get_config_var("Py_ENABLE_SHARED"),
                                 reason="this Python has no shared libpython: native hosts cannot load pythonfmu FMUs")
@@ -280,7 +280,9 @@ def test_unload_destructor_is_dropped_and_nothing_else(native, plain, tmp_path):
                 return int(line.split()[1], 16)
 
     before, after = dynamic(paths["plain"]), dynamic(paths["native"])
-    size = lambda d: int(d["FINI_ARRAYSZ"][0].split()[0])  # noqa: E731
+    def size(d):
+        return int(d["FINI_ARRAYSZ"][0].split()[0])
+
     assert size(after) == size(before) - 8
     fini = int(after["FINI_ARRAY"][0], 16)
     dropped = fini + size(after)  # the slot no longer in the array

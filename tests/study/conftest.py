@@ -6,7 +6,7 @@ from pathlib import Path
 import pytest
 
 #: 2 radii x 3 (method, L_tail) x 2 seeds = 12 runs of 1 s; method 1 with L_tail = 0 is refused.
-from study_common import SMALL, strip_wall  # noqa: F401
+from study_common import SMALL
 
 
 @pytest.fixture(scope="session")

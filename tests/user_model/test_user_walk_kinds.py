@@ -14,7 +14,6 @@ from user_model.tracker import parse_schedule
 def _walk(m, dt=1e-2):
     """Step a user model with the handle held at the hand goal; rows of t, s, v, psi_dot, head, valid."""
     rows = []
-    t = 0.0
     n = int(math.ceil((m.profile.t_end + 1.0) / dt))
     for k in range(n):
         m.x_E_x, m.x_E_y = m.x_hand_goal_x, m.x_hand_goal_y

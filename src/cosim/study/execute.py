@@ -87,7 +87,7 @@ def _worker_init() -> None:
 
 
 def _warm(*_) -> int:
-    from ..engine import master, metrics  # noqa: F401  (imported to warm the worker)
+    from ..engine import master, metrics  # noqa: F401 (imported to warm the worker)
     from ..model import system
 
     for inst in system.COMPONENTS:

@@ -187,7 +187,9 @@ def _write_recommendation_tables(results, tune, objective, constraint, how, fold
         w = csvmod.writer(f)
         w.writerow(cols)
         w.writerows([[repr(c) if isinstance(c, float) else c for c in row] for row in rows])
-    fmt = lambda c: f"{c:.4g}" if isinstance(c, float) else str(c)  # noqa: E731
+    def fmt(c):
+        return f"{c:.4g}" if isinstance(c, float) else str(c)
+
     md = [f"Recommendation: curvature = 1/{k_from}, speed = {v_from}; maximise {objective} ({how} over the "
           f"runs of a class) subject to {constraint} > 0 and no failed run.", "",
           "| " + " | ".join(cols) + " |", "|" + "---|" * len(cols)]
