@@ -20,7 +20,8 @@ def format_table(rows: List[dict], step_ms: Optional[float] = None) -> str:
     sel = [r for r in rows if step_ms is None or r["step_ms"] == step_ms]
     wl = max([len(r["walk"]) for r in sel] + [4])
     ml = max([len(r["method"]) for r in sel] + [6])
-    head = f"{'walk':<{wl}} {'method':<{ml}} {'step':>4} {'dur_s':>5} " + " ".join(f"{c:>9}" for c in cols[4:-1]) + "  pass"
+    head = (f"{'walk':<{wl}} {'method':<{ml}} {'step':>4} {'dur_s':>5} " + " ".join(f"{c:>9}" for c in cols[4:-1])
+            + "  pass")
     lines.append(head)
     for r in sel:
         cells = []

@@ -69,7 +69,8 @@ class Run:
     def demanded_radius(self):
         """``|x_hand_goal - x_L|``: where the user wants the hand, relative to the PPU, m."""
         d = self.d
-        return np.hypot(d["UserModel.x_hand_goal_x"] - d["Plant.x_L_x"], d["UserModel.x_hand_goal_y"] - d["Plant.x_L_y"])
+        return np.hypot(d["UserModel.x_hand_goal_x"] - d["Plant.x_L_x"],
+                        d["UserModel.x_hand_goal_y"] - d["Plant.x_L_y"])
 
 
 # -- the metrics: each takes the run and a mask of samples and returns a number (None: not measurable) --
@@ -129,7 +130,8 @@ def worst_demand_outside_annulus_m(run, m):
 
 
 def time_held_back_s(run, m):
-    """Time (s) the user is held back: hand goal more than ``held_back_dist`` from the handle (``UserModel.held_back``)."""
+    """Time (s) the user is held back: hand goal farther than ``held_back_dist`` from the handle
+    (``UserModel.held_back``)."""
     return run.time(m, run.flag("UserModel.held_back")) if run.has("UserModel.held_back") else None
 
 
@@ -149,7 +151,8 @@ def time_user_contact_s(run, m):
 
 
 def min_user_clearance_m(run, m):
-    """Smallest distance (m) between the user's body disc and the device's links and carriage (``Plant.clearance_user``).
+    """Smallest distance (m) between the user's body disc and the device's links and carriage
+    (``Plant.clearance_user``).
 
     The sample at the start time is left out: the plant computes it from the start value of its
     ``x_head`` input, before the master has passed it the user's head for the first time.
