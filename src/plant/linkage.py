@@ -152,6 +152,9 @@ class GantryLinkage(RawHandles):
         self.space = space
         self.tau_lag = [0.0, 0.0]       # lag states (clipped command through the lag)
         self.tau = [0.0, 0.0]           # torques applied during the last sub-step
+        #: the last sub-step's (cos phi, sin phi, r, r', limited): limited when a motor limit or the
+        #: lag made tau differ from J^T F_E_cmd (before the first step: no force, "limited")
+        self.last_substep = (1.0, 0.0, 1.0, 1.0, True)
         self._h = None
         self._settle = 0                # pieces of the next sub-step after an impact (0: none)
         self._alpha = 1.0
@@ -233,6 +236,7 @@ class GantryLinkage(RawHandles):
         lo, hi = self.stop_lo, self.stop_hi
         y1, y2 = self.tau_lag
         t1, t2 = self.tau
+        geom = None
         for _ in range(n):
             a1, a2 = get_angle(p1), get_angle(p2)
             w1, w2 = get_angvel(p1), get_angvel(p2)
@@ -271,8 +275,11 @@ class GantryLinkage(RawHandles):
             u1 = u1 if u1 < tm else tm
             u2 = u2 if u2 > -tm else -tm
             u2 = u2 if u2 < tm else tm
-            y1 += alpha * (u1 - y1)
-            y2 += alpha * (u2 - y2)
+            if alpha < 1.0:
+                y1 += alpha * (u1 - y1)
+                y2 += alpha * (u2 - y2)
+            else:
+                y1, y2 = u1, u2
             # the drive's voltage limit: tau in [-tm (wm + w) / (knee wm), tm (wm - w) / (knee wm)]
             hi = tk * (wm - w1)
             hi = hi if hi < tm else tm
@@ -292,6 +299,7 @@ class GantryLinkage(RawHandles):
             t2 = t2 if t2 > lo else lo
             set_torque(p1, t1)
             set_torque(p2, t2)
+            geom = (cp, spp, r, rp, t1 != 0.5 * (ft + fr) or t2 != 0.5 * (ft - fr))
             vE = get_vel(ha)
             set_force(br, (fLx - cLx * vL.x, 0.0))
             set_force(ca, (0.0, fLy - cLy * vL.y))
@@ -299,6 +307,8 @@ class GantryLinkage(RawHandles):
             step(sp, h)
         self.tau_lag[0], self.tau_lag[1] = y1, y2
         self.tau[0], self.tau[1] = t1, t2
+        if n and geom is not None:
+            self.last_substep = geom
 
     def state(self):
         """Positions and velocities of the carriage (PPU axis) and the handle.

@@ -274,8 +274,8 @@ class Plant(Component):
         Linkage: ``theta_i`` are the proximal bodies' angles, ``phi`` and
         ``delta`` their half sum and difference, ``r = r(delta)``,
         ``r' = -l1 r sin(delta) / sqrt(l2^2 - l1^2 sin^2 delta)``;
-        ``F_E_act = J^-T tau``: ``F.e_t = (tau_1 + tau_2) / r``,
-        ``F.e_r = (tau_1 - tau_2) / r'``; ``Lambda = m_r e_r e_r^T + m_t e_t e_t^T``
+        ``F_E_act = J^-T tau`` at the last sub-step's configuration: ``F.e_t = (tau_1 + tau_2) / r``,
+        ``F.e_r = (tau_1 - tau_2) / r'`` (``F_E_cmd`` itself when no motor limit and no lag acted); ``Lambda = m_r e_r e_r^T + m_t e_t e_t^T``
         (:func:`plant.capability.arm_masses_at`); ``F_E_weak = 2 tau_max / sqrt(r^2 + r'^2)``;
         ``w = r |r'| / 2``.  Lumped model: ``theta`` by inverse kinematics of the
         true ``x_E - x_L``, ``tau = J^T F_E_act``, ``Lambda = m_E I``,
@@ -302,8 +302,13 @@ class Plant(Component):
         self.theta_1, self.theta_2 = t1, t2
         if self._linkage:
             tau1, tau2 = m.tau
-            ft, fr = (tau1 + tau2) / r, (tau1 - tau2) / rp
-            self.F_E_act_x, self.F_E_act_y = fr * c - ft * s_, fr * s_ + ft * c
+            gc, gs, gr, grp, limited = m.last_substep
+            if limited:
+                # J^-T tau at the configuration the torques were computed for
+                ft, fr = (tau1 + tau2) / gr, (tau1 - tau2) / grp
+                self.F_E_act_x, self.F_E_act_y = fr * gc - ft * gs, fr * gs + ft * gc
+            else:                                   # tau = J^T F_E_cmd exactly: the command is rendered
+                self.F_E_act_x, self.F_E_act_y = float(self.F_E_cmd_x), float(self.F_E_cmd_y)
             m_r, m_t = arm_masses_at(cd, sd, r, rp, l1, l2, self.m_link1, self.m_link2, self.m_handle, self.J_motor)
             self.M_arm_xx = m_r * c * c + m_t * s_ * s_
             self.M_arm_xy = (m_r - m_t) * c * s_

@@ -151,7 +151,9 @@ def test_linkage_outputs_equal_the_reference_functions():
         M = m_r * np.outer((c, s), (c, s)) + m_t * np.outer((-s, c), (-s, c))
         assert (p.M_arm_xx, p.M_arm_xy, p.M_arm_yy) == pytest.approx((M[0, 0], M[0, 1], M[1, 1]), rel=1e-9,
                                                                      abs=1e-12)
-        # the force the motors exert at the handle is J^-T tau
-        assert (p.F_E_act_x, p.F_E_act_y) == pytest.approx(tuple(np.linalg.solve(J.T, (p.tau_1, p.tau_2))),
+        # the force the motors exert at the handle is J^-T tau, at the configuration tau was computed for
+        assert (p.F_E_act_x, p.F_E_act_y) == pytest.approx(tuple(np.linalg.solve(J0.T, (p.tau_1, p.tau_2))),
                                                            rel=1e-9, abs=1e-9)
+        if np.all(np.abs(J0.T @ fE) < p.tau_max) and max(abs(b.angular_velocity) for b in p._mech.prox) < 0.5:
+            assert (p.F_E_act_x, p.F_E_act_y) == tuple(fE)          # no limit acted: the command, exactly
         assert abs(p.tau_1) <= p.tau_max and abs(p.tau_2) <= p.tau_max
