@@ -280,3 +280,74 @@ def test_every_parameter_and_real_has_a_range():
         assert s.description.strip()
         if s.type == "Real":
             assert s.min is not None and s.max is not None, s.name
+
+
+def _push_with_ppu(v_L, limit_frame=1, T=1.5, dt=1e-3):
+    """A 14 N push (1.4 m/s at D_m = 10) with the PPU (the arm's base) moving at v_L along x."""
+    c = AdmittanceController(limit_frame=limit_frame)
+    c.v_L_x, c.v_L_y = v_L, 0.0
+    t, x, y, v = run_ideal(c, lambda t: (0.0, 0.0, -14.0, 0.0), T, dt)
+    return c, v
+
+
+@pytest.mark.parametrize("dt", [1e-3, 1e-2])
+def test_limits_act_on_the_arm_not_on_the_handle_over_the_floor(dt):
+    """Sec. IV.A: 0.98 m/s is the arm's speed relative to the PPU; on a PPU at 1 m/s the handle reaches 1.4 m/s."""
+    c, v = _push_with_ppu(1.0, dt=dt)
+    assert v[-1] == pytest.approx(1.4, rel=1e-3)              # the admittance's own steady state F/D
+    assert not c.ref_limited
+    # the same push on a PPU at rest: the arm alone can give only 0.98 m/s
+    c0, v0 = _push_with_ppu(0.0, dt=dt)
+    assert v0.max() <= 0.98 + 1e-12 and v0[-1] == pytest.approx(0.98, abs=1e-9) and c0.ref_limited
+    # limits over the floor (limit_frame 0) ignore the PPU: 0.98 m/s whatever it does
+    cf, vf = _push_with_ppu(1.0, limit_frame=0, dt=dt)
+    assert vf.max() <= 0.98 + 1e-12
+
+
+def test_arm_acceleration_is_relative_to_the_accelerating_ppu():
+    """A PPU accelerating at 20 m/s^2 lets the reference follow it: |a_ref - a_L| stays within 12.5 m/s^2."""
+    dt = 1e-3
+    c = AdmittanceController(D_m=0.0, M_m=1.0)
+    prev = 0.0
+    for k in range(100):
+        t = k * dt
+        c.v_L_x = 20.0 * t                                     # PPU velocity ramps at 20 m/s^2
+        c.F_H_x, c.F_H_y = -20.0, 0.0                          # 20 N on 1 kg: eq. (1) asks 20 m/s^2 too
+        c.x_E_x, c.x_E_y = c.x_E_ref_x, c.x_E_ref_y
+        c.v_E_x, c.v_E_y = c.v_E_ref_x, c.v_E_ref_y
+        c.do_step(t, dt)
+        a = (c.v_E_ref_x - prev) / dt
+        prev = c.v_E_ref_x
+        if k > 1:
+            assert abs(a - 20.0) <= 12.5 + 1e-6                # relative to the PPU
+    assert c.v_E_ref_x > 12.5 * 0.1                            # faster than the arm alone could accelerate
+
+
+@pytest.mark.parametrize("dt", [1e-3, 1e-2])
+@pytest.mark.parametrize("seed", [0, 1])
+def test_a_ppu_faster_than_the_arm_does_not_wind_the_users_reference_down(dt, seed):
+    """AD9: a base jerking sideways faster than the arm's 0.98 m/s cannot be undone by slowing the user.
+
+    The user pushes 6 N along x (0.6 m/s at D_m = 10); every 20 ms the PPU's y velocity is drawn anew: half the
+    time a jump of 1.0-1.8 m/s either way (bang-bang corrections on a noisy head: no slowed reference keeps
+    the arm within 0.98 m/s of it), half the time a gentle 0.3 m/s, where the limit is satisfiable and must
+    hold.  The reference keeps the admittance's own speed F/D along x.
+    """
+    rng = np.random.default_rng(seed)
+    c = AdmittanceController()
+    fast = rng.uniform(1.0, 1.8, size=200) * rng.choice([-1.0, 1.0], size=200)
+    jumps = np.where(np.arange(200) % 2 == 0, fast, 0.3)
+    n = int(round(2.0 / dt))
+    vx = []
+    for k in range(n):
+        t = k * dt
+        c.v_L_x, c.v_L_y = 0.0, float(jumps[int(t / 0.02 + 1e-9)])
+        c.F_ref_x = c.F_ref_y = 0.0
+        c.F_H_x, c.F_H_y = -6.0, 0.0
+        c.x_E_x, c.x_E_y = c.x_E_ref_x, c.x_E_ref_y
+        c.v_E_x, c.v_E_y = c.v_E_ref_x, c.v_E_ref_y
+        c.do_step(t, dt)
+        vx.append(c.v_E_ref_x)
+        if abs(c.v_L_y) <= 0.98:          # feasible: the limit holds in the arm's frame
+            assert math.hypot(c.v_E_ref_x - c.v_L_x, c.v_E_ref_y - c.v_L_y) <= 0.98 + 1e-9
+    assert np.mean(vx[n // 2:]) == pytest.approx(0.6, rel=0.02)

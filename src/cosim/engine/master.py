@@ -25,7 +25,9 @@ from __future__ import annotations
 import tempfile
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Callable, Dict, List, Optional
+from typing import Callable, Dict, List, Optional, Tuple
+
+from interface import values as codec
 
 from ..errors import CosimError
 from ..model import system
@@ -64,20 +66,10 @@ def parse_overrides(items) -> Dict[str, Dict[str, object]]:
 
 
 def _typed(value, type_: str):
-    if not isinstance(value, str):
-        return value
     try:
-        if type_ == "Real":
-            return float(value)
-        if type_ == "Integer":
-            return int(value)
-        if type_ == "Boolean":
-            if value.strip().lower() not in ("0", "1", "true", "false"):
-                raise ValueError
-            return value.strip().lower() in ("1", "true")
-    except ValueError:
+        return codec.coerce(type_, value)
+    except (TypeError, ValueError):
         raise CosimError(f"value {value!r} is not a valid {type_}") from None
-    return value
 
 
 def apply_overrides(desc: SystemDescription, overrides: Dict[str, Dict[str, object]]) -> None:
@@ -156,11 +148,15 @@ class Master:
 
     def run(self, t0: float, stop_time: float, step_size: float, recorder: Optional[CSVRecorder] = None,
             progress: Optional[Callable[[int], None]] = None, max_steps: Optional[int] = None,
-            should_stop: Optional[Callable[[], bool]] = None) -> int:
+            should_stop: Optional[Callable[[], bool]] = None,
+            clock: Optional[Callable[[int], Tuple[float, float]]] = None) -> int:
         """Step from ``t0`` to ``stop_time``; returns the number of steps taken.
 
         ``should_stop`` is polled between steps (never inside an FMU call); when it
         returns True the run ends with :class:`Interrupted` after the last complete step.
+        ``clock`` (``k -> (t_k, dt_k)``, :func:`cosim.thirdparty.compare.clock`) replaces the
+        times passed to the units' ``step`` (ours: ``t0 + k h`` and ``h``), to reproduce another
+        master; the recorded times stay ``t0 + k h``.
         """
         units = [self.units[n] for n in self.names]
         index = {n: i for i, n in enumerate(self.names)}
@@ -172,18 +168,22 @@ class Master:
             n_steps = min(n_steps, max_steps)
         gs = self.algorithm == "gauss-seidel"
         order = [index[n] for n in self.order]
+        dt = step_size
         for k in range(n_steps):
-            t = t0 + k * step_size
+            if clock is None:
+                t = t0 + k * step_size
+            else:
+                t, dt = clock(k)
             if gs:
                 for d in order:
                     units[d].set_inputs(self._inputs(d, outs))
-                    units[d].step(t, step_size)
+                    units[d].step(t, dt)
                     outs[d] = units[d].outputs()
             else:
                 for d in order:
                     units[d].set_inputs(self._inputs(d, outs))
                 for d in order:
-                    units[d].step(t, step_size)
+                    units[d].step(t, dt)
                 outs = [u.outputs() for u in units]
             if recorder:
                 recorder.write(t0 + (k + 1) * step_size, [v for o in outs for v in o])
@@ -226,7 +226,8 @@ def simulate(ssp, out_csv, backend: str = "fmu", algorithm: str = "jacobi", stop
              step_size: Optional[float] = None, overrides=None, parameter_set: Optional[str] = None,
              workdir=None, progress: Optional[Callable[[int], None]] = None,
              on_description: Optional[Callable[[SystemDescription], None]] = None,
-             should_stop: Optional[Callable[[], bool]] = None) -> RunResult:
+             should_stop: Optional[Callable[[], bool]] = None, allow_inconsistent: bool = False,
+             make_recorder: Optional[Callable[["Master"], object]] = None) -> RunResult:
     """Run an .ssp end to end and write its CSV.
 
     Parameters
@@ -246,19 +247,30 @@ def simulate(ssp, out_csv, backend: str = "fmu", algorithm: str = "jacobi", stop
         Apply only the bindings of this parameter set.
     workdir : path-like, optional
         Where to extract the archive and FMUs (default: a temporary folder).
+    allow_inconsistent : bool
+        Run even if start values contradict the walk (:func:`cosim.engine.consistency.reconcile`, which
+        otherwise re-derives them after overrides of the walk and refuses contradictions).
+    make_recorder : callable, optional
+        ``make_recorder(master)`` returns the recorder to use instead of the CSV file (anything with
+        ``write(t, values)`` and ``close()``, e.g. :class:`cosim.battery.run.MemoryRecorder`); ``out_csv``
+        is then unused.
 
     Returns
     -------
     RunResult
     """
-    out_csv = Path(out_csv)
+    out_csv = Path(out_csv) if out_csv is not None else None
     if workdir is not None:
         workdir = Path(workdir).resolve()
         workdir.mkdir(parents=True, exist_ok=True)
     with tempfile.TemporaryDirectory(prefix="hmi_run_", dir=workdir) as tmp:
         tmp = Path(tmp)
         desc = open_ssp(ssp, tmp, parameter_set=parameter_set)
-        apply_overrides(desc, parse_overrides(overrides))
+        parsed = parse_overrides(overrides)
+        apply_overrides(desc, parsed)
+        from .consistency import reconcile
+
+        reconcile(desc, parsed, allow_inconsistent)
         if on_description:
             on_description(desc)
         h = step_size or desc.step_size or 1e-3
@@ -271,8 +283,12 @@ def simulate(ssp, out_csv, backend: str = "fmu", algorithm: str = "jacobi", stop
         steps = 0
         try:
             master = Master(units, desc.connections, algorithm)
-            recorder = CSVRecorder(out_csv, master.columns, master.column_units,
-                                   boolean_columns=master.boolean_columns, integer_columns=master.integer_columns)
+            if make_recorder is not None:
+                recorder = make_recorder(master)
+            else:
+                recorder = CSVRecorder(out_csv, master.columns, master.column_units,
+                                       boolean_columns=master.boolean_columns,
+                                       integer_columns=master.integer_columns)
             steps = master.run(desc.start_time, t_end, h, recorder, progress, should_stop=should_stop)
         finally:
             if recorder:

@@ -14,12 +14,16 @@ from __future__ import annotations
 
 from typing import Dict
 
+from controller.prepositioner_signals import Method
+from environment.signals import Mapping
 from user_model.scenarios import NOISY_TRACKING, S1, S2_OUTSIDE
 from user_model.user import initial_state
 
-METHODS = {"maxdist": 0, "rope": 1, "virtual": 2, "fused": 3}
-METHOD_TITLES = {"maxdist": "maximum distance (L = 0)", "rope": "rope, measured head",
-                 "virtual": "virtual head, no head measurement", "fused": "measured + virtual head, noisy tracking"}
+from .walks import WALKS, walk_stop_time
+
+#: scenario method name -> Prepositioner.method, one per member of :class:`controller.prepositioner_signals.Method`
+METHODS: Dict[str, int] = {m.key: int(m) for m in Method}
+METHOD_TITLES: Dict[str, str] = {m.key: m.title for m in Method}
 
 #: S2 walls (user frame = target frame): the block's bottom face y = 1.15 and right face x = 2.65,
 #: i.e. 0.35 m to the left of the user's path, 5 cm inside the hand goal, so the hand presses on them.
@@ -27,10 +31,10 @@ METHOD_TITLES = {"maxdist": "maximum distance (L = 0)", "rope": "rope, measured 
 S2_WALLS = "2.65,3.7,2.65,1.15;2.65,1.15,0.3,1.15"
 
 BASE = {
-    "S1": dict(user=S1, target=dict(mapping=1, R=S1["R"], c_x=S1["c_x"], c_y=S1["c_y"],
-                                    direction=S1["direction"], phi0=S1["phi0"]),
+    "S1": dict(user=S1, target=dict(mapping=int(Mapping.MOTION_COMPRESSION), R=S1["R"], c_x=S1["c_x"],
+                                    c_y=S1["c_y"], direction=S1["direction"], phi0=S1["phi0"]),
                stop_time=32.0, description="S1: 20 m straight target path on a 1.5 m circle"),
-    "S2": dict(user=S2_OUTSIDE, target=dict(mapping=0, walls=S2_WALLS),
+    "S2": dict(user=S2_OUTSIDE, target=dict(mapping=int(Mapping.IDENTITY), walls=S2_WALLS),
                stop_time=16.0, description="S2: the hand follows two virtual walls around an outside corner"),
 }
 
@@ -41,13 +45,39 @@ SCENARIOS: Dict[str, dict] = {
     for base in BASE for method in METHODS
 }
 
+#: The method a battery walk's own parameter set selects; the battery runs every method of METHODS.
+WALK_METHOD = "rope"
+
+SCENARIOS.update({
+    f"walk_{name}": dict(walk=name, method=WALK_METHOD, stop_time=walk_stop_time(name), step_size=1e-3,
+                         description=f"battery walk {name}: {w['description']}")
+    for name, w in WALKS.items()
+})
+
+
+def _walk_parameters(name: str) -> Dict[str, object]:
+    """The parameter set of battery walk ``name`` (:data:`cosim.model.walks.WALKS`), start values derived."""
+    w = WALKS[name]
+    user = dict(w["user"])
+    user["seed"] = w["seeds"][0]
+    params: Dict[str, object] = {f"UserModel.{k}": v for k, v in user.items()}
+    params["Plant.seed"] = 2
+    params["Prepositioner.method"] = METHODS[WALK_METHOD]
+    params["Target.mapping"] = w["mapping"]
+    if w["walls"]:
+        params["Target.walls"] = w["walls"]
+    params.update(derived_parameters(params))
+    return params
+
 
 def scenario_parameters(name: str) -> Dict[str, object]:
     """Every parameter a scenario sets, by SSP hierarchical name ``Component.parameter``."""
     sc = SCENARIOS[name]
+    if "walk" in sc:
+        return _walk_parameters(sc["walk"])
     base = BASE[sc["base"]]
     user = dict(base["user"])
-    if sc["method"] == "fused":
+    if METHODS[sc["method"]] == Method.FUSED:
         user.update(NOISY_TRACKING)
     user["seed"] = 1
     init = initial_state(user)
@@ -101,13 +131,45 @@ def consistent_parameters(name: str, overrides=None) -> Dict[str, object]:
     interface.ParameterError
         If the user-model parameters are refused (e.g. a path that leaves the floor).
     """
-    from user_model.user import UserModel
-
-    from interface.geometry import R_OPT_PAPER
-
     ov = dict(overrides or {})
     params = scenario_parameters(name)
     params.update(ov)
+    derived = derived_parameters(params)
+    for k, v in derived.items():
+        if k in ov and ov[k] != v:
+            raise ValueError(f"{k} = {ov[k]!r} contradicts the value {v!r} derived from the other parameters")
+    params.update(derived)
+    return params
+
+
+def derived_parameters(params) -> Dict[str, object]:
+    """The start values that follow from the user's walk, by ``Component.parameter``.
+
+    Parameters
+    ----------
+    params : mapping
+        ``Component.parameter`` -> value; the ``UserModel.*`` ones (missing ones take their
+        defaults), ``Prepositioner.r_opt`` and ``Target.mapping`` are read.
+
+    Returns
+    -------
+    dict
+        The end-effector start ``x_E0`` of plant, admittance, prepositioner and target at the hand
+        goal of :func:`user_model.user.initial_state`, the PPU start ``x_L0`` (plant,
+        prepositioner) ``r_opt`` ahead of it (clipped into the box), the prepositioner's initial
+        head ``x_head0`` at the true head, the plant's body radius ``r_body`` (the user's), and, for a
+        Motion Compression target
+        (``Target.mapping == 1``), the target circle ``R, c_x, c_y, direction, phi0`` equal to the
+        user's path circle.
+
+    Raises
+    ------
+    interface.ParameterError
+        If the user-model parameters are refused (e.g. a path that leaves the floor).
+    """
+    from interface.geometry import R_OPT_PAPER
+    from user_model.user import UserModel
+
     user = {k.split(".", 1)[1]: v for k, v in params.items() if k.startswith("UserModel.")}
     r_opt = float(params.get("Prepositioner.r_opt", R_OPT_PAPER))
     init = initial_state(user, r_opt=r_opt)
@@ -120,12 +182,9 @@ def consistent_parameters(name: str, overrides=None) -> Dict[str, object]:
     for comp in ("Plant", "Prepositioner"):
         derived[f"{comp}.x_L0_x"], derived[f"{comp}.x_L0_y"] = l0
     derived["Prepositioner.x_head0_x"], derived["Prepositioner.x_head0_y"] = head0
-    if params.get("Target.mapping") == 1:
-        m = UserModel(**user)
+    m = UserModel(**user)
+    derived["Plant.r_body"] = m.r_body          # one body: the plant's clearance sensor sees the user's disc
+    if params.get("Target.mapping") == Mapping.MOTION_COMPRESSION:
         for k in _MC_CIRCLE:
             derived[f"Target.{k}"] = getattr(m, k)
-    for k, v in derived.items():
-        if k in ov and ov[k] != v:
-            raise ValueError(f"{k} = {ov[k]!r} contradicts the value {v!r} derived from the other parameters")
-    params.update(derived)
-    return params
+    return derived

@@ -1,0 +1,201 @@
+"""The walk battery: every walk of :data:`cosim.model.walks.WALKS` x every method x step size x seed.
+
+``python -m cosim battery`` (``make battery``) runs each walk's archive ``build/ssp/walk_<name>.ssp``
+with the method set by ``Prepositioner.method`` (every method of :data:`cosim.model.scenarios.METHODS`, so a
+method added there is in the battery), at the step sizes of :data:`cosim.model.walks.STEP_SIZES` and the
+walk's seeds, on ``--workers`` processes.  It writes one table (walk x method x step, the metrics of
+:mod:`cosim.engine.metrics`, worst over the seeds), one figure per walk in the layout of the paper's
+Figs. 6/7 (one column per method, 1 ms, first seed), and prints which walks each method passes
+(:data:`cosim.battery.criteria.PASS_CRITERIA`).  The runs keep only the columns the metrics and figures
+need, in memory.
+"""
+from __future__ import annotations
+
+import time
+from array import array
+from concurrent.futures import ProcessPoolExecutor
+from pathlib import Path
+from typing import Dict, List, Optional, Sequence
+
+import numpy as np
+
+from ..engine import metrics
+from ..errors import CosimError
+from .criteria import aggregate, passes
+from .report import write_figures, write_table
+
+#: Columns a battery run keeps (metrics and figures).
+COLUMNS = ("Plant.x_E_x", "Plant.x_E_y", "Plant.x_L_x", "Plant.x_L_y", "Plant.v_L_x", "Plant.v_L_y",
+           "Plant.at_inner_stop", "Plant.at_outer_stop", "Plant.ppu_at_limit", "Plant.user_contact",
+           "Plant.clearance_user", "UserModel.x_head_x", "UserModel.x_head_y", "UserModel.x_hand_goal_x",
+           "UserModel.x_hand_goal_y", "UserModel.s_walked", "UserModel.e_hand", "UserModel.held_back",
+           "Prepositioner.kappa")
+
+class MemoryRecorder:
+    """Keeps some columns of every step in memory (the master's recorder interface: ``write``, ``close``).
+
+    Parameters
+    ----------
+    columns : sequence of str
+        The master's output columns (``Component.variable``), in the order of the values written.
+    keep : sequence of str, optional
+        The columns to keep (default :data:`COLUMNS`); those the system lacks are left out.
+    """
+
+    def __init__(self, columns: Sequence[str], keep: Optional[Sequence[str]] = None):
+        self.names = [c for c in (COLUMNS if keep is None else keep) if c in columns]
+        self.idx = [list(columns).index(c) for c in self.names]
+        self.rows = array("d")
+        self.t = array("d")
+
+    def write(self, t, values):
+        self.t.append(t)
+        self.rows.extend([values[i] for i in self.idx])
+
+    def close(self):
+        pass
+
+    def data(self) -> Dict[str, np.ndarray]:
+        """The kept columns and ``time`` as arrays, keyed as :func:`cosim.engine.record.read_csv` keys them."""
+        a = np.frombuffer(self.rows, dtype=float).reshape(len(self.t), len(self.names))
+        out = {"time": np.frombuffer(self.t, dtype=float).copy()}
+        for j, n in enumerate(self.names):
+            out[n] = a[:, j].copy()
+        return out
+
+
+def methods() -> Dict[str, int]:
+    """The methods the battery runs: :data:`cosim.model.scenarios.METHODS` (name -> Prepositioner.method)."""
+    from ..model.scenarios import METHODS
+
+    return dict(METHODS)
+
+
+def tasks(walks: Optional[Sequence[str]] = None, method_names: Optional[Sequence[str]] = None,
+          step_sizes: Optional[Sequence[float]] = None, horizon: Optional[float] = None,
+          seeds: Optional[int] = None) -> List[dict]:
+    """Every run of the battery, longest first.
+
+    Parameters
+    ----------
+    walks, method_names, step_sizes : sequence, optional
+        Subsets (default: all walks, all methods, :data:`cosim.model.walks.STEP_SIZES`).
+    horizon : float, optional
+        Stop every run at this time, s (default: the walk's stop time).
+    seeds : int, optional
+        Use at most this many of each walk's seeds.
+    """
+    from ..model.scenarios import SCENARIOS
+    from ..model.walks import STEP_SIZES, WALKS
+
+    ms = methods()
+    out = []
+    for w in walks or list(WALKS):
+        if w not in WALKS:
+            raise CosimError(f"no walk {w!r}; walks: {', '.join(WALKS)}")
+        stop = SCENARIOS[f"walk_{w}"]["stop_time"]
+        if horizon is not None:
+            stop = min(stop, horizon)
+        for m in method_names or list(ms):
+            if m not in ms:
+                raise CosimError(f"no method {m!r}; methods: {', '.join(ms)}")
+            for h in step_sizes or STEP_SIZES:
+                for seed in WALKS[w]["seeds"][:seeds]:
+                    out.append(dict(walk=w, method=m, code=ms[m], step_size=h, seed=seed, stop_time=stop))
+    out.sort(key=lambda t: -t["stop_time"] / t["step_size"])
+    return out
+
+
+def run_task(task: dict, ssp_dir, backend: str = "direct", keep_data: bool = False) -> dict:
+    """One battery run: the walk's archive with the method and seed set; metrics, optionally data.
+
+    Returns
+    -------
+    dict
+        The task plus ``metrics`` (:func:`cosim.engine.metrics.compute`), ``wall_s``, ``error`` (None or
+        the message) and, with ``keep_data``, ``data`` (the kept columns).
+    """
+    from ..engine.master import simulate
+
+    t0 = time.perf_counter()
+    res = dict(task, error=None)
+    ssp = Path(ssp_dir) / f"walk_{task['walk']}.ssp"
+    recs = []
+
+    def make_recorder(master):
+        recs.append(MemoryRecorder(master.columns))
+        return recs[-1]
+
+    try:
+        if not ssp.is_file():
+            raise CosimError(f"{ssp} is missing: run 'make ssp' first")
+        simulate(ssp, None, backend=backend, stop_time=task["stop_time"], step_size=task["step_size"],
+                 overrides=[f"Prepositioner.method={task['code']}", f"UserModel.seed={task['seed']}",
+                            *task.get("overrides", ())],
+                 make_recorder=make_recorder)
+        rec = recs[0]
+        data = rec.data()
+        res["metrics"] = metrics.compute(data)
+        if keep_data:   # for the figures: at most every 10 ms
+            k = max(1, int(round(0.01 / task["step_size"])))
+            res["data"] = {n: v[::k].copy() for n, v in data.items()}
+    except Exception as err:  # a failed run is a row with its error, the battery goes on
+        res["error"] = f"{type(err).__name__}: {err}"
+        res["metrics"] = None
+    res["wall_s"] = time.perf_counter() - t0
+    return res
+
+
+def _run_star(args):
+    return run_task(*args)
+
+
+def run_battery(ssp_dir, out_dir, walks=None, method_names=None, step_sizes=None, horizon=None, seeds=None,
+                workers: int = 2, backend: str = "direct", figures: bool = True, log=print,
+                overrides: Sequence[str] = ()) -> List[dict]:
+    """Run the battery and write table and figures; returns the aggregated rows.
+
+    ``overrides`` (``Component.name=value``) apply to every run, after the method and the seed.
+    """
+    out_dir = Path(out_dir)
+    ts = tasks(walks, method_names, step_sizes, horizon, seeds)
+    for t in ts:
+        t["overrides"] = list(overrides)
+    log(f"battery: {len(ts)} runs ({len({t['walk'] for t in ts})} walks x {len({t['method'] for t in ts})} "
+        f"methods x steps x seeds) on {workers} process(es), backend {backend}")
+    smallest = min(t["step_size"] for t in ts) if ts else None
+    args = [(t, str(ssp_dir), backend, figures and t["step_size"] == smallest and
+             t["seed"] == _first_seed(t["walk"])) for t in ts]
+    t0 = time.perf_counter()
+    results = []
+    if workers <= 1:
+        it = map(_run_star, args)
+    else:
+        import multiprocessing
+
+        ex = ProcessPoolExecutor(max_workers=workers, mp_context=multiprocessing.get_context("fork"))
+        it = ex.map(_run_star, args)
+    try:
+        for r in it:
+            results.append(r)
+            a = (r["metrics"] or {}).get("all")
+            verdict = r["error"] or ("pass" if a and not passes(a) else "fail: " + ", ".join(passes(a or {})))
+            log(f"  [{len(results)}/{len(ts)}] {r['walk']} {r['method']} {r['step_size'] * 1e3:g} ms "
+                f"seed {r['seed']}: {verdict} ({r['wall_s']:.1f} s)")
+    finally:
+        if workers > 1:
+            ex.shutdown(cancel_futures=True)
+    rows = aggregate(results)
+    for p in write_table(rows, out_dir):
+        log(f"wrote {p}")
+    if figures:
+        for p in write_figures(results, out_dir):
+            log(f"wrote {p}")
+    log(f"battery: {len(results)} runs in {time.perf_counter() - t0:.0f} s wall")
+    return rows
+
+
+def _first_seed(walk: str) -> int:
+    from ..model.walks import WALKS
+
+    return WALKS[walk]["seeds"][0]
