@@ -275,7 +275,8 @@ class Plant(Component):
         ``delta`` their half sum and difference, ``r = r(delta)``,
         ``r' = -l1 r sin(delta) / sqrt(l2^2 - l1^2 sin^2 delta)``;
         ``F_E_act = J^-T tau`` at the last sub-step's configuration: ``F.e_t = (tau_1 + tau_2) / r``,
-        ``F.e_r = (tau_1 - tau_2) / r'`` (``F_E_cmd`` itself when no motor limit and no lag acted); ``Lambda = m_r e_r e_r^T + m_t e_t e_t^T``
+        ``F.e_r = (tau_1 - tau_2) / r'`` (``F_E_cmd`` itself when no motor limit and no lag acted);
+        ``Lambda = m_r e_r e_r^T + m_t e_t e_t^T``
         (:func:`plant.capability.arm_masses_at`); ``F_E_weak = 2 tau_max / sqrt(r^2 + r'^2)``;
         ``w = r |r'| / 2``.  Lumped model: ``theta`` by inverse kinematics of the
         true ``x_E - x_L``, ``tau = J^T F_E_act``, ``Lambda = m_E I``,

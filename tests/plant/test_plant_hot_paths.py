@@ -161,7 +161,6 @@ def test_linkage_outputs_equal_the_reference_functions():
         if max(abs(b.angular_velocity) for b in p._mech.prox) < 0.5 * p.omega_max:
             assert (p.tau_1, p.tau_2) == pytest.approx(tuple(tau), rel=1e-12, abs=1e-12)
         t1, t2 = p.theta_1, p.theta_2
-        J = kin.jacobian(t1, t2, p.l1, p.l2)
         assert p.w == pytest.approx(kin.manipulability_joint(t1, t2, p.l1, p.l2), rel=1e-12)
         r = kin.radius_of_delta(0.5 * (t1 - t2), p.l1, p.l2)
         m_r, m_t = arm_masses(r, p.l1, p.l2, p.m_link1, p.m_link2, p.m_handle, p.J_motor)
