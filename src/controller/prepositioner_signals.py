@@ -91,7 +91,8 @@ SIGNALS = flatten(
       "Proportional gain of the PPU position PD per axis (Sec. IV.B: high-gain linear PD; "
       "about 2 Hz with 60-120 kg).", 0.0, 1.0e7),
     P("Kd_L", "Real", "N.s/m", 2400.0,
-      "Derivative gain of the PPU position PD per axis (damping ratio 0.9-1.2 for 60-120 kg).",
+      "Derivative gain of the PPU position PD per axis (damping ratio 0.87 on the 120 kg x axis, 1.22 on the "
+      "60 kg y axis, with Kp_L = 16000 N/m).",
       0.0, 1.0e6),
     P("F_L_max", "Real", "N", 1000.0,
       "Per-axis clip of the PPU force command F_L_cmd.", 0.0, 1.0e6),

@@ -1,4 +1,5 @@
-"""Errors raised by components; the FMU faces turn them into fmi2Error with a log line."""
+"""Errors raised by components; the FMU faces report them with a log line naming the variable and value,
+as fmi2Discard (an input) or fmi2Fatal (a parameter): the status table in ``docs/design.md``."""
 from __future__ import annotations
 
 
