@@ -23,7 +23,6 @@ from typing import List, Sequence, Tuple
 from interface.errors import ParameterError
 
 _TWO_PI = 2.0 * math.pi
-_sin, _cos = math.sin, math.cos
 
 
 class Segment:
@@ -154,13 +153,8 @@ class Path:
                 i += 1
         self._i = i
         seg = segs[i]
-        # Segment.at(s - s0), written out (hot path of the walk)
-        ds = s - seg.s0
-        k = seg.k
-        if k == 0.0:
-            return seg.x0 + ds * seg.c0, seg.y0 + ds * seg.sn0, seg.h0, k
-        h = seg.h0 + k * ds
-        return seg.x0 + (_sin(h) - seg.sn0) / k, seg.y0 - (_cos(h) - seg.c0) / k, h, k
+        x, y, h = seg.at(s - seg.s0)       # written out it saved about 0.2 us a step: not worth a copy
+        return x, y, h, seg.k
 
     def bbox(self) -> Tuple[float, float, float, float]:
         """Exact bounding box ``(xmin, xmax, ymin, ymax)`` of the whole path."""
