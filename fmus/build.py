@@ -1,27 +1,24 @@
-"""Build the project's FMUs with pythonfmu and complete their modelDescription.xml.
+"""Build the project's FMUs: the project's own C layer plus the component's Python code.
 
 Usage::
 
     python fmus/build.py [--out build/fmus] [NAME ...]
 
-For each FMU of :data:`CATALOG` this
+For each FMU of :data:`CATALOG` this writes an FMI 2.0 co-simulation archive with
 
-1. stages the ``src/`` packages the FMU bundles, the shared face and a
-   ``requirements.txt`` (the packages the bundled code imports, pinned as in
-   ``constraints.txt``);
-2. runs pythonfmu's builder (the same code path as ``pythonfmu build``);
-3. completes ``modelDescription.xml`` from the component's signal table:
-   ``UnitDefinitions``, ``unit``/``min``/``max`` on every variable,
-   ``ModelStructure`` with ``Outputs`` (no direct feed-through) and
-   ``InitialUnknowns``, a deterministic GUID derived from the bundled sources;
-4. adds ``documentation/index.html`` (the signal table) and
-   ``documentation/externalDependencies.txt``;
-5. makes the binary loadable by hosts that are not Python (libpython as a
-   needed library, a helper that makes its symbols global, the exit fix):
-   :func:`native_loader.make_native_loadable`, ``docs/native-hosts.md``.
+* ``modelDescription.xml`` generated from the component's signal table
+  (:mod:`model_description`: units, ranges, ``ModelStructure``, the state
+  capabilities) and a deterministic GUID derived from the bundled sources;
+* ``binaries/linux64/<name>.so``: the C layer ``fmus/native`` built by ``make``
+  with the machine's gcc (:func:`native_build.fmi_binary`), the same binary for
+  every FMU;
+* ``resources/``: ``hmi_fmu_face.py``, the FMU script ``<name>.py``, the ``src/``
+  packages it bundles, ``requirements.txt`` (pinned as in ``constraints.txt``)
+  and ``hmi_fmu.json`` (GUID, script, default step and the accepted step range);
+* ``documentation/index.html`` (the signal table), ``externalDependencies.txt``
+  and ``native-hosts.txt``.
 
-pythonfmu writes none of the units, ranges or ``InitialUnknowns``; without
-step 3 its FMUs fail ``fmpy validate``.
+No path of the build machine enters the archive (tests/fmus checks it).
 """
 from __future__ import annotations
 
@@ -29,23 +26,21 @@ import argparse
 import hashlib
 import html
 import importlib
-import shutil
+import importlib.util
+import json
 import sys
-import sysconfig
-import tempfile
 import uuid
 import zipfile
 from pathlib import Path
 from typing import Dict, List
-from xml.etree import ElementTree as ET
 
 ROOT = Path(__file__).resolve().parent.parent
 SRC = ROOT / "src"
 FMUS = ROOT / "fmus"
 sys.path.insert(0, str(SRC))
 
-from interface.signals import UNITS, Signal  # noqa: E402
-from native_loader import make_native_loadable  # noqa: E402
+from model_description import model_description  # noqa: E402
+from native_build import SOURCES as NATIVE_SOURCES, fmi_binary, native_hosts_text  # noqa: E402
 
 #: name -> (component import path, bundled src packages, third-party packages imported)
 CATALOG: Dict[str, dict] = {
@@ -63,7 +58,11 @@ CATALOG: Dict[str, dict] = {
                           requires=["numpy"]),
 }
 
-FMI_TYPES = ("Real", "Integer", "Boolean", "String")
+#: step sizes every FMU accepts, s (fmi2DoStep refuses others with fmi2Error): below MIN_STEP the
+#: clock snapping of hmi_fmu_face.on_grid loses meaning, above MAX_STEP the plant's sub-steps
+#: (dt_sub_max) make one step's work unbounded; an FMU script may override them.
+MIN_STEP = 1e-6
+MAX_STEP = 0.1
 
 
 def component_class(name: str):
@@ -75,7 +74,7 @@ def component_class(name: str):
 def bundled_sources(name: str) -> List[Path]:
     """Every file whose change requires rebuilding FMU ``name``."""
     files = [FMUS / f"{name}.py", FMUS / "hmi_fmu_face.py", FMUS / "build.py", ROOT / "constraints.txt",
-             FMUS / "native_loader.py", FMUS / "native" / "pyglobal.c"]
+             FMUS / "model_description.py", FMUS / "native_build.py", *NATIVE_SOURCES]
     for pkg in CATALOG[name]["packages"]:
         files += sorted(p for p in (SRC / pkg).rglob("*.py") if "__pycache__" not in p.parts)
     return files
@@ -109,117 +108,61 @@ def signal_table_html(name: str, cls) -> str:
             "<th>range</th><th>description</th></tr>" + "\n".join(rows) + "</table></body></html>\n")
 
 
-def _fmt(v) -> str:
-    return f"{float(v):.16g}"
+def script(name: str):
+    """The FMU script ``fmus/<name>.py`` as a module (DESCRIPTION, STEP_SIZE, STOP_TIME, ...)."""
+    spec = importlib.util.spec_from_file_location(f"_hmi_fmu_script_{name}", FMUS / f"{name}.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
 
 
-def complete_model_description(xml: bytes, cls, guid: str, description: str) -> bytes:
-    """Add units, ranges, ModelStructure and a deterministic GUID to pythonfmu's XML."""
-    root = ET.fromstring(xml)
-    root.set("guid", "{" + guid + "}")
-    root.set("description", description)
-    root.set("version", "0.1.0")
-    root.set("generationDateAndTime", "2026-01-01T00:00:00Z")
-    table = {s.name: s for s in cls.SIGNALS}
-    used_units = []
-    variables = root.find("ModelVariables")
-    outputs = []
-    for index, sv in enumerate(variables.findall("ScalarVariable"), start=1):
-        s: Signal = table[sv.get("name")]
-        typed = next(el for el in sv if el.tag in FMI_TYPES)
-        if s.type == "Real":
-            typed.set("unit", s.unit)
-            if s.unit not in used_units:
-                used_units.append(s.unit)
-        if s.type in ("Real", "Integer"):
-            fmt = _fmt if s.type == "Real" else (lambda v: str(int(v)))
-            if s.min is not None:
-                typed.set("min", fmt(s.min))
-            if s.max is not None:
-                typed.set("max", fmt(s.max))
-        if s.causality == "output":
-            outputs.append(index)
-    # UnitDefinitions go right after CoSimulation (FMI 2.0 schema order).
-    units = ET.Element("UnitDefinitions")
-    for u in used_units:
-        ue = ET.SubElement(units, "Unit", name=u)
-        ET.SubElement(ue, "BaseUnit", {k: str(v) for k, v in UNITS[u].items()})
-    cosim_at = list(root).index(root.find("CoSimulation"))
-    root.insert(cosim_at + 1, units)
-    structure = root.find("ModelStructure")
-    for child in list(structure):
-        structure.remove(child)
-    if outputs:
-        out_el = ET.SubElement(structure, "Outputs")
-        for i in outputs:
-            ET.SubElement(out_el, "Unknown", index=str(i), dependencies="")
-        init_el = ET.SubElement(structure, "InitialUnknowns")
-        for i in outputs:
-            ET.SubElement(init_el, "Unknown", index=str(i))
-    ET.indent(root)
-    return ET.tostring(root, encoding="UTF-8", xml_declaration=True)
-
-
-def build(name: str, out: Path) -> Path:
-    """Build FMU ``name`` into folder ``out``; returns the FMU path."""
-    from pythonfmu.builder import FmuBuilder
-
+def archive_entries(name: str) -> Dict[str, bytes]:
+    """Every entry of FMU ``name``'s archive, by path."""
     spec = CATALOG[name]
     cls = component_class(name)
+    mod = script(name)
     digest = hashlib.sha256()
     for f in bundled_sources(name):
         digest.update(f.relative_to(ROOT).as_posix().encode() + b"\0" + f.read_bytes())
     guid = str(uuid.uuid5(uuid.NAMESPACE_URL, f"hmi-sim/{name}/{digest.hexdigest()}"))
+    requirements = "\n".join(pinned(spec["requires"])) + "\n"
+    meta = {"model": name, "guid": "{" + guid + "}", "script": f"{name}.py", "step_size": mod.STEP_SIZE,
+            "min_step": getattr(mod, "MIN_STEP", MIN_STEP), "max_step": getattr(mod, "MAX_STEP", MAX_STEP)}
+    entries = {
+        "modelDescription.xml": model_description(name, cls.SIGNALS, guid, mod.DESCRIPTION, mod.STEP_SIZE,
+                                                  mod.STOP_TIME),
+        f"binaries/linux64/{name}.so": fmi_binary().read_bytes(),
+        "resources/hmi_fmu_face.py": (FMUS / "hmi_fmu_face.py").read_bytes(),
+        f"resources/{name}.py": (FMUS / f"{name}.py").read_bytes(),
+        "resources/requirements.txt": requirements.encode(),
+        "resources/hmi_fmu.json": (json.dumps(meta, indent=1, sort_keys=True) + "\n").encode(),
+        "documentation/index.html": signal_table_html(name, cls).encode(),
+        "documentation/externalDependencies.txt": (
+            "This FMU runs Python code in an embedded CPython 3.11 (64-bit Linux); see native-hosts.txt.\n"
+            "The Python environment must be able to import these packages:\n" + requirements).encode(),
+        "documentation/native-hosts.txt": native_hosts_text(name, requirements).encode(),
+    }
+    for pkg in spec["packages"]:
+        for p in sorted((SRC / pkg).rglob("*")):
+            if p.is_file() and "__pycache__" not in p.parts and p.suffix != ".pyc":
+                entries[f"resources/{p.relative_to(SRC).as_posix()}"] = p.read_bytes()
+    return entries
+
+
+def build(name: str, out: Path) -> Path:
+    """Build FMU ``name`` into folder ``out``; returns the FMU path."""
     out.mkdir(parents=True, exist_ok=True)
     target = out / f"{name}.fmu"
-    requirements = "\n".join(pinned(spec["requires"])) + "\n"
-    with tempfile.TemporaryDirectory(prefix=f"build_{name}_") as tmp:
-        stage = Path(tmp) / "stage"
-        stage.mkdir()
-        files = [shutil.copy2(FMUS / "hmi_fmu_face.py", stage)]
-        for pkg in spec["packages"]:
-            shutil.copytree(SRC / pkg, stage / pkg, ignore=shutil.ignore_patterns("__pycache__", "*.pyc"))
-            files.append(stage / pkg)
-        (stage / "requirements.txt").write_text(requirements)
-        files.append(stage / "requirements.txt")
-        doc = Path(tmp) / "documentation"
-        doc.mkdir()
-        (doc / "index.html").write_text(signal_table_html(name, cls))
-        (doc / "externalDependencies.txt").write_text(
-            "This FMU runs Python code through pythonfmu 0.7.0. The importing process must be able to load\n"
-            f"libpython{sys.version_info.major}.{sys.version_info.minor} (CPython "
-            f"{sys.version_info.major}.{sys.version_info.minor}, 64-bit Linux) and import these packages:\n"
-            + requirements)
-        script = Path(tmp) / f"{name}.py"
-        shutil.copy2(FMUS / f"{name}.py", script)
-        raw = Path(tmp) / "raw"
-        built = FmuBuilder.build_FMU(script, dest=raw, project_files=files, documentation_folder=doc)
-        sys.modules.pop(name, None)
-        tmp_fmu = Path(tmp) / f"{name}.fmu"
-        with zipfile.ZipFile(built) as zin, zipfile.ZipFile(tmp_fmu, "w", zipfile.ZIP_DEFLATED) as zout:
-            for item in sorted(zin.infolist(), key=lambda i: i.filename):
-                data = zin.read(item.filename)
-                if item.filename == "modelDescription.xml":
-                    data = complete_model_description(data, cls, guid, script_doc(FMUS / f"{name}.py"))
-                info = zipfile.ZipInfo(item.filename, date_time=(2026, 1, 1, 0, 0, 0))
-                info.compress_type = zipfile.ZIP_DEFLATED
-                info.external_attr = item.external_attr
-                zout.writestr(info, data)
-        if sysconfig.get_config_var("Py_ENABLE_SHARED"):
-            make_native_loadable(tmp_fmu)  # loadable by non-Python hosts: docs/native-hosts.md
-        else:
-            print(f"warning: {name}: this Python has no shared libpython; the FMU loads in Python hosts "
-                  "only (docs/native-hosts.md)", file=sys.stderr)
-        shutil.move(tmp_fmu, target)
+    entries = archive_entries(name)
+    tmp = target.with_name(target.name + ".tmp")
+    with zipfile.ZipFile(tmp, "w", zipfile.ZIP_DEFLATED) as zout:
+        for path in sorted(entries):
+            info = zipfile.ZipInfo(path, date_time=(2026, 1, 1, 0, 0, 0))
+            info.compress_type = zipfile.ZIP_DEFLATED
+            info.external_attr = (0o100755 if path.endswith(".so") else 0o100644) << 16
+            zout.writestr(info, entries[path])
+    tmp.replace(target)
     return target
-
-
-def script_doc(script: Path) -> str:
-    """The docstring of the FMU class (its one-line description)."""
-    text = script.read_text()
-    marker = '    """'
-    start = text.index(marker, text.index("class ")) + len(marker)
-    return text[start:text.index('"""', start)].strip()
 
 
 def main(argv=None) -> int:
