@@ -348,11 +348,50 @@ static void commit_outputs(Instance *c)
     }
 }
 
+/* Drop a component with the cyclic garbage collector paused.  pymunk frees a space from a cffi
+ * destructor that calls back into Python for each body; a collection started inside that
+ * callback frees bodies of the same space while Chipmunk iterates it (an abort in the host).
+ * With the collector paused the space is emptied first and its bodies are collected later. */
+static void drop_component(PyObject *model)
+{
+    static PyObject *gc_disable, *gc_enable, *gc_isenabled;
+    PyObject *r;
+    int was = 1;
+    if (!model) return;
+    if (!gc_disable) {
+        PyObject *gc = py.PyImport_ImportModule("gc");
+        if (gc) {
+            gc_disable = py.PyObject_GetAttrString(gc, "disable");
+            gc_enable = py.PyObject_GetAttrString(gc, "enable");
+            gc_isenabled = py.PyObject_GetAttrString(gc, "isenabled");
+            py.Py_DecRef(gc);
+        }
+        if (!gc_disable || !gc_enable || !gc_isenabled) {
+            py.PyErr_Clear();
+            py.Py_DecRef(model);
+            return;
+        }
+    }
+    r = py.PyObject_CallObject(gc_isenabled, NULL);
+    if (r) {
+        was = py.PyObject_IsTrue(r) == 1;
+        py.Py_DecRef(r);
+    }
+    r = py.PyObject_CallObject(gc_disable, NULL);
+    decref(r);
+    py.Py_DecRef(model);
+    if (was) {
+        r = py.PyObject_CallObject(gc_enable, NULL);
+        decref(r);
+    }
+    py.PyErr_Clear();
+}
+
 /* Replace the component (new reference stolen); caches its do_step. */
 static int set_model(Instance *c, PyObject *model)
 {
     decref(c->step_fn);
-    decref(c->model);
+    drop_component(c->model);
     c->model = model;
     c->step_fn = NULL;
     if (!model) return 1;

@@ -10,6 +10,8 @@
  *      (its pyvenv.cfg "home" names the base installation); the interpreter then configures
  *      itself as that executable would (sys.prefix, site-packages, .pth files);
  *   2. PYTHONHOME = the base installation (CPython itself reads PYTHONHOME and PYTHONPATH);
+ *      when 1 or 2 is set but unusable, the search stops there with a message (an explicit
+ *      setting is never silently replaced by another installation);
  *   3. the first python3.11, then python3, on PATH that belongs to an installation with the
  *      shared runtime;
  *   4. the standard locations /usr/local/bin/python3.11, /usr/bin/python3.11;
@@ -265,8 +267,16 @@ int hmi_py_load(void)
             return 1;
         }
     }
+    /* An explicit setting is obeyed or reported, never silently replaced by another Python. */
     env = getenv("HMI_FMU_PYTHON");
-    if (env && *env && try_executable(env, "HMI_FMU_PYTHON", tried, sizeof tried)) return 1;
+    if (env && *env) {
+        if (try_executable(env, "HMI_FMU_PYTHON", tried, sizeof tried)) return 1;
+        snprintf(why, sizeof why,
+                 "HMI_FMU_PYTHON=%s is not usable (%s). Set it to the python3.11 executable of an "
+                 "environment holding this FMU's packages (resources/requirements.txt), "
+                 "docs/native-hosts.md", env, tried);
+        return 0;
+    }
     env = getenv("PYTHONHOME");
     if (env && *env) {
         char home[PATH_MAX];
@@ -277,6 +287,11 @@ int hmi_py_load(void)
             home[len] = 0;
             if (try_prefix(home, NULL, "PYTHONHOME", tried, sizeof tried)) return 1;
         }
+        snprintf(why, sizeof why,
+                 "PYTHONHOME=%s is not usable (%s). Set it to a CPython 3.11 installation built with "
+                 "--enable-shared (and PYTHONPATH to the packages), or unset it and set "
+                 "HMI_FMU_PYTHON, docs/native-hosts.md", env, tried);
+        return 0;
     }
     if (try_path("python3.11", tried, sizeof tried)) return 1;
     if (try_path("python3", tried, sizeof tried)) return 1;
