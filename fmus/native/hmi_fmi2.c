@@ -718,10 +718,33 @@ fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2Str
         }
         decref(dir);
     }
-    mod = py.PyImport_ImportModule("hmi_fmu_face");
-    if (!mod) goto pyerr;
-    cls = py.PyObject_GetAttrString(mod, "Face");
-    if (!cls) goto pyerr;
+    {
+        /* the face is run from this FMU's own file (runpy.run_path, a private module name): FMUs
+         * of other builds in the same process keep their own faces */
+        PyObject *run_path = NULL, *globals = NULL, *rargs = NULL;
+        char face_path[8192], run_name[512];
+        snprintf(face_path, sizeof face_path, "%s/hmi_fmu_face.py", c->resources);
+        snprintf(run_name, sizeof run_name, "_hmi_fmu_face_%p", (void *)c);
+        mod = py.PyImport_ImportModule("runpy");
+        if (mod) run_path = py.PyObject_GetAttrString(mod, "run_path");
+        rargs = py.PyTuple_New(3);
+        if (run_path && rargs) {
+            py.PyTuple_SetItem(rargs, 0, py.PyUnicode_FromString(face_path));
+            py.PyTuple_SetItem(rargs, 1, py.PyDict_New());
+            py.PyTuple_SetItem(rargs, 2, py.PyUnicode_FromString(run_name));
+            globals = py.PyObject_CallObject(run_path, rargs);
+        }
+        decref(rargs);
+        decref(run_path);
+        if (!globals) goto pyerr;
+        cls = py.PyDict_GetItemString(globals, "Face");
+        if (cls) py.Py_IncRef(cls);
+        decref(globals);
+        if (!cls) {
+            snprintf(msg, sizeof msg, "fmi2Instantiate: %s defines no Face", face_path);
+            goto failed;
+        }
+    }
     args = py.PyTuple_New(3);
     if (!args) goto pyerr;
     py.PyTuple_SetItem(args, 0, py.PyUnicode_FromString(c->resources));

@@ -56,6 +56,7 @@
     X(void, Py_DecRef, (PyObject *))                                                          \
     X(PyObject *, PyDict_New, (void))                                                         \
     X(int, PyDict_SetItem, (PyObject *, PyObject *, PyObject *))                              \
+    X(PyObject *, PyDict_GetItemString, (PyObject *, const char *))                           \
     X(PyObject *, PySys_GetObject, (const char *))                                            \
     X(int, PyList_Insert, (PyObject *, Py_ssize_t, PyObject *))                               \
     X(int, PySequence_Contains, (PyObject *, PyObject *))
