@@ -28,7 +28,7 @@ from typing import Dict, List
 import pytest
 from fmpy import extract, read_model_description
 
-from cosim.units import FMUUnit
+from cosim.engine.units import FMUUnit
 from project_paths import FMU_NAMES, ROOT
 
 HOST_SOURCE = Path(__file__).with_name("fmi_host.c")
@@ -123,7 +123,7 @@ def run_host(host: Path, fmu: Path, directory: Path, names: List[str], sets: Dic
 
 
 def fmpy_trace(fmu: Path, unzip: Path, steps: int = STEPS) -> List[List]:
-    """Outputs of ``fmu`` run by fmpy (cosim.units.FMUUnit): after initialisation, then after each step."""
+    """Outputs of ``fmu`` run by fmpy (cosim.engine.units.FMUUnit): after initialisation, then after each step."""
     unit = FMUUnit(fmu.stem, fmu, {}, unzip, 0.0, 1.0)
     try:
         trace = [unit.outputs()]
