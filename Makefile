@@ -29,7 +29,7 @@ $(STAMP): pyproject.toml constraints.txt
 	@$(PYTHON) -m venv $(VENV) 2>/dev/null || { \
 	  echo "python3 -m venv failed; installing Debian's python3-venv"; \
 	  rm -rf $(VENV); apt-get update -qq && apt-get install -y -qq python3-venv && $(PYTHON) -m venv $(VENV); }
-	@command -v gcc >/dev/null || { echo "gcc not found; installing Debian's gcc (the FMU build compiles a small C helper)"; \
+	@command -v gcc >/dev/null || { echo "gcc not found; installing Debian's gcc (the FMU build compiles the FMI layer, fmus/native)"; \
 	  apt-get update -qq && apt-get install -y -qq gcc; }
 	$(PY) -m pip install -q --upgrade "pip==26.3"
 	$(PY) -m pip install -q -c constraints.txt -e '.[test,study]'

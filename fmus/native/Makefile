@@ -16,6 +16,7 @@ SRC := hmi_fmi2.c pyfind.c
 HDR := pyapi.h pyfind.h
 
 $(OUT)/hmi_fmi2.so: $(SRC) $(HDR) Makefile
+	@test -f $(PY_INCLUDE)/Python.h || { echo "error: $(PY_INCLUDE)/Python.h missing (Debian: apt-get install python3.11-dev)"; exit 1; }
 	@mkdir -p $(OUT)
 	$(CC) $(CFLAGS) -o $@ $(SRC) $(LDFLAGS) -ldl -lm
 	@! nm -D --undefined-only $@ | grep -E ' (_?Py|PyExc)' || { echo "error: $@ refers to libpython symbols"; rm -f $@; exit 1; }
