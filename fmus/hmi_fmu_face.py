@@ -107,6 +107,19 @@ class Face:
         """The component from the parameter values (raises ComponentError on invalid ones)."""
         return self.component(**params)
 
+    def plain_attributes(self, model):
+        """``model.__dict__`` when every signal is a plain instance attribute, else None.
+
+        The C layer then reads and writes the signals in the instance dict directly (the same
+        objects ``getattr``/``setattr`` would reach: no class attribute of these names is a data
+        descriptor), which is several times cheaper than the generic attribute protocol.
+        """
+        d = getattr(model, "__dict__", None)
+        cls = type(model)
+        if not isinstance(d, dict) or any(hasattr(type(getattr(cls, row[0], None)), "__set__") for row in self.table):
+            return None
+        return d
+
     @staticmethod
     def save(model) -> bytes:
         """The whole component as bytes (fmi2GetFMUstate, fmi2SerializeFMUstate)."""

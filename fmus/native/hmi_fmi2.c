@@ -89,6 +89,8 @@ typedef struct {
     int *out_itmp;
     double time, last_ok, step_size, min_step, max_step;
     PyObject *face, *model, *step_fn, *component_error;
+    PyObject *attrs; /* the component's instance dict when every signal is a plain attribute */
+    PyObject **pushed; /* per input: the float object last stored (skips unchanged inputs) */
 } Instance;
 
 typedef struct {
@@ -250,14 +252,38 @@ static int push_inputs(Instance *c)
     int k;
     for (k = 0; k < c->n_in; k++) {
         int vr = c->in_vr[k];
-        PyObject *v = value_object(c, vr);
+        PyObject *v, *last = c->pushed[k];
         int rc;
+        if (c->attrs && last) {
+            /* the attribute still holds the object stored last time, with this very value:
+             * nothing to do (a component that assigns its inputs breaks the identity) */
+            PyObject *now = py.PyDict_GetItem(c->attrs, c->vars[vr].pyname);
+            if (now == last && c->vars[vr].type == T_REAL && (Py_TYPE(now) == py.Float_Type) &&
+                memcmp(&((PyFloatObject *)now)->ob_fval, &c->r[vr], sizeof(double)) == 0)
+                continue;
+        }
+        v = value_object(c, vr);
         if (!v) return 0;
-        rc = py.PyObject_SetAttr(c->model, c->vars[vr].pyname, v);
-        py.Py_DecRef(v);
-        if (rc != 0) return 0;
+        rc = c->attrs ? py.PyDict_SetItem(c->attrs, c->vars[vr].pyname, v)
+                      : py.PyObject_SetAttr(c->model, c->vars[vr].pyname, v);
+        if (rc != 0) {
+            py.Py_DecRef(v);
+            return 0;
+        }
+        decref(c->pushed[k]);
+        c->pushed[k] = v; /* keeps the reference */
     }
     return 1;
+}
+
+static void forget_pushed(Instance *c)
+{
+    int k;
+    if (!c->pushed) return;
+    for (k = 0; k < c->n_in; k++) {
+        decref(c->pushed[k]);
+        c->pushed[k] = NULL;
+    }
 }
 
 /* Read every output of the component into the temporary buffers; 0 (with a message) on failure. */
@@ -266,7 +292,12 @@ static int pull_outputs(Instance *c, char *msg, size_t n)
     int k;
     for (k = 0; k < c->n_out; k++) {
         int vr = c->out_vr[k];
-        PyObject *v = py.PyObject_GetAttr(c->model, c->vars[vr].pyname);
+        PyObject *v = NULL;
+        if (c->attrs) {
+            v = py.PyDict_GetItem(c->attrs, c->vars[vr].pyname); /* borrowed */
+            if (v) py.Py_IncRef(v);
+        }
+        if (!v) v = py.PyObject_GetAttr(c->model, c->vars[vr].pyname);
         if (!v) {
             char e[2000];
             py_error_text(e, sizeof e, 1);
@@ -275,7 +306,7 @@ static int pull_outputs(Instance *c, char *msg, size_t n)
         }
         switch (c->vars[vr].type) {
         case T_REAL: {
-            double x = py.PyFloat_AsDouble(v);
+            double x = (Py_TYPE(v) == py.Float_Type) ? ((PyFloatObject *)v)->ob_fval : py.PyFloat_AsDouble(v);
             if (x == -1.0 && py.PyErr_Occurred()) {
                 char e[2000];
                 py_error_text(e, sizeof e, 1);
@@ -390,13 +421,33 @@ static void drop_component(PyObject *model)
 /* Replace the component (new reference stolen); caches its do_step. */
 static int set_model(Instance *c, PyObject *model)
 {
+    PyObject *fn, *args;
     decref(c->step_fn);
+    forget_pushed(c);
+    decref(c->attrs);
+    c->attrs = NULL;
     drop_component(c->model);
     c->model = model;
     c->step_fn = NULL;
     if (!model) return 1;
     c->step_fn = py.PyObject_GetAttrString(model, "do_step");
-    return c->step_fn != NULL;
+    if (!c->step_fn) return 0;
+    /* Face.plain_attributes: the instance dict, or None when a signal is a descriptor */
+    fn = py.PyObject_GetAttrString(c->face, "plain_attributes");
+    args = py.PyTuple_New(1);
+    if (fn && args) {
+        py.Py_IncRef(model);
+        py.PyTuple_SetItem(args, 0, model);
+        c->attrs = py.PyObject_CallObject(fn, args);
+    }
+    decref(fn);
+    decref(args);
+    if (!c->attrs) return 0;
+    if (c->attrs == py.None) {
+        py.Py_DecRef(c->attrs);
+        c->attrs = NULL;
+    }
+    return 1;
 }
 
 /* ------------------------------------------------------------------ resource location */
@@ -495,6 +546,7 @@ static void free_instance(Instance *c)
     free(c->out_vr);
     free(c->out_tmp);
     free(c->out_itmp);
+    free(c->pushed);
     free(c->instance_name);
     free(c->guid);
     free(c->resources);
@@ -555,7 +607,8 @@ static int read_table(Instance *c, char *msg, size_t n)
     c->out_vr = calloc(size, sizeof *c->out_vr);
     c->out_tmp = calloc(size, sizeof *c->out_tmp);
     c->out_itmp = calloc(size, sizeof *c->out_itmp);
-    if (!c->vars || !c->r || !c->r0 || !c->iv || !c->iv0 || !c->s || !c->s0 || !c->in_vr ||
+    c->pushed = calloc(size, sizeof *c->pushed);
+    if (!c->pushed || !c->vars || !c->r || !c->r0 || !c->iv || !c->iv0 || !c->s || !c->s0 || !c->in_vr ||
         !c->out_vr || !c->out_tmp || !c->out_itmp) {
         snprintf(msg, n, "out of memory");
         goto done;

@@ -6,7 +6,9 @@
  * is included for the types and struct layouts only; every function is called through the table
  * `py`, filled by dlsym() once libpython is loaded (or found in a Python host's own process).
  * Reference counting uses Py_IncRef/Py_DecRef (functions), never the header's inline macros,
- * so the binary has no undefined Py* symbol at all (tests/host checks this with nm).
+ * so the binary has no undefined Py* symbol at all (tests/host checks this with nm).  The only
+ * header layouts used are Py_TYPE and PyFloatObject.ob_fval (exact floats are recognised by
+ * comparing their type with py.Float_Type, &PyFloat_Type taken from the runtime).
  */
 #ifndef HMI_PYAPI_H
 #define HMI_PYAPI_H
@@ -57,6 +59,7 @@
     X(PyObject *, PyDict_New, (void))                                                         \
     X(int, PyDict_SetItem, (PyObject *, PyObject *, PyObject *))                              \
     X(PyObject *, PyDict_GetItemString, (PyObject *, const char *))                           \
+    X(PyObject *, PyDict_GetItem, (PyObject *, PyObject *))                                   \
     X(PyObject *, PySys_GetObject, (const char *))                                            \
     X(int, PyList_Insert, (PyObject *, Py_ssize_t, PyObject *))                               \
     X(int, PySequence_Contains, (PyObject *, PyObject *))
@@ -64,7 +67,8 @@
 #define HMI_PYAPI_FIELD(ret, name, args) ret(*name) args;
 struct hmi_pyapi {
     HMI_PYAPI(HMI_PYAPI_FIELD)
-    PyObject *None; /* &_Py_NoneStruct */
+    PyObject *None;          /* &_Py_NoneStruct */
+    PyTypeObject *Float_Type; /* &PyFloat_Type */
 };
 #undef HMI_PYAPI_FIELD
 

@@ -65,6 +65,11 @@ static int fill_table(void *handle)
         snprintf(why, sizeof why, "symbol _Py_NoneStruct not found in the Python runtime");
         return 0;
     }
+    py.Float_Type = (PyTypeObject *)dlsym(handle, "PyFloat_Type");
+    if (!py.Float_Type) {
+        snprintf(why, sizeof why, "symbol PyFloat_Type not found in the Python runtime");
+        return 0;
+    }
     if (strncmp(py.Py_GetVersion(), "3.11.", 5) != 0) {
         snprintf(why, sizeof why, "the Python runtime is %.20s, these FMUs need CPython 3.11",
                  py.Py_GetVersion());

@@ -19,6 +19,11 @@ def test_bench_writes_every_row(ssp_dir, tmp_path):
         for r in rows.values():
             assert "us_per_step_min" in r or r.get("error")
     assert {r["fmu"] for r in data["per_fmu"]} == {"UserModel", "Plant", "Admittance", "Prepositioner", "Target"}
+    calls = {r["fmu"]: r for r in data["fmi_calls"]}
+    assert set(calls) == {"UserModel", "Plant", "Admittance", "Prepositioner", "Target"}
+    for r in calls.values():
+        assert r["getReal_all_outputs_us"] > 0 and r["doStep_us"] > 0 and r["component_step_us"] > 0
+        assert r["target_getReal_lt_1us"] in ("met", "missed") and r["target_doStep_within_2us"] in ("met", "missed")
     assert data["memory"]["exit_code"] == 0 and data["memory"]["max_rss_MiB"] > 10
     shares = [v["share"] for v in data["profile"].values()]
     assert abs(sum(shares) - 1.0) < 1e-9
@@ -26,4 +31,4 @@ def test_bench_writes_every_row(ssp_dir, tmp_path):
     for r in data["study"]:
         assert r["runs_per_min_1_worker"] > 0 and r["runs_per_min_2_workers"] > 0
     md = (tmp_path / "bench.md").read_text()
-    assert "## Closed loop" in md and "## Per FMU" in md and "## Where our runner's time goes" in md
+    assert "## Closed loop" in md and "## Per FMU" in md and "FMI calls timed in C" in md and "## Where our runner's time goes" in md

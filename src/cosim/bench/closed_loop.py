@@ -9,10 +9,12 @@ Writes ``bench.md`` (tables) and ``bench.json`` into the output folder:
   ignores bindings), libcosim and Ecos on the same ``.ssp`` where available;
   each repeated, min and median reported, ratios to our Jacobi runner;
 * per FMU: instantiation (+ initialisation), ``doStep``, one ``getReal`` of
-  all outputs, one ``setReal`` of all inputs;
+  all outputs, one ``setReal`` of all inputs (through our runner's ctypes calls),
+  and the FMI calls timed in C beside the component's own step
+  (:mod:`.fmi_calls`, with the targets of issue 17);
 * peak memory (max RSS) of a whole ``python -m cosim run`` process;
 * a profile of our runner: the share of time in ctypes/FMI transport, the
-  pythonfmu faces, the components' Python code, pymunk, and the master.
+  FMU faces, the components' Python code, pymunk, and the master.
 
 No number here is asserted by the tests; they only check that the benchmark
 runs on a short horizon and writes every row.
@@ -35,6 +37,7 @@ from typing import Callable, Dict, List
 from ..engine import master
 from ..engine.record import CSVRecorder
 from ..ssp.read import open_ssp
+from .fmi_calls import per_fmu_calls
 
 SCENARIOS = ("s1_rope", "s2_virtual")
 
@@ -172,7 +175,7 @@ def _goals(rows: List[dict]) -> str:
             lines.append(f"  where a step's {ours['stepping_us_per_step_min']:.0f} us go: components "
                          f"{dnorec['stepping_us_per_step_min']:.0f} us (direct, no recording), FMI transport "
                          f"{norec['stepping_us_per_step_min'] - dnorec['stepping_us_per_step_min']:.0f} us "
-                         "(about 21 calls a step at 1.5-3.5 us each through pythonfmu's C++ wrapper), CSV "
+                         "(about 21 ctypes calls a step into the C layer, fmus/native), CSV "
                          f"recording {ours['stepping_us_per_step_min'] - norec['stepping_us_per_step_min']:.0f} us.")
     return "\n".join(lines) + "\n"
 
@@ -231,13 +234,13 @@ def profile(ssp_dir: Path, horizon: float) -> dict:
     prof.disable()
     stats = pstats.Stats(prof).stats
     cats = {"pymunk (physics)": 0.0, "components (plain Python physics/control)": 0.0,
-            "FMU faces (pythonfmu + hmi_fmu_face)": 0.0, "ctypes/FMI transport (C++ wrapper, calls)": 0.0,
+            "FMU faces (hmi_fmu_face)": 0.0, "ctypes/FMI transport (C layer, calls)": 0.0,
             "master + CSV recording": 0.0, "numpy/scipy": 0.0, "other": 0.0}
     for (file, _, func), (_, _, tottime, _, _) in stats.items():
         if "pymunk" in file:
             key = "pymunk (physics)"
-        elif "pythonfmu" in file or "hmi_fmu_face" in file:
-            key = "FMU faces (pythonfmu + hmi_fmu_face)"
+        elif "hmi_fmu_face" in file:
+            key = "FMU faces (hmi_fmu_face)"
         elif any(p in file for p in ("/plant/", "/controller/", "/user_model/", "/environment/", "/interface/")):
             key = "components (plain Python physics/control)"
         elif "/cosim/" in file:
@@ -245,7 +248,7 @@ def profile(ssp_dir: Path, horizon: float) -> dict:
         elif "numpy" in file or "scipy" in file:
             key = "numpy/scipy"
         elif file == "~" and ("CFuncPtr" in func or "ctypes" in func or "built-in method" not in func):
-            key = "ctypes/FMI transport (C++ wrapper, calls)"
+            key = "ctypes/FMI transport (C layer, calls)"
         else:
             key = "other"
         cats[key] += tottime
@@ -272,6 +275,7 @@ def run_all(ssp_dir: Path, out: Path, horizon: float = 5.0, repeat: int = 3) -> 
               "horizon_s": horizon, "repeat": repeat, "step_size_s": 1e-3}
     result["closed_loop"] = closed_loop(ssp_dir, horizon, repeat)
     result["per_fmu"] = per_fmu(ssp_dir)
+    result["fmi_calls"] = per_fmu_calls(ssp_dir / "s1_rope.ssp")
     result["memory"] = peak_memory(ssp_dir, horizon)
     result["profile"] = profile(ssp_dir, min(horizon, 2.0))
     extra = _study_rows(ssp_dir, horizon)
@@ -291,6 +295,12 @@ def run_all(ssp_dir: Path, out: Path, horizon: float = 5.0, repeat: int = 3) -> 
           "\n## Per FMU (1 ms steps, s1_rope parameters)\n",
           _table(result["per_fmu"], ["fmu", "instantiate_ms", "doStep_us", "get_outputs_us", "outputs",
                                      "set_real_inputs_us", "real_inputs"]),
+          "\n## Per FMU, FMI calls timed in C beside the component's own step (1 ms, s1_rope)\n",
+          "Targets: one fmi2GetReal of all outputs under 1 us; one fmi2DoStep within 2 us of the "
+          "component's own `do_step` (interleaved blocks, best of each).\n",
+          _table(result["fmi_calls"], ["fmu", "getReal_all_outputs_us", "real_outputs", "doStep_us",
+                                       "component_step_us", "doStep_minus_component_us", "target_getReal_lt_1us",
+                                       "target_doStep_within_2us"]),
           "\n## Memory\n", _table([result["memory"]], ["run", "max_rss_MiB", "exit_code"]),
           "\n## Where our runner's time goes (cProfile self time, s1_rope)\n",
           _table([{"category": k, "share": v["share"], "seconds": v["seconds"]}
