@@ -12,9 +12,9 @@ enters Python only here:
 * :meth:`Face.build` in ``fmi2ExitInitializationMode``: the component from the
   parameters (the component validates them and raises
   :class:`interface.ComponentError`, which the C layer reports as fmi2Error);
-* ``component.do_step(t, h)`` in ``fmi2DoStep``, called by the C layer directly
-  after it has set the inputs as attributes (an ``InputError`` becomes
-  fmi2Discard);
+* ``component.step(t, h)`` in ``fmi2DoStep`` (:meth:`Face.step_function`), called
+  by the C layer directly after it has checked the step size and the inputs and set
+  them as attributes (a ``ComponentError`` raised in the step becomes fmi2Discard);
 * :meth:`Face.save` / :meth:`Face.load` in the FMU state calls: a pickle of
   the whole component (pymunk spaces, random generators included).
 """
@@ -26,7 +26,7 @@ import math
 import os
 import pickle
 
-from interface import ComponentError
+from interface import Component, ComponentError
 
 TYPE_CODES = {"Real": 0, "Integer": 1, "Boolean": 2, "String": 3}
 CAUSALITY_CODES = {"parameter": 0, "input": 1, "output": 2}
@@ -106,6 +106,16 @@ class Face:
     def build(self, params: dict):
         """The component from the parameter values (raises ComponentError on invalid ones)."""
         return self.component(**params)
+
+    @staticmethod
+    def step_function(model):
+        """What ``fmi2DoStep`` calls: ``model.step`` when the component keeps the base class's
+        ``do_step``, whose checks (step size positive and finite, Real inputs finite) the C layer
+        has already made, more strictly (declared ranges), before calling; else ``model.do_step``.
+        """
+        if type(model).do_step is Component.do_step:
+            return model.step
+        return model.do_step
 
     def plain_attributes(self, model):
         """``model.__dict__`` when every signal is a plain instance attribute, else None.

@@ -430,16 +430,22 @@ static int set_model(Instance *c, PyObject *model)
     c->model = model;
     c->step_fn = NULL;
     if (!model) return 1;
-    c->step_fn = py.PyObject_GetAttrString(model, "do_step");
-    if (!c->step_fn) return 0;
-    /* Face.plain_attributes: the instance dict, or None when a signal is a descriptor */
-    fn = py.PyObject_GetAttrString(c->face, "plain_attributes");
+    /* Face.step_function: the component's step(t, h) (the checks of do_step are done here, in C)
+     * or its own do_step when it has one; Face.plain_attributes: the instance dict, or None when
+     * a signal is a descriptor */
     args = py.PyTuple_New(1);
-    if (fn && args) {
-        py.Py_IncRef(model);
-        py.PyTuple_SetItem(args, 0, model);
-        c->attrs = py.PyObject_CallObject(fn, args);
+    if (!args) return 0;
+    py.Py_IncRef(model);
+    py.PyTuple_SetItem(args, 0, model);
+    fn = py.PyObject_GetAttrString(c->face, "step_function");
+    if (fn) c->step_fn = py.PyObject_CallObject(fn, args);
+    decref(fn);
+    if (!c->step_fn) {
+        decref(args);
+        return 0;
     }
+    fn = py.PyObject_GetAttrString(c->face, "plain_attributes");
+    if (fn) c->attrs = py.PyObject_CallObject(fn, args);
     decref(fn);
     decref(args);
     if (!c->attrs) return 0;
