@@ -21,9 +21,10 @@
  *               HMI_MAX_STEP (resources/hmi_fmu.json, docs/native-hosts.md), an unexpected Python
  *               exception, a step whose outputs would not be finite.  The instance enters the
  *               error state: fmi2Reset, fmi2SetFMUstate, fmi2Get*, fmi2FreeInstance remain.
- *   fmi2Discard a step refused because an input is NaN/inf or outside its declared [min, max]
- *               (the component and the outputs are untouched, fmi2LastSuccessfulTime is the start
- *               of the refused step; the master may correct the input and call fmi2DoStep again).
+ *   fmi2Discard a step refused because an input is NaN/inf or outside its declared [min, max], or
+ *               because a component's own do_step refused it (a ComponentError before it changed
+ *               anything): the component and the outputs are untouched, fmi2LastSuccessfulTime is
+ *               the start of the refused step; the master may correct the input and step again.
  *   fmi2Fatal   only when memory runs out: the instance is unusable.
  * fmi2Terminated is never true: the models have no end of their own.
  */
@@ -90,6 +91,7 @@ typedef struct {
     double time, last_ok, step_size, min_step, max_step;
     PyObject *face, *model, *step_fn, *component_error;
     PyObject *attrs; /* the component's instance dict when every signal is a plain attribute */
+    int own_do_step; /* step_fn is the component's own do_step (its ComponentError: refused before) */
     PyObject **pushed; /* per input: the float object last stored (skips unchanged inputs) */
 } Instance;
 
@@ -443,6 +445,13 @@ static int set_model(Instance *c, PyObject *model)
     if (!c->step_fn) {
         decref(args);
         return 0;
+    }
+    {
+        PyObject *name = py.PyObject_GetAttrString(c->step_fn, "__name__");
+        const char *s = name ? py.PyUnicode_AsUTF8(name) : NULL;
+        c->own_do_step = s && strcmp(s, "do_step") == 0;
+        if (!s) py.PyErr_Clear();
+        decref(name);
     }
     fn = py.PyObject_GetAttrString(c->face, "plain_attributes");
     if (fn) c->attrs = py.PyObject_CallObject(fn, args);
@@ -1177,12 +1186,14 @@ fmi2Status fmi2DoStep(fmi2Component comp, fmi2Real t, fmi2Real h, fmi2Boolean no
     res = py.PyObject_CallObject(c->step_fn, args);
     py.Py_DecRef(args);
     if (!res) {
-        if (pending_is_component_error(c)) {
+        if (c->own_do_step && pending_is_component_error(c)) {
+            /* the component's own do_step refused the step before changing anything */
             py_error_text(msg, sizeof msg, 0);
             py.PyGILState_Release(gil);
             logf_(c, fmi2Discard, "fmi2DoStep at t = %.17g: %s; step refused", t, msg);
             return fmi2Discard;
         }
+        /* raised inside step(): the component may be half way; an error, the instance to restore */
         goto pyerr;
     }
     py.Py_DecRef(res);
