@@ -226,7 +226,8 @@ def simulate(ssp, out_csv, backend: str = "fmu", algorithm: str = "jacobi", stop
              step_size: Optional[float] = None, overrides=None, parameter_set: Optional[str] = None,
              workdir=None, progress: Optional[Callable[[int], None]] = None,
              on_description: Optional[Callable[[SystemDescription], None]] = None,
-             should_stop: Optional[Callable[[], bool]] = None) -> RunResult:
+             should_stop: Optional[Callable[[], bool]] = None, allow_inconsistent: bool = False,
+             make_recorder: Optional[Callable[["Master"], object]] = None) -> RunResult:
     """Run an .ssp end to end and write its CSV.
 
     Parameters
@@ -246,19 +247,30 @@ def simulate(ssp, out_csv, backend: str = "fmu", algorithm: str = "jacobi", stop
         Apply only the bindings of this parameter set.
     workdir : path-like, optional
         Where to extract the archive and FMUs (default: a temporary folder).
+    allow_inconsistent : bool
+        Run even if start values contradict the walk (:func:`cosim.engine.consistency.reconcile`, which
+        otherwise re-derives them after overrides of the walk and refuses contradictions).
+    make_recorder : callable, optional
+        ``make_recorder(master)`` returns the recorder to use instead of the CSV file (anything with
+        ``write(t, values)`` and ``close()``, e.g. :class:`cosim.battery.run.MemoryRecorder`); ``out_csv``
+        is then unused.
 
     Returns
     -------
     RunResult
     """
-    out_csv = Path(out_csv)
+    out_csv = Path(out_csv) if out_csv is not None else None
     if workdir is not None:
         workdir = Path(workdir).resolve()
         workdir.mkdir(parents=True, exist_ok=True)
     with tempfile.TemporaryDirectory(prefix="hmi_run_", dir=workdir) as tmp:
         tmp = Path(tmp)
         desc = open_ssp(ssp, tmp, parameter_set=parameter_set)
-        apply_overrides(desc, parse_overrides(overrides))
+        parsed = parse_overrides(overrides)
+        apply_overrides(desc, parsed)
+        from .consistency import reconcile
+
+        reconcile(desc, parsed, allow_inconsistent)
         if on_description:
             on_description(desc)
         h = step_size or desc.step_size or 1e-3
@@ -271,8 +283,12 @@ def simulate(ssp, out_csv, backend: str = "fmu", algorithm: str = "jacobi", stop
         steps = 0
         try:
             master = Master(units, desc.connections, algorithm)
-            recorder = CSVRecorder(out_csv, master.columns, master.column_units,
-                                   boolean_columns=master.boolean_columns, integer_columns=master.integer_columns)
+            if make_recorder is not None:
+                recorder = make_recorder(master)
+            else:
+                recorder = CSVRecorder(out_csv, master.columns, master.column_units,
+                                       boolean_columns=master.boolean_columns,
+                                       integer_columns=master.integer_columns)
             steps = master.run(desc.start_time, t_end, h, recorder, progress, should_stop=should_stop)
         finally:
             if recorder:
