@@ -74,7 +74,7 @@ def component_class(name: str):
 def bundled_sources(name: str) -> List[Path]:
     """Every file whose change requires rebuilding FMU ``name``."""
     files = [FMUS / f"{name}.py", FMUS / "hmi_fmu_face.py", FMUS / "build.py", ROOT / "constraints.txt",
-             FMUS / "model_description.py", FMUS / "native_build.py", *NATIVE_SOURCES]
+             FMUS / "model_description.py", FMUS / "native_build.py", FMUS / "pymunk_state.py", *NATIVE_SOURCES]
     for pkg in CATALOG[name]["packages"]:
         files += sorted(p for p in (SRC / pkg).rglob("*.py") if "__pycache__" not in p.parts)
     return files
@@ -133,6 +133,7 @@ def archive_entries(name: str) -> Dict[str, bytes]:
                                                   mod.STOP_TIME),
         f"binaries/linux64/{name}.so": fmi_binary().read_bytes(),
         "resources/hmi_fmu_face.py": (FMUS / "hmi_fmu_face.py").read_bytes(),
+        "resources/pymunk_state.py": (FMUS / "pymunk_state.py").read_bytes(),
         f"resources/{name}.py": (FMUS / f"{name}.py").read_bytes(),
         "resources/requirements.txt": requirements.encode(),
         "resources/hmi_fmu.json": (json.dumps(meta, indent=1, sort_keys=True) + "\n").encode(),

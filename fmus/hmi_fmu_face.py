@@ -25,6 +25,7 @@ import json
 import math
 import os
 import pickle
+import sys
 
 from interface import Component, ComponentError
 
@@ -132,7 +133,15 @@ class Face:
 
     @staticmethod
     def save(model) -> bytes:
-        """The whole component as bytes (fmi2GetFMUstate, fmi2SerializeFMUstate)."""
+        """The whole component as bytes (fmi2GetFMUstate, fmi2SerializeFMUstate).
+
+        With pymunk loaded, pymunk spaces carry Chipmunk's warm-start state too
+        (``pymunk_state``, bundled next to this file), so a restore continues bit for bit.
+        """
+        if "pymunk" in sys.modules:
+            import pymunk_state
+
+            return pymunk_state.dumps(model)
         return pickle.dumps(model, protocol=pickle.HIGHEST_PROTOCOL)
 
     @staticmethod
