@@ -216,7 +216,9 @@ def test_plant_accelerates_by_force_over_mass(host, fmu_dir, unzipped):
         assert abs((x_E_x - start(vars_, "x_E0_x")) - expected) <= 0.03 * expected + 2 * q, t
         assert abs(x_E_y - start(vars_, "x_E0_y")) <= q
         assert x_L_x <= start(vars_, "x_L0_x") + q
-        assert F_act == F
+        # the linkage (arm_model 1) realises the command through the motors (J^T mapping, torque
+        # lag): the actual force equals it to within 0.1 %; the lumped model passes it exactly
+        assert abs(F_act - F) <= 1e-3 * F if start(vars_, "arm_model") == 1 else F_act == F
     t_end, x_L_end = rows[-1][0], rows[-1][3]
     assert 2 * q < start(vars_, "x_L0_x") - x_L_end < F * t_end ** 2 / (2 * start(vars_, "m_Lx")) + 2 * q
 
