@@ -17,7 +17,8 @@ except ImportError:
 
 
 #: modelDescription.xml ``description``
-DESCRIPTION = "Replayed user: head and hand goal from a recorded walk (CSV in the resources), arm impedance on the handle."
+DESCRIPTION = ("Replayed user: head and hand goal from a recorded walk (CSV in the resources), arm"
+               " impedance on the handle.")
 #: DefaultExperiment: the step size the components are tuned for, s, and the stop time, s
 STEP_SIZE = 1e-3
 STOP_TIME = 40.0

@@ -36,27 +36,15 @@ from typing import Dict, List
 
 ROOT = Path(__file__).resolve().parent.parent
 SRC = ROOT / "src"
-FMUS = ROOT / "fmus"
+FMUS_DIR = ROOT / "fmus"
 sys.path.insert(0, str(SRC))
 
-from model_description import model_description  # noqa: E402
-from native_build import SOURCES as NATIVE_SOURCES, fmi_binary, native_hosts_text  # noqa: E402
+from cosim.model.catalog import FMUS, fmu_class  # noqa: E402 (src/ is put on the path above)
+from model_description import model_description  # noqa: E402 (as above)
+from native_build import SOURCES as NATIVE_SOURCES, fmi_binary, native_hosts_text  # noqa: E402 (as above)
 
-#: name -> (component import path, bundled src packages, third-party packages imported)
-CATALOG: Dict[str, dict] = {
-    "HmiPlant": dict(component="plant.plant:Plant", packages=["interface", "plant"],
-                     requires=["numpy", "pymunk", "cffi"]),
-    "HmiAdmittance": dict(component="controller.admittance:AdmittanceController",
-                          packages=["interface", "controller"], requires=["numpy", "scipy"]),
-    "HmiPrepositioner": dict(component="controller.prepositioner:Prepositioner",
-                             packages=["interface", "controller"], requires=["numpy", "scipy"]),
-    "HmiUser": dict(component="user_model.user:UserModel", packages=["interface", "user_model"],
-                    requires=["numpy"]),
-    "HmiTarget": dict(component="environment.environment:TargetEnvironment",
-                      packages=["interface", "environment"], requires=["numpy"]),
-    "HmiUserReplay": dict(component="user_model.replay:ReplayUser", packages=["interface", "user_model"],
-                          requires=["numpy"]),
-}
+#: the FMUs and what they bundle: src/cosim/model/catalog.py, the one component catalogue
+CATALOG = FMUS
 
 #: step sizes every FMU accepts, s (fmi2DoStep refuses others with fmi2Error): below MIN_STEP the
 #: clock snapping of hmi_fmu_face.on_grid loses meaning, above MAX_STEP the plant's sub-steps
@@ -65,17 +53,24 @@ MIN_STEP = 1e-6
 MAX_STEP = 0.1
 
 
-def component_class(name: str):
-    """The component class an FMU of :data:`CATALOG` wraps."""
-    mod, cls = CATALOG[name]["component"].split(":")
-    return getattr(importlib.import_module(mod), cls)
+component_class = fmu_class
+
+
+def check_script(name: str) -> None:
+    """Refuse to build when ``fmus/<name>.py`` does not name the catalogue's component class."""
+    mod, cls = CATALOG[name].component.split(":")
+    text = (FMUS_DIR / f"{name}.py").read_text()
+    if f"from {mod} import {cls}" not in text or not ("COMPONENT" in text or "def component(" in text):
+        raise SystemExit(f"error: fmus/{name}.py must import {mod}.{cls} and name it COMPONENT (or define "
+                         "component(resources)), the component of src/cosim/model/catalog.py")
 
 
 def bundled_sources(name: str) -> List[Path]:
     """Every file whose change requires rebuilding FMU ``name``."""
-    files = [FMUS / f"{name}.py", FMUS / "hmi_fmu_face.py", FMUS / "build.py", ROOT / "constraints.txt",
-             FMUS / "model_description.py", FMUS / "native_build.py", FMUS / "pymunk_state.py", *NATIVE_SOURCES]
-    for pkg in CATALOG[name]["packages"]:
+    files = [FMUS_DIR / f"{name}.py", FMUS_DIR / "hmi_fmu_face.py", FMUS_DIR / "build.py", ROOT / "constraints.txt",
+             FMUS_DIR / "model_description.py", FMUS_DIR / "native_build.py", FMUS_DIR / "pymunk_state.py",
+             SRC / "cosim" / "model" / "catalog.py", *NATIVE_SOURCES]
+    for pkg in CATALOG[name].packages:
         files += sorted(p for p in (SRC / pkg).rglob("*.py") if "__pycache__" not in p.parts)
     return files
 
@@ -110,7 +105,7 @@ def signal_table_html(name: str, cls) -> str:
 
 def script(name: str):
     """The FMU script ``fmus/<name>.py`` as a module (DESCRIPTION, STEP_SIZE, STOP_TIME, ...)."""
-    spec = importlib.util.spec_from_file_location(f"_hmi_fmu_script_{name}", FMUS / f"{name}.py")
+    spec = importlib.util.spec_from_file_location(f"_hmi_fmu_script_{name}", FMUS_DIR / f"{name}.py")
     module = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(module)
     return module
@@ -119,22 +114,23 @@ def script(name: str):
 def archive_entries(name: str) -> Dict[str, bytes]:
     """Every entry of FMU ``name``'s archive, by path."""
     spec = CATALOG[name]
+    check_script(name)
     cls = component_class(name)
     mod = script(name)
     digest = hashlib.sha256()
     for f in bundled_sources(name):
         digest.update(f.relative_to(ROOT).as_posix().encode() + b"\0" + f.read_bytes())
     guid = str(uuid.uuid5(uuid.NAMESPACE_URL, f"hmi-sim/{name}/{digest.hexdigest()}"))
-    requirements = "\n".join(pinned(spec["requires"])) + "\n"
+    requirements = "\n".join(pinned(list(spec.requires))) + "\n"
     meta = {"model": name, "guid": "{" + guid + "}", "script": f"{name}.py", "step_size": mod.STEP_SIZE,
             "min_step": getattr(mod, "MIN_STEP", MIN_STEP), "max_step": getattr(mod, "MAX_STEP", MAX_STEP)}
     entries = {
         "modelDescription.xml": model_description(name, cls.SIGNALS, guid, mod.DESCRIPTION, mod.STEP_SIZE,
                                                   mod.STOP_TIME),
         f"binaries/linux64/{name}.so": fmi_binary().read_bytes(),
-        "resources/hmi_fmu_face.py": (FMUS / "hmi_fmu_face.py").read_bytes(),
-        "resources/pymunk_state.py": (FMUS / "pymunk_state.py").read_bytes(),
-        f"resources/{name}.py": (FMUS / f"{name}.py").read_bytes(),
+        "resources/hmi_fmu_face.py": (FMUS_DIR / "hmi_fmu_face.py").read_bytes(),
+        "resources/pymunk_state.py": (FMUS_DIR / "pymunk_state.py").read_bytes(),
+        f"resources/{name}.py": (FMUS_DIR / f"{name}.py").read_bytes(),
         "resources/requirements.txt": requirements.encode(),
         "resources/hmi_fmu.json": (json.dumps(meta, indent=1, sort_keys=True) + "\n").encode(),
         "documentation/index.html": signal_table_html(name, cls).encode(),
@@ -143,7 +139,7 @@ def archive_entries(name: str) -> Dict[str, bytes]:
             "The Python environment must be able to import these packages:\n" + requirements).encode(),
         "documentation/native-hosts.txt": native_hosts_text(name, requirements).encode(),
     }
-    for pkg in spec["packages"]:
+    for pkg in spec.packages:
         for p in sorted((SRC / pkg).rglob("*")):
             if p.is_file() and "__pycache__" not in p.parts and p.suffix != ".pyc":
                 entries[f"resources/{p.relative_to(SRC).as_posix()}"] = p.read_bytes()
@@ -171,7 +167,11 @@ def main(argv=None) -> int:
     parser.add_argument("names", nargs="*", help=f"FMUs to build (default: all of {', '.join(CATALOG)})")
     parser.add_argument("--out", type=Path, default=ROOT / "build" / "fmus", help="output folder")
     parser.add_argument("--list-sources", metavar="NAME", help="print the files FMU NAME bundles and exit")
+    parser.add_argument("--list-names", action="store_true", help="print the names of every FMU and exit")
     args = parser.parse_args(argv)
+    if args.list_names:
+        print(" ".join(CATALOG))
+        return 0
     if args.list_sources:
         print(" ".join(str(p.relative_to(ROOT)) for p in bundled_sources(args.list_sources)))
         return 0

@@ -119,7 +119,8 @@ class AdmittanceController(Component):
        e_drift``, the drift feedforward velocity of Sec. III.A) by the largest
        ``k`` with ``|k (v + w) - v_L| <= v_E_max`` (:func:`_scale_into`: the
        limit slows the reference along the user's intent and never adds the
-       PPU's motion to it).  ``limit_frame`` 0 takes ``v_L = a_L = 0``
+       PPU's motion to it; when no such ``k`` exists the limit leaves the
+       reference alone, assumption AD9).  ``limit_frame`` 0 takes ``v_L = a_L = 0``
        (limits over the floor).  When a limit acts, ``x`` is re-integrated
        with the trapezoidal rule from the limited velocities.
     3. ``x += w dt`` (the reference moves toward the proxy).
@@ -306,15 +307,20 @@ def _scale_into(ux: float, uy: float, wx: float, wy: float, c: float) -> float:
     Returns
     -------
     float
-        1.0 when ``u`` is within the limit; else the largest feasible ``k``; when no ``k`` in
-        [0, 1] is feasible, the ``k`` that brings ``k u`` closest to ``w``.
+        1.0 when ``u`` is within the limit; else the largest feasible ``k``; 1.0 when no ``k`` in
+        [0, 1] is feasible (assumption AD9).
 
     Notes
     -----
     The limit only scales ``u`` (never turns it towards ``w``): the reference is slowed along the
     user's intent and does not inherit the PPU's motion, which would feed back through the
     prepositioner.  ``|k u - w|^2 <= c^2`` is the quadratic
-    ``|u|^2 k^2 - 2 (u.w) k + |w|^2 - c^2 <= 0`` with roots ``k_-, k_+``.
+    ``|u|^2 k^2 - 2 (u.w) k + |w|^2 - c^2 <= 0`` with roots ``k_-, k_+``.  When it has no root in
+    [0, 1] the frame moves (or accelerates) away from every slowed reference faster than the arm
+    can follow it: slowing the user's intent cannot make the motion feasible, the arm is dragged
+    whatever the reference, and a cut here would be written into the admittance state step after
+    step (the PPU's velocity noise winding the user's reference down).  The limit then leaves
+    ``u`` alone and the drives' own limits (the plant) decide what the handle does.
     """
     dx, dy = ux - wx, uy - wy
     if dx * dx + dy * dy <= c * c:
@@ -324,14 +330,12 @@ def _scale_into(ux: float, uy: float, wx: float, wy: float, c: float) -> float:
         return 1.0
     uw = ux * wx + uy * wy
     disc = uw * uw - uu * (wx * wx + wy * wy - c * c)
-    if disc < 0.0:                        # infeasible for every k: the closest
-        return min(max(uw / uu, 0.0), 1.0)
+    if disc < 0.0:                        # infeasible for every k: the limit cannot help
+        return 1.0
     sq = math.sqrt(disc)
     k_lo, k_hi = (uw - sq) / uu, (uw + sq) / uu
-    if k_lo > 1.0:
+    if k_lo > 1.0 or k_hi < 0.0:          # feasible only beyond the user's intent or against it
         return 1.0
-    if k_hi < 0.0:
-        return 0.0
     return min(1.0, k_hi)
 
 

@@ -25,7 +25,8 @@ def test_bench_writes_every_row(ssp_dir, tmp_path):
     assert set(calls) == {"UserModel", "Plant", "Admittance", "Prepositioner", "Target"}
     for r in calls.values():
         assert r["getReal_all_outputs_us"] > 0 and r["doStep_us"] > 0 and r["component_step_us"] > 0
-        assert r["target_getReal_lt_1us"] in ("met", "missed") and r["target_doStep_within_2us"] in ("met", "missed")
+        for target in ("target_getReal_lt_1us", "target_doStep_within_2us"):
+            assert r[target] in ("met", "missed")
     assert data["memory"]["exit_code"] == 0 and data["memory"]["max_rss_MiB"] > 10
     shares = [v["share"] for v in data["profile"].values()]
     assert abs(sum(shares) - 1.0) < 1e-9
@@ -33,4 +34,5 @@ def test_bench_writes_every_row(ssp_dir, tmp_path):
     for r in data["study"]:
         assert r["runs_per_min_1_worker"] > 0 and r["runs_per_min_2_workers"] > 0
     md = (tmp_path / "bench.md").read_text()
-    assert "## Closed loop" in md and "## Per FMU" in md and "FMI calls timed in C" in md and "## Where our runner's time goes" in md
+    assert "## Closed loop" in md and "## Per FMU" in md and "## Where our runner's time goes" in md
+    assert "FMI calls timed in C" in md

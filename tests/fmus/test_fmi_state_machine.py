@@ -10,7 +10,6 @@ from __future__ import annotations
 
 import math
 import zipfile
-from pathlib import Path
 
 import pytest
 
@@ -124,7 +123,6 @@ def test_bad_inputs_are_discarded_before_the_state_changes(raw, value, fmu_dir, 
     """NaN, inf and finite values outside [min, max]: fmi2Discard naming the input, nothing moves;
     the corrected input then continues exactly as an uninterrupted run."""
     name = first(raw, "input")
-    start = float(raw.vars[name].start)
     ref = Raw(fmu_dir / f"{raw.md.modelName}.fmu", tmp_path / "ref")
     assert ref.instantiate("ref") and ref.init() == OK
     assert raw.init() == OK

@@ -24,7 +24,9 @@ _SOURCE = r"""
 #include <time.h>
 typedef int (*get_t)(void *, const unsigned *, size_t, double *);
 typedef int (*step_t)(void *, double, double, int);
-static double now(void) { struct timespec ts; clock_gettime(CLOCK_MONOTONIC, &ts); return ts.tv_sec + 1e-9 * ts.tv_nsec; }
+static double now(void) {
+    struct timespec ts; clock_gettime(CLOCK_MONOTONIC, &ts); return ts.tv_sec + 1e-9 * ts.tv_nsec;
+}
 /* seconds per call of fmi2GetReal(c, vr, n, buf), best of `rounds` rounds of `reps` calls */
 double time_get(void *fn, void *c, const unsigned *vr, size_t n, double *buf, int reps, int rounds) {
     double best = 1e9; int r, k;
