@@ -36,6 +36,7 @@ import bisect
 import csv
 import math
 import os
+import stat
 from typing import Dict, List, Optional
 
 from interface import Component, ParameterError
@@ -62,6 +63,43 @@ SIGNALS = flatten(
 )
 
 
+#: Largest walk file read, bytes (a 1-hour walk at 10 ms is about 30 MB).
+MAX_WALK_BYTES = 64 * 1024 ** 2
+#: Environment variable: folders (``os.pathsep``-separated) an FMU may read a walk from besides its resources.
+WALK_DIRS_ENV = "HMI_WALK_DIRS"
+
+
+def _read_bounded(path: str) -> str:
+    """The text of a regular file of at most :data:`MAX_WALK_BYTES` (no device, FIFO or socket).
+
+    The file is opened without blocking (a FIFO with no writer would block
+    ``open``) and checked with ``fstat`` on the open descriptor, so a file
+    swapped for a device between the check and the read is still refused.
+    """
+    try:
+        fd = os.open(path, os.O_RDONLY | getattr(os, "O_NONBLOCK", 0))
+    except OSError as err:
+        raise ParameterError("walk_csv", path, f"cannot be read: {err.strerror or err}") from None
+    try:
+        st = os.fstat(fd)
+        if not stat.S_ISREG(st.st_mode):
+            raise ParameterError("walk_csv", path, "is not a regular file (a device, FIFO or folder); refused")
+        if st.st_size > MAX_WALK_BYTES:
+            raise ParameterError("walk_csv", path, f"is {st.st_size} bytes, more than the {MAX_WALK_BYTES} allowed")
+        with os.fdopen(fd, "rb", closefd=False) as f:
+            data = f.read(MAX_WALK_BYTES + 1)
+    except OSError as err:
+        raise ParameterError("walk_csv", path, f"cannot be read: {err.strerror or err}") from None
+    finally:
+        os.close(fd)
+    if len(data) > MAX_WALK_BYTES:
+        raise ParameterError("walk_csv", path, f"is more than the {MAX_WALK_BYTES} bytes allowed")
+    try:
+        return data.decode("utf-8-sig")
+    except UnicodeDecodeError:
+        raise ParameterError("walk_csv", path, "is not UTF-8 text") from None
+
+
 def read_walk(path: str) -> Dict[str, List[float]]:
     """Read and check a walk CSV.
 
@@ -83,11 +121,7 @@ def read_walk(path: str) -> Dict[str, List[float]]:
         has a non-numeric or non-finite value, fewer than one row, or times
         that do not increase strictly.
     """
-    try:
-        with open(path, newline="") as f:
-            rows = list(csv.reader(f))
-    except OSError as err:
-        raise ParameterError("walk_csv", path, f"cannot be read: {err.strerror or err}") from None
+    rows = list(csv.reader(_read_bounded(path).splitlines()))
     if not rows:
         raise ParameterError("walk_csv", path, "is empty")
     header = [h.split(" [")[0].strip() for h in rows[0]]
@@ -177,10 +211,22 @@ class ReplayUser(Component):
         return type(cls.__name__, (cls,), {"base_dir": folder, "__doc__": cls.__doc__})
 
     def walk_path(self) -> str:
-        """The walk CSV's path (``walk_csv`` resolved in :attr:`base_dir` if relative)."""
+        """The walk CSV's path (``walk_csv`` resolved in :attr:`base_dir` if relative).
+
+        Inside an FMU (:attr:`base_dir` set) the file must lie, once symbolic
+        links are resolved, in the resources folder or in a folder named by
+        the environment variable :data:`WALK_DIRS_ENV`; anything else is
+        refused, so a parameter cannot make the FMU read arbitrary files.
+        """
         p = os.path.expanduser(self.walk_csv)
         if not os.path.isabs(p) and self.base_dir:
             p = os.path.join(self.base_dir, p)
+        if self.base_dir:
+            real = os.path.realpath(p)
+            allowed = [self.base_dir] + [d for d in os.environ.get(WALK_DIRS_ENV, "").split(os.pathsep) if d]
+            if not any(os.path.commonpath([real, os.path.realpath(d)]) == os.path.realpath(d) for d in allowed):
+                raise ParameterError("walk_csv", self.walk_csv, "lies outside the FMU's resources folder and the "
+                                     f"folders of {WALK_DIRS_ENV}; refused")
         return p
 
     def validate(self) -> None:

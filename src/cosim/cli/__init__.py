@@ -10,6 +10,7 @@ Exit codes: 0 success, 2 bad input (an option, a parameter, an .ssp),
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 
 from ..errors import CosimError
@@ -27,6 +28,14 @@ def _add_run_options(p):
                    help="override a parameter (repeatable)")
     p.add_argument("--param-set", help="apply only the bindings of this parameter set")
     p.add_argument("--no-progress", dest="progress", action="store_false", help="no progress bar")
+    p.add_argument("--record", metavar="PATTERNS",
+                   help="outputs to record, comma-separated shell patterns (default: all), e.g. "
+                   "'Plant.*,Prepositioner.x_L_ref_*'")
+    p.add_argument("--record-every", type=int, default=1, metavar="N", help="record every N-th step (and the last)")
+    p.add_argument("--format", choices=("csv", "parquet"), default="csv", help="result file format")
+    p.add_argument("--checkpoint-every", type=float, metavar="T",
+                   help="write a checkpoint every T simulated seconds (CSV results)")
+    p.add_argument("--resume", action="store_true", help="continue an interrupted run from its checkpoint")
 
 
 def parser() -> argparse.ArgumentParser:
@@ -115,3 +124,16 @@ def main(argv=None) -> int:
     except BrokenPipeError:  # output piped into a command that stopped reading (| head)
         sys.stderr.close()
         return 0
+    except OSError as err:  # a file or folder of the user's: missing, unreadable, full disk
+        where = f"{err.filename}: " if getattr(err, "filename", None) else ""
+        print(f"error: {where}{err.strerror or err}", file=sys.stderr)
+        return 2
+    except MemoryError:
+        print("error: out of memory", file=sys.stderr)
+        return 2
+    except Exception as err:  # a bug: one line, the traceback only on request
+        if os.environ.get("HMI_TRACEBACK"):
+            raise
+        print(f"error: internal error ({type(err).__name__}: {err}); set HMI_TRACEBACK=1 for the traceback",
+              file=sys.stderr)
+        return 1

@@ -34,20 +34,27 @@ def _stop_between_steps() -> None:
 
 
 def _run_one(ssp, out_dir: Path, args, label=None) -> dict:
+    from ..engine.outdir import locked
+
+    with locked(out_dir):
+        return _run_locked(ssp, out_dir, args, label)
+
+
+def _run_locked(ssp, out_dir: Path, args, label=None) -> dict:
     from ..engine import master, metrics
 
-    out_dir.mkdir(parents=True, exist_ok=True)
+    from ..engine.recording import SUFFIX
+
     stem = label or Path(ssp).stem
-    csv = out_dir / f"{stem}.csv"
+    fmt = getattr(args, "format", "csv")
+    csv = out_dir / f"{stem}{SUFFIX[fmt]}"
     info = {}
 
     def on_desc(desc):
         info["desc"] = desc
         for w in desc.warnings:
             print(f"warning: {w}", file=sys.stderr)
-        h = args.step_size or desc.step_size or 1e-3
-        t_end = args.stop_time if args.stop_time is not None else desc.stop_time
-        update, close = _progress_bar(int(round((t_end - desc.start_time) / h)), args.progress and sys.stderr.isatty())
+        update, close = _progress_bar(desc.experiment.steps, args.progress and sys.stderr.isatty())
         info["update"], info["close"] = update, close
 
     t0 = time.perf_counter()
@@ -55,12 +62,15 @@ def _run_one(ssp, out_dir: Path, args, label=None) -> dict:
         res = master.simulate(ssp, csv, backend=args.backend, algorithm=args.algorithm, stop_time=args.stop_time,
                               step_size=args.step_size, overrides=args.param, parameter_set=args.param_set,
                               workdir=out_dir, progress=lambda n: info["update"] and info["update"](n),
-                              on_description=on_desc, should_stop=lambda: _STOP["requested"])
+                              on_description=on_desc, should_stop=lambda: _STOP["requested"],
+                              record=getattr(args, "record", None), record_every=getattr(args, "record_every", 1),
+                              fmt=fmt, metrics={}, checkpoint_every=getattr(args, "checkpoint_every", None),
+                              resume=getattr(args, "resume", False))
     finally:
         if "close" in info:
             info["close"]()
     wall = time.perf_counter() - t0
-    m = metrics.from_csv(csv)
+    m = res.metrics
     m["run"] = {"ssp": str(ssp), "backend": args.backend, "algorithm": args.algorithm, "steps": res.steps,
                 "step_size_s": res.step_size, "stop_time_s": res.stop_time, "wall_time_s": wall,
                 "real_time_factor": res.stop_time / wall if wall > 0 else None}
@@ -108,7 +118,10 @@ def cmd_list(args) -> int:
 def cmd_metrics(args) -> int:
     from ..engine import metrics
 
-    m = metrics.from_csv(args.csv)
+    try:
+        m = metrics.from_csv(args.csv)
+    except KeyError as err:
+        raise CosimError(f"{args.csv}: {err.args[0]}") from None
     if args.json:
         metrics.write_json(m, args.json)
     print(metrics.table({Path(args.csv).stem: m}, "all"))
@@ -153,11 +166,14 @@ def cmd_main(args) -> int:
     print(metrics.table(runs, "all"))
     print()
     print(metrics.table(runs, "after_startup"))
-    data = {f"{m}: {METHOD_TITLES[m]}": read_csv(out / f"s1_{m}.csv") for m in args.methods}
+    from ..engine.recording import SUFFIX
+
+    sfx = SUFFIX[getattr(args, "format", "csv")]
+    data = {f"{m}: {METHOD_TITLES[m]}": read_csv(out / f"s1_{m}{sfx}") for m in args.methods}
     fig = plots.plot_runs(data, out / "s1_comparison.png")
     print(f"\nwrote {fig}")
     if args.animate:
-        gif = plots.animate(read_csv(out / f"s1_{args.methods[-1]}.csv"), out / f"s1_{args.methods[-1]}.gif")
+        gif = plots.animate(read_csv(out / f"s1_{args.methods[-1]}{sfx}"), out / f"s1_{args.methods[-1]}.gif")
         print(f"wrote {gif}")
     (out / "s1_summary.json").write_text(json.dumps(runs, indent=2, sort_keys=True) + "\n")
     print(f"wrote {out / 's1_summary.json'}")

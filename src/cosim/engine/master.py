@@ -29,7 +29,9 @@ from typing import Callable, Dict, List, Optional
 
 from ..errors import CosimError
 from ..model import system
+from ..ssp.checks import check_parameters
 from ..ssp.read import SystemDescription, open_ssp
+from .experiment import experiment
 from .record import CSVRecorder
 
 ALGORITHMS = ("jacobi", "gauss-seidel")
@@ -49,6 +51,7 @@ class RunResult:
     steps: int
     stop_time: float
     step_size: float
+    metrics: Optional[dict] = None
 
 
 def parse_overrides(items) -> Dict[str, Dict[str, object]]:
@@ -156,23 +159,34 @@ class Master:
 
     def run(self, t0: float, stop_time: float, step_size: float, recorder: Optional[CSVRecorder] = None,
             progress: Optional[Callable[[int], None]] = None, max_steps: Optional[int] = None,
-            should_stop: Optional[Callable[[], bool]] = None) -> int:
+            should_stop: Optional[Callable[[], bool]] = None, record_every: int = 1, observer=None,
+            first_step: int = 0, checkpoint: Optional[Callable[[int, list], None]] = None,
+            checkpoint_every: int = 0) -> int:
         """Step from ``t0`` to ``stop_time``; returns the number of steps taken.
 
-        ``should_stop`` is polled between steps (never inside an FMU call); when it
-        returns True the run ends with :class:`Interrupted` after the last complete step.
+        ``recorder`` receives the initial row and then every ``record_every``-th row (and the
+        last); ``observer`` (the run's metrics) every row.  ``first_step`` > 0 continues a run
+        restored from a checkpoint (no initial row).  ``checkpoint(k, outs)`` is called after
+        every ``checkpoint_every``-th step.  ``should_stop`` is polled between steps (never
+        inside an FMU call); when it returns True the run ends with :class:`Interrupted` after
+        the last complete step.
         """
         units = [self.units[n] for n in self.names]
         index = {n: i for i, n in enumerate(self.names)}
-        outs = [u.outputs() for u in units]
-        if recorder:
-            recorder.write(t0, [v for o in outs for v in o])
+        outs = self._outs if first_step and getattr(self, "_outs", None) else [u.outputs() for u in units]
         n_steps = int(round((stop_time - t0) / step_size))
         if max_steps is not None:
             n_steps = min(n_steps, max_steps)
+        if not first_step:
+            row = [v for o in outs for v in o]
+            if recorder:
+                recorder.write(t0, row)
+            if observer:
+                observer.write(t0, row)
         gs = self.algorithm == "gauss-seidel"
         order = [index[n] for n in self.order]
-        for k in range(n_steps):
+        every = max(1, int(record_every))
+        for k in range(first_step, n_steps):
             t = t0 + k * step_size
             if gs:
                 for d in order:
@@ -185,11 +199,19 @@ class Master:
                 for d in order:
                     units[d].step(t, step_size)
                 outs = [u.outputs() for u in units]
-            if recorder:
-                recorder.write(t0 + (k + 1) * step_size, [v for o in outs for v in o])
+            if recorder or observer:
+                row = [v for o in outs for v in o]
+                t_next = t0 + (k + 1) * step_size
+                if recorder and (every == 1 or (k + 1) % every == 0 or k + 1 == n_steps):
+                    recorder.write(t_next, row)
+                if observer:
+                    observer.write(t_next, row)
             if (k + 1) % 1000 == 0:
                 if progress:
                     progress(1000)
+            if checkpoint_every and (k + 1) % checkpoint_every == 0 and k + 1 < n_steps and checkpoint:
+                self._outs = outs
+                checkpoint(k + 1, outs)
             if should_stop is not None and should_stop():
                 raise Interrupted(k + 1)
         return n_steps
@@ -226,58 +248,122 @@ def simulate(ssp, out_csv, backend: str = "fmu", algorithm: str = "jacobi", stop
              step_size: Optional[float] = None, overrides=None, parameter_set: Optional[str] = None,
              workdir=None, progress: Optional[Callable[[int], None]] = None,
              on_description: Optional[Callable[[SystemDescription], None]] = None,
-             should_stop: Optional[Callable[[], bool]] = None) -> RunResult:
-    """Run an .ssp end to end and write its CSV.
+             should_stop: Optional[Callable[[], bool]] = None, record: Optional[str] = None,
+             record_every: int = 1, fmt: str = "csv", metrics: Optional[dict] = None,
+             checkpoint_every: Optional[float] = None, resume: bool = False) -> RunResult:
+    """Run an .ssp end to end and write its result file.
 
     Parameters
     ----------
     ssp : path-like
         The archive.
     out_csv : path-like
-        Result file; written as the run goes.
+        Result file (CSV or Parquet, see ``fmt``); written as the run goes.
     backend : {"fmu", "direct"}
         FMUs through fmpy, or the same components in-process.
     algorithm : {"jacobi", "gauss-seidel"}
     stop_time, step_size : float, optional
-        Override the DefaultExperiment.
+        Override the DefaultExperiment (checked by :func:`cosim.engine.experiment.experiment`).
     overrides : list of str
         ``Component.name=value`` parameter overrides.
     parameter_set : str, optional
         Apply only the bindings of this parameter set.
     workdir : path-like, optional
         Where to extract the archive and FMUs (default: a temporary folder).
+    record : str, optional
+        Comma-separated patterns of the outputs to record (:mod:`cosim.engine.recording`).
+    record_every : int
+        Record every N-th step (and the last).
+    fmt : {"csv", "parquet"}
+    metrics : dict, optional
+        When given (keyword arguments of :func:`cosim.engine.metrics.compute`), the metrics
+        are computed as the run goes, over every step, in flat memory; in ``RunResult.metrics``.
+    checkpoint_every : float, optional
+        Write ``<result>.checkpoint`` every this many simulated seconds (:mod:`.checkpoint`).
+    resume : bool
+        Continue from that checkpoint.
 
     Returns
     -------
     RunResult
     """
+    from . import checkpoint as ckpt
+    from .recording import recorder as make_recorder
+
     out_csv = Path(out_csv)
     if workdir is not None:
         workdir = Path(workdir).resolve()
         workdir.mkdir(parents=True, exist_ok=True)
+    if int(record_every) != record_every or record_every < 1:
+        raise CosimError(f"--record-every {record_every!r}: expected a whole number >= 1")
+    if (checkpoint_every or resume) and fmt != "csv":
+        raise CosimError("--checkpoint-every and --resume need --format csv (a Parquet file cut by a kill "
+                         "has no footer)")
     with tempfile.TemporaryDirectory(prefix="hmi_run_", dir=workdir) as tmp:
         tmp = Path(tmp)
         desc = open_ssp(ssp, tmp, parameter_set=parameter_set)
         apply_overrides(desc, parse_overrides(overrides))
+        check_parameters(desc, {c.name: c.variables for c in desc.components.values()})
+        exp = experiment(desc.start_time, desc.stop_time if stop_time is None else stop_time,
+                         desc.step_size if step_size is None else step_size,
+                         stop_from="stopTime" if stop_time is None else "--stop-time",
+                         step_from="baseStepSize" if step_size is None else "--step-size")
+        h, t_end = exp.step, exp.stop
+        every_steps = 0
+        if checkpoint_every is not None:
+            if not (checkpoint_every > 0 and checkpoint_every < float("inf")):
+                raise CosimError(f"--checkpoint-every {checkpoint_every!r}: expected a time > 0 s")
+            every_steps = max(1, int(round(checkpoint_every / h)))
+        desc.experiment = exp
         if on_description:
             on_description(desc)
-        h = step_size or desc.step_size or 1e-3
-        t_end = stop_time if stop_time is not None else (desc.stop_time if desc.stop_time is not None else 10.0)
-        if not (h > 0) or not (t_end > desc.start_time):
-            raise CosimError(f"invalid experiment: step {h!r} s, from {desc.start_time!r} s to {t_end!r} s")
+        ck_path = out_csv.with_name(out_csv.name + ".checkpoint")
+        key = {"archive": ckpt.archive_digest(ssp) if (every_steps or resume) else None, "backend": backend,
+               "algorithm": algorithm, "stop": t_end, "step": h, "overrides": sorted(overrides or []),
+               "parameter_set": parameter_set, "record": record, "record_every": record_every, "format": fmt}
+        blob = ckpt.load(ck_path, key) if resume else None
         units = build_units(desc, backend, tmp)
         master = None
-        recorder = None
+        rec = None
+        observer = None
         steps = 0
         try:
             master = Master(units, desc.connections, algorithm)
-            recorder = CSVRecorder(out_csv, master.columns, master.column_units,
-                                   boolean_columns=master.boolean_columns, integer_columns=master.integer_columns)
-            steps = master.run(desc.start_time, t_end, h, recorder, progress, should_stop=should_stop)
+            if metrics is not None:
+                from .metrics_stream import StreamingMetrics
+
+                observer = StreamingMetrics(master.columns, **metrics)
+            first = 0
+            if blob is not None:
+                for n, u in units.items():
+                    ckpt.restore_unit(u, blob["states"][n])
+                master._outs = blob["outs"]
+                first = blob["step"]
+                ckpt.cut_csv(out_csv, blob["rows"])
+                if blob["observer"] is not None and observer is not None:
+                    import pickle
+
+                    observer = pickle.loads(blob["observer"])
+            rec = make_recorder(out_csv, fmt, master.columns, master.column_units, master.boolean_columns,
+                                master.integer_columns, patterns=record, append=blob is not None)
+
+            def save(k, outs):
+                getattr(rec, "flush", lambda: None)()
+                ckpt.save(ck_path, key=key, step=k, outs=outs, units=units, observer=observer,
+                          rows=1 + k // int(record_every))
+
+            steps = master.run(desc.start_time, t_end, h, rec, progress, should_stop=should_stop,
+                               record_every=int(record_every), observer=observer, first_step=first,
+                               checkpoint=save if every_steps else None, checkpoint_every=every_steps)
         finally:
-            if recorder:
-                recorder.close()
+            if rec:
+                rec.close()
             for u in units.values():
                 if not getattr(u, "failed", False):  # after fmi2Fatal only freeing would be allowed
                     u.terminate()
-        return RunResult(out_csv, steps, t_end, h)
+        if every_steps and ck_path.exists():
+            ck_path.unlink()  # the run is complete
+        result = RunResult(out_csv, steps, t_end, h)
+        if observer is not None:
+            result.metrics = observer.result()
+        return result

@@ -14,7 +14,6 @@ from typing import Dict
 import numpy as np
 
 from interface import geometry as g
-from .record import read_csv
 
 BAND = 0.02  #: m; "near a workspace limit" means within this distance of r_i or r_e
 
@@ -87,8 +86,10 @@ def compute(data: Dict[str, np.ndarray], r_i: float = g.R_I, r_e: float = g.R_E,
 
 
 def from_csv(path, **kwargs) -> dict:
-    """:func:`compute` on a result file."""
-    return compute(read_csv(path), **kwargs)
+    """:func:`compute` on a result file (CSV or Parquet), streamed in chunks (:mod:`.metrics_stream`)."""
+    from .metrics_stream import from_file
+
+    return from_file(path, **kwargs)
 
 
 def table(named: Dict[str, dict], part: str = "all") -> str:

@@ -46,12 +46,13 @@ class CSVRecorder:
 
     def __init__(self, path, columns: Sequence[str], units: Sequence[str], flush_every: int = 500,
                  boolean_columns: Sequence[int] = (), integer_columns: Sequence[int] = (),
-                 background: bool = True):
+                 background: bool = True, append: bool = False):
         self.path = Path(path)
         self.path.parent.mkdir(parents=True, exist_ok=True)
         header = ["time [s]"] + [f"{c} [{u}]" if u else c for c, u in zip(columns, units)]
-        with open(self.path, "w", newline="") as f:
-            csv.writer(f).writerow(header)
+        if not append:
+            with open(self.path, "w", newline="") as f:
+                csv.writer(f).writerow(header)
         self.flush_every = flush_every
         self._ints = [i + 1 for i in sorted(set(boolean_columns) | set(integer_columns))]  # 0 is the time
         self._ncols = len(columns) + 1
@@ -76,16 +77,29 @@ class CSVRecorder:
         if self._n % self.flush_every == 0:
             self._hand_over()
 
+    def flush(self) -> None:
+        """Hand the buffered rows over to the writer now (before a checkpoint)."""
+        self._hand_over()
+
     def _hand_over(self) -> None:
         if not self._buf:
             return
         if self._proc is not None:
             rows = len(self._buf) // self._ncols
-            self._proc.stdin.write(struct.pack("<Q", rows) + self._buf.tobytes())
+            try:
+                self._proc.stdin.write(struct.pack("<Q", rows) + self._buf.tobytes())
+            except BrokenPipeError:  # the writer stopped (full disk): say why
+                self._proc.stdin.close()
+                self._writer_failed(self._proc.wait())
         else:
-            self._f.write(format_rows(self._buf, self._ncols, self._ints))
-            self._f.flush()
+            _append_rows(self._f.fileno(), format_rows(self._buf, self._ncols, self._ints), self.path)
         self._buf = array("d")
+
+    def _writer_failed(self, code: int):
+        from ..errors import CosimError
+
+        why = os.strerror(code - _ERRNO_BASE) if code > _ERRNO_BASE else f"exit code {code}"
+        raise CosimError(f"writing {self.path} failed: {why}; the rows written so far are complete")
 
     def close(self) -> None:
         """Write what is left and wait for the writer."""
@@ -95,12 +109,42 @@ class CSVRecorder:
             try:
                 self._hand_over()
             finally:
-                self._proc.stdin.close()
+                if not self._proc.stdin.closed:
+                    try:
+                        self._proc.stdin.close()
+                    except BrokenPipeError:
+                        pass
                 if self._proc.wait() != 0:
-                    raise OSError(f"the CSV writer for {self.path} failed (exit code {self._proc.returncode})")
+                    self._writer_failed(self._proc.returncode)
         elif self._f is not None and not self._f.closed:
-            self._hand_over()
-            self._f.close()
+            try:
+                self._hand_over()
+            finally:
+                self._f.close()
+
+
+#: The writer process exits with ``_ERRNO_BASE + errno`` when a write fails (ENOSPC, EFBIG, EIO).
+_ERRNO_BASE = 64
+
+
+def _append_rows(fd: int, text: str, path) -> None:
+    """Append whole rows to ``fd``: on a failed write (full disk) the file is cut back to its last row."""
+    data = text.encode()
+    start = os.lseek(fd, 0, os.SEEK_END)
+    try:
+        view = memoryview(data)
+        while view:
+            n = os.write(fd, view)
+            view = view[n:]
+    except OSError as err:
+        try:
+            os.ftruncate(fd, start)
+        except OSError:
+            pass
+        from ..errors import CosimError
+
+        raise CosimError(f"writing {path} failed: {err.strerror or err}; the rows written so far are complete") \
+            from None
 
 
 def format_rows(values: array, ncols: int, int_columns: Sequence[int]) -> str:
@@ -124,31 +168,80 @@ def _writer(argv) -> int:
     path, ncols = argv[0], int(argv[1])
     ints = [int(i) for i in argv[2].split(",") if i] if len(argv) > 2 else []
     stream = sys.stdin.buffer
-    with open(path, "a", newline="") as f:
-        while True:
-            head = stream.read(8)
-            if len(head) < 8:
-                return 0
-            rows = struct.unpack("<Q", head)[0]
-            data = stream.read(rows * ncols * 8)
-            chunk = array("d")
-            chunk.frombytes(data[: len(data) - len(data) % (ncols * 8)])
-            f.write(format_rows(chunk, ncols, ints))
-            f.flush()
+    fd = os.open(path, os.O_WRONLY | os.O_APPEND)
+    while True:
+        head = stream.read(8)
+        if len(head) < 8:
+            return 0
+        rows = struct.unpack("<Q", head)[0]
+        data = stream.read(rows * ncols * 8)
+        chunk = array("d")
+        chunk.frombytes(data[: len(data) - len(data) % (ncols * 8)])
+        try:
+            _append_rows(fd, format_rows(chunk, ncols, ints), path)
+        except Exception:
+            err = sys.exc_info()[1]
+            code = getattr(err.__context__, "errno", None) or 5
+            return _ERRNO_BASE + code
 
 
 def read_csv(path) -> Dict[str, List[float]]:
-    """Read a result file into columns keyed by name without unit; a cut-off last row is dropped."""
+    """Read a result file (CSV or Parquet) into columns keyed by name without unit.
+
+    A cut-off last CSV row is dropped.
+    """
     import numpy as np
 
+    from .parquet_record import is_parquet, read_parquet
+
+    if is_parquet(path):
+        return read_parquet(path)
+    chunks = list(iter_csv(path, rows=1 << 30))
+    if len(chunks) == 1:
+        return chunks[0]
+    return {k: np.concatenate([c[k] for c in chunks]) for k in chunks[0]}
+
+
+read_result = read_csv
+
+
+def _header(path, f) -> List[str]:
+    from ..errors import CosimError
+
+    first = f.readline()
+    if not first.strip():
+        raise CosimError(f"{path}: empty result file")
+    return [h.split(" [")[0] for h in next(csv.reader([first]))]
+
+
+def iter_csv(path, rows: int = 65536):
+    """Chunks of ``rows`` rows of a result CSV as ``{column: float64 array}``; cut-off rows dropped."""
+    import numpy as np
+
+    from ..errors import CosimError
+
     with open(path, newline="") as f:
-        rows = list(csv.reader(f))
-    if not rows:
-        raise ValueError(f"{path}: empty result file")
-    header = [h.split(" [")[0] for h in rows[0]]
-    body = [r for r in rows[1:] if len(r) == len(header)]
-    data = np.array(body, dtype=float) if body else np.zeros((0, len(header)))
-    return {h: data[:, i] for i, h in enumerate(header)}
+        header = _header(path, f)
+        n = len(header)
+        reader = csv.reader(f)
+        while True:
+            body = [r for _, r in zip(range(rows), reader)]
+            done = len(body) < rows
+            body = [r for r in body if len(r) == n]
+            try:
+                data = np.array(body, dtype=float) if body else np.zeros((0, n))
+            except ValueError:
+                raise CosimError(f"{path}: a row holds a value that is not a number") from None
+            yield {h: data[:, i] for i, h in enumerate(header)}
+            if done:
+                return
+
+
+def iter_result(path, rows: int = 65536):
+    """Chunks of a result file, CSV or Parquet (see :func:`iter_csv`)."""
+    from .parquet_record import is_parquet, iter_parquet
+
+    return iter_parquet(path, rows) if is_parquet(path) else iter_csv(path, rows)
 
 
 if __name__ == "__main__":

@@ -60,6 +60,7 @@ class DirectUnit:
 
     def bind_inputs(self, positions: Sequence[int]) -> None:
         """Fix which inputs :meth:`set_inputs` receives (positions in ``input_names``), once."""
+        self._positions = list(positions)
         self._bound = [self._in[p] for p in positions]
         cls = type(self.model)
         # plain instance attributes (no property or other data descriptor on the class):

@@ -16,8 +16,10 @@ connection.
 """
 from __future__ import annotations
 
+import math
 import stat
 import zipfile
+import zlib
 from dataclasses import dataclass, field
 from pathlib import Path, PurePosixPath
 from typing import Dict, List, Optional, Tuple
@@ -25,6 +27,7 @@ from typing import Dict, List, Optional, Tuple
 from lxml import etree
 
 from ..errors import SSPError
+from . import checks
 from .namespace import NS
 
 MAX_ENTRIES = 10_000
@@ -48,6 +51,7 @@ class ComponentDesc:
     fmu: Optional[Path] = None        # extracted file
     connectors: Dict[str, Tuple[str, str]] = field(default_factory=dict)   # name -> (kind, type)
     parameters: Dict[str, object] = field(default_factory=dict)            # applied bindings
+    variables: Dict[str, object] = field(default_factory=dict)             # FMU's ModelVariables by name
 
 
 @dataclass
@@ -61,14 +65,21 @@ class SystemDescription:
     step_size: Optional[float] = None
     parameter_sets: List[str] = field(default_factory=list)
     warnings: List[str] = field(default_factory=list)
+    experiment: Optional[object] = None   # the checked cosim.engine.experiment.Experiment of a run
 
 
 def _value(type_: str, text: str):
-    if type_ == "Real":
-        return float(text)
-    if type_ == "Integer":
-        return int(text)
-    if type_ == "Boolean":
+    """The value of an SSV entry; text that does not parse is kept as text (refused by name later)."""
+    if text is None:
+        return ""
+    try:
+        if type_ == "Real":
+            return float(text)
+        if type_ == "Integer":
+            return int(text)
+    except ValueError:
+        return text
+    if type_ == "Boolean" and text.strip().lower() in ("true", "false", "1", "0"):
         return text.strip().lower() in ("true", "1")
     return text
 
@@ -107,8 +118,13 @@ def check_archive(zf: zipfile.ZipFile, label: str) -> None:
     if len(infos) > MAX_ENTRIES:
         raise SSPError(f"{label}: {len(infos)} entries is more than the {MAX_ENTRIES} allowed")
     total = 0
+    seen = set()
     for info in infos:
         name = info.filename
+        key = PurePosixPath(name.replace("\\", "/")).as_posix().lower()
+        if key in seen:
+            raise SSPError(f"{label}: entry '{name}' appears more than once in the archive; refused")
+        seen.add(key)
         parts = PurePosixPath(name.replace("\\", "/")).parts
         if name.startswith(("/", "\\")) or (len(name) > 1 and name[1] == ":") or ".." in parts:
             raise SSPError(f"{label}: entry '{name}' points outside the archive (path traversal); refused")
@@ -148,6 +164,13 @@ def open_ssp(path, workdir, parameter_set: Optional[str] = None) -> SystemDescri
     if not zipfile.is_zipfile(path):
         raise SSPError(f"{label}: not a zip archive (an .ssp is a zip file)")
     target = Path(workdir) / path.stem
+    try:
+        return _open(path, label, target, parameter_set)
+    except (zipfile.BadZipFile, zlib.error, EOFError, NotImplementedError, RuntimeError) as err:
+        raise SSPError(f"{label}: corrupt archive: {_first_line(err)}") from None
+
+
+def _open(path: Path, label: str, target: Path, parameter_set) -> SystemDescription:
     with zipfile.ZipFile(path) as zf:
         check_archive(zf, label)
         names = set(zf.namelist())
@@ -169,6 +192,9 @@ def open_ssp(path, workdir, parameter_set: Optional[str] = None) -> SystemDescri
     for comp in desc.components.values():
         comp.fmu = target / comp.source
     _check_against_fmus(desc, label)
+    variables = {c.name: c.variables for c in desc.components.values()}
+    checks.check_connections(desc, root, variables, label)
+    checks.check_parameters(desc, variables)
     return desc
 
 
@@ -196,7 +222,10 @@ def _bindings(element, zf, parameter_set) -> List[Dict[str, object]]:
     for b in element.findall("ssd:ParameterBindings/ssd:ParameterBinding", NS):
         src = b.get("source")
         if src:
-            ps = etree.fromstring(zf.read(src))
+            try:
+                ps = etree.fromstring(zf.read(src))
+            except etree.XMLSyntaxError as err:
+                raise SSPError(f"parameter set '{src}' is not well-formed XML: {_first_line(err)}") from None
             sets = [ps]
         else:
             sets = b.findall("ssd:ParameterValues/ssv:ParameterSet", NS)
@@ -235,8 +264,11 @@ def _parse(path: Path, label: str, root, zf, parameter_set) -> SystemDescription
         conn = Connection(c.get("startElement"), c.get("startConnector"), c.get("endElement"),
                           c.get("endConnector"))
         if lt is not None:
-            conn.factor = float(lt.get("factor", 1.0))
-            conn.offset = float(lt.get("offset", 0.0))
+            conn.factor = _float(label, "LinearTransformation factor", lt.get("factor", 1.0))
+            conn.offset = _float(label, "LinearTransformation offset", lt.get("offset", 0.0))
+            if not (math.isfinite(conn.factor) and math.isfinite(conn.offset)):
+                raise SSPError(f"{label}: connection {conn.start_element}.{conn.start_connector} -> "
+                               f"{conn.end_element}.{conn.end_connector}: non-finite LinearTransformation")
         for el, cn in ((conn.start_element, conn.start_connector), (conn.end_element, conn.end_connector)):
             if el not in comps:
                 raise SSPError(f"{label}: connection {conn.start_element}.{conn.start_connector} -> "
@@ -249,18 +281,25 @@ def _parse(path: Path, label: str, root, zf, parameter_set) -> SystemDescription
                              parameter_sets=sorted(set(set_names)))
     de = root.find("ssd:DefaultExperiment", NS)
     if de is not None:
-        desc.start_time = float(de.get("startTime", 0.0))
+        desc.start_time = _float(label, "startTime", de.get("startTime", 0.0))
         if de.get("stopTime") is not None:
-            desc.stop_time = float(de.get("stopTime"))
+            desc.stop_time = _float(label, "stopTime", de.get("stopTime"))
         fixed = de.find(".//osp:FixedStepAlgorithm", NS)
         oms = de.find(".//oms:FixedStepMaster", NS)
-        if fixed is not None and fixed.get("baseStepSize"):
-            desc.step_size = float(fixed.get("baseStepSize"))
-        elif oms is not None and oms.get("stepSize"):
-            desc.step_size = float(oms.get("stepSize"))
+        if fixed is not None and fixed.get("baseStepSize") is not None:
+            desc.step_size = _float(label, "baseStepSize", fixed.get("baseStepSize"))
+        elif oms is not None and oms.get("stepSize") is not None:
+            desc.step_size = _float(label, "stepSize", oms.get("stepSize"))
     if parameter_set is not None and parameter_set not in set_names:
         raise SSPError(f"{label}: no parameter set named '{parameter_set}'")
     return desc
+
+
+def _float(label: str, what: str, text) -> float:
+    try:
+        return float(text)
+    except (TypeError, ValueError):
+        raise SSPError(f"{label}: {what}={text!r} is not a number") from None
 
 
 def _check_against_fmus(desc: SystemDescription, label: str) -> None:
@@ -274,7 +313,8 @@ def _check_against_fmus(desc: SystemDescription, label: str) -> None:
         except Exception as err:
             raise SSPError(f"{label}: component '{comp.name}': '{comp.source}' is not a readable FMU: "
                            f"{_first_line(err)}") from None
-        names = {v.name for v in md.modelVariables}
+        comp.variables = {v.name: v for v in md.modelVariables}
+        names = set(comp.variables)
         for conn in desc.connections:
             for el, cn in ((conn.start_element, conn.start_connector), (conn.end_element, conn.end_connector)):
                 if el == comp.name and cn not in names:
