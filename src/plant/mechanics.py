@@ -31,6 +31,8 @@ import math
 import pymunk
 from pymunk._chipmunk_cffi import lib as _cp
 
+from . import warm_start
+
 _get_pos = _cp.cpBodyGetPosition
 _get_vel = _cp.cpBodyGetVelocity
 _set_force = _cp.cpBodySetForce
@@ -97,15 +99,20 @@ class GantryScara:
             self.bridge._body, self.carriage._body, self.ee._body
 
     def __getstate__(self):
-        # pymunk pickles the space and the bodies; the raw handles are rebound to the copies
+        # pymunk pickles the space and the bodies; the raw handles are rebound to the copies,
+        # and the solver's warm-start state, which pymunk leaves out, is carried beside them
         state = self.__dict__.copy()
         for k in self._RAW:
             state.pop(k, None)
+        state["_warm_start"] = warm_start.capture(self.space, (self.rail_x, self.rail_y, self.annulus))
         return state
 
     def __setstate__(self, state):
+        warm = state.pop("_warm_start", None)
         self.__dict__.update(state)
         self._bind_raw()
+        if warm is not None:
+            warm_start.restore(self.space, (self.rail_x, self.rail_y, self.annulus), warm)
 
     def _set_substep(self, h: float) -> None:
         """Make every constraint remove ``stop_correction`` of its error per sub-step ``h``."""
