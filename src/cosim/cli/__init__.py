@@ -38,8 +38,15 @@ def _add_run_options(p):
     p.add_argument("--resume", action="store_true", help="continue an interrupted run from its checkpoint")
 
 
+class _Parser(argparse.ArgumentParser):
+    """Usage errors as one ``error:`` line (exit code 2), like every other refusal."""
+
+    def error(self, message):
+        self.exit(2, f"error: {self.prog}: {' '.join(message.split())} (see --help)\n")
+
+
 def parser() -> argparse.ArgumentParser:
-    ap = argparse.ArgumentParser(prog="hmi-cosim", description=__doc__.split("\n\n")[0],
+    ap = _Parser(prog="hmi-cosim", description=__doc__.split("\n\n")[0],
                                  epilog="Exit codes: 0 ok, 2 bad input, 3 simulation refused, 130 interrupted.")
     sub = ap.add_subparsers(dest="command", required=True, metavar="command")
 
@@ -116,7 +123,7 @@ def main(argv=None) -> int:
     try:
         return args.func(args)
     except CosimError as err:
-        print(f"error: {err}", file=sys.stderr)
+        print(f"error: {' '.join(str(err).split())}", file=sys.stderr)
         return err.exit_code
     except KeyboardInterrupt:
         print("interrupted: the results written so far are kept", file=sys.stderr)

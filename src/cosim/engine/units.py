@@ -13,7 +13,18 @@ import operator
 from pathlib import Path
 from typing import Dict, List, Sequence, Tuple
 
-from ..errors import SimulationError
+from ..errors import CosimError, SimulationError
+
+
+def _one_line(err: Exception) -> str:
+    text = " ".join(str(err).split())
+    return text[:300] or type(err).__name__
+
+
+def _bad_input(err: SimulationError) -> SimulationError:
+    """A refusal before the first step is a problem of the input (exit code 2), not of the run (3)."""
+    err.exit_code = 2
+    return err
 
 TYPES = ("Real", "Integer", "Boolean")
 # What a value looks like after a round trip through FMI (a C double, int or fmi2Boolean).
@@ -44,7 +55,7 @@ class DirectUnit:
         try:
             self.model = cls(**parameters)
         except ComponentError as err:
-            raise SimulationError(f"{name}: initialisation refused: {err}") from None
+            raise _bad_input(SimulationError(f"{name}: initialisation refused: {err}")) from None
         self._out_conv = [(n, _CONVERT[t]) for n, t in self.output_names]
         self._in = [n for n, _ in self.input_names]
         # one attrgetter call reads every output; operator.call applies the converters in C
@@ -144,9 +155,14 @@ class FMUUnit:
                              if v.causality == "output" and v.type in TYPES]
         self.input_names = [(v.name, v.type) for v in md.modelVariables
                             if v.causality == "input" and v.type in TYPES]
-        directory = extract(str(fmu_path), unzipdir=str(Path(unzip_dir) / name))
-        self.fmu = FMU2Slave(guid=md.guid, unzipDirectory=directory,
-                             modelIdentifier=md.coSimulation.modelIdentifier, instanceName=name)
+        if md.coSimulation is None:
+            raise CosimError(f"{name}: {Path(fmu_path).name} is not a co-simulation FMU")
+        try:
+            directory = extract(str(fmu_path), unzipdir=str(Path(unzip_dir) / name))
+            self.fmu = FMU2Slave(guid=md.guid, unzipDirectory=directory,
+                                 modelIdentifier=md.coSimulation.modelIdentifier, instanceName=name)
+        except Exception as err:  # no binary for this platform, a corrupt one, a broken zip
+            raise CosimError(f"{name}: cannot load {Path(fmu_path).name}: {_one_line(err)}") from None
 
         def log(env, instance, status, category, message):
             text = message.decode("utf-8", "replace") if isinstance(message, bytes) else str(message)
@@ -196,11 +212,12 @@ class FMUUnit:
         return groups
 
     def _call(self, what: str, fn):
+        """An FMI call of the set-up (instantiate to exitInitializationMode); a refusal is bad input."""
         try:
             return fn()
         except Exception as err:
-            detail = "; ".join(m for m in self.messages[-3:]) or str(err)
-            raise SimulationError(f"{self.name}: {what} failed: {detail}") from None
+            detail = "; ".join(m for m in self.messages[-3:]) or _one_line(err)
+            raise _bad_input(SimulationError(f"{self.name}: {what} failed: {detail}")) from None
 
     def outputs(self) -> List:
         values = []

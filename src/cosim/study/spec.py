@@ -221,12 +221,25 @@ def study_from_dict(doc: Mapping, path: Optional[Path] = None, ssp=None) -> Stud
         param(n, "recommend.tune")
     return Study(name=st.get("name", path.stem if path else "study"), path=path, ssp=ssp_path.resolve(),
                  scenario=scenario, backend=backend, algorithm=algorithm,
-                 stop_time=None if st.get("stop_time") is None else float(st["stop_time"]),
-                 step_size=None if st.get("step_size") is None else float(st["step_size"]),
+                 stop_time=_time(label, st, "stop_time"), step_size=_time(label, st, "step_size"),
                  seeds=seeds, seed_parameters=seed_params,
-                 startup_distance=float(st.get("startup_distance", 2.0)), metrics=metrics,
+                 startup_distance=_time(label, st, "startup_distance", 2.0, zero=True), metrics=metrics,
                  keep_csv=bool(st.get("keep_csv", False)), fixed=fixed, grid=grid, zips=zips, random=random,
                  link=link, plots=plots, recommend=rec, description=st.get("description", ""))
+
+
+def _time(label: str, st: dict, key: str, default=None, zero: bool = False):
+    """A finite number > 0 (>= 0 with ``zero``) of the [study] table (or ``default`` when absent)."""
+    import math
+
+    v = st.get(key)
+    if v is None:
+        return default
+    if isinstance(v, bool) or not isinstance(v, (int, float)):
+        raise CosimError(f"{label}: [study] {key} = {v!r} is not a number")
+    if not (math.isfinite(v) and (v >= 0 if zero else v > 0)):
+        raise CosimError(f"{label}: [study] {key} = {v!r} must be a finite number {'>=' if zero else '>'} 0")
+    return float(v)
 
 
 _DISTRIBUTIONS = {"uniform": ("low", "high"), "loguniform": ("low", "high"), "normal": ("mean", "sd"),
