@@ -1,0 +1,93 @@
+"""``--checkpoint-every`` and ``--resume``: an interrupted run continues bit for bit."""
+from __future__ import annotations
+
+import os
+import pickle
+import signal
+import subprocess
+import sys
+import time
+
+import pytest
+
+from cosim.engine import master
+from cosim.engine.master import Interrupted
+from cosim.errors import CosimError
+
+S2 = "s2_virtual.ssp"
+
+
+def _stop_after(n):
+    calls = {"n": 0}
+
+    def should_stop():
+        calls["n"] += 1
+        return calls["n"] >= n
+    return should_stop
+
+
+@pytest.mark.parametrize("algorithm, record_every", [("jacobi", 1), ("gauss-seidel", 3)])
+def test_interrupted_run_resumes_bit_for_bit(ssp_dir, tmp_path, algorithm, record_every):
+    kw = dict(backend="direct", algorithm=algorithm, stop_time=2.0, record_every=record_every, metrics={})
+    ref = master.simulate(ssp_dir / S2, tmp_path / "ref" / "r.csv", **kw)
+    out = tmp_path / "run" / "r.csv"
+    with pytest.raises(Interrupted):
+        master.simulate(ssp_dir / S2, out, checkpoint_every=0.25, should_stop=_stop_after(1300), **kw)
+    assert (out.parent / "r.csv.checkpoint").is_file()
+    res = master.simulate(ssp_dir / S2, out, checkpoint_every=0.25, resume=True, **kw)
+    assert out.read_bytes() == ref.csv.read_bytes()
+    assert res.metrics["all"] == pytest.approx(ref.metrics["all"], rel=1e-12)
+    assert res.metrics["samples"] == ref.metrics["samples"]
+    assert not (out.parent / "r.csv.checkpoint").exists()   # a complete run removes its checkpoint
+
+
+def test_resume_after_sigkill_in_another_process(ssp_dir, tmp_path):
+    args = [sys.executable, "-m", "cosim", "run", str(ssp_dir / S2), "--stop-time", "8", "--no-progress",
+            "--backend", "direct", "--checkpoint-every", "0.5"]
+    env = {**os.environ, "PYTHONPATH": os.pathsep.join(p for p in sys.path if p)}
+    ref = subprocess.run(args[:4] + ["--out", str(tmp_path / "ref")] + args[4:8], env=env, capture_output=True,
+                         text=True, cwd=tmp_path, timeout=600)
+    assert ref.returncode == 0, ref.stderr
+    out = tmp_path / "run"
+    p = subprocess.Popen(args + ["--out", str(out)], env=env, cwd=tmp_path, stdout=subprocess.DEVNULL,
+                         stderr=subprocess.DEVNULL)
+    ck = out / "s2_virtual.csv.checkpoint"
+    deadline = time.time() + 300
+    while time.time() < deadline and p.poll() is None:
+        if ck.is_file():
+            with open(ck, "rb") as f:
+                if pickle.load(f)["step"] >= 1500:
+                    break
+        time.sleep(0.05)
+    assert p.poll() is None, "the run ended before it could be killed"
+    p.send_signal(signal.SIGKILL)
+    p.wait()
+    proc = subprocess.run(args + ["--out", str(out), "--resume"], env=env, capture_output=True, text=True,
+                          cwd=tmp_path, timeout=600)
+    assert proc.returncode == 0, proc.stderr
+    assert (out / "s2_virtual.csv").read_bytes() == (tmp_path / "ref" / "s2_virtual.csv").read_bytes()
+
+
+def test_resume_with_other_options_is_refused(ssp_dir, tmp_path):
+    out = tmp_path / "r.csv"
+    with pytest.raises(Interrupted):
+        master.simulate(ssp_dir / S2, out, backend="direct", stop_time=1.0, checkpoint_every=0.1,
+                        should_stop=_stop_after(300))
+    with pytest.raises(CosimError, match="another stop"):
+        master.simulate(ssp_dir / S2, out, backend="direct", stop_time=2.0, checkpoint_every=0.1, resume=True)
+
+
+def test_pickled_plant_continues_bit_for_bit():
+    """pymunk leaves the solver's warm start out of its pickles; the plant carries it (plant.warm_start)."""
+    from plant.plant import Plant
+
+    a = Plant()
+    for k in range(300):
+        a.F_E_cmd_x, a.F_L_cmd_y = 20.0 * ((k // 50) % 2), -15.0
+        a.do_step(k * 1e-3, 1e-3)
+    b = pickle.loads(pickle.dumps(a))
+    for k in range(300, 900):
+        for p in (a, b):
+            p.F_E_cmd_x, p.F_L_cmd_y = 20.0 * ((k // 50) % 2), -15.0
+            p.do_step(k * 1e-3, 1e-3)
+        assert a.true_state() == b.true_state(), k
