@@ -10,7 +10,8 @@ def test_bench_writes_every_row(ssp_dir, tmp_path):
     res = bench.run_all(ssp_dir, tmp_path, horizon=0.2, repeat=1)
     data = json.loads((tmp_path / "bench.json").read_text())
     assert data["closed_loop"] == json.loads(json.dumps(res["closed_loop"]))
-    runners = {"ours, Jacobi (FMUs)", "ours, Gauss-Seidel (FMUs)", "direct (no FMI)", "fmpy simulate_ssp"}
+    runners = {"ours, Jacobi (FMUs)", "ours, Jacobi (FMUs), Parquet", "ours, Gauss-Seidel (FMUs)", "direct (no FMI)",
+               "fmpy simulate_ssp"}
     for scenario in bench.SCENARIOS:
         rows = {r["runner"]: r for r in data["closed_loop"] if r["scenario"] == scenario}
         assert runners <= set(rows)
@@ -25,5 +26,12 @@ def test_bench_writes_every_row(ssp_dir, tmp_path):
     assert {r["executor"] for r in data["study"]} == {"local", "dask"}
     for r in data["study"]:
         assert r["runs_per_min_1_worker"] > 0 and r["runs_per_min_2_workers"] > 0
+    assert {r["format"] for r in data["recording"]} == {"csv", "parquet"}
+    assert all(r["us_per_step"] > 0 for r in data["recording"])
+    assert data["memory_growth"]["short_MiB"] > 10 and data["memory_growth"]["long_MiB"] > 10
     md = (tmp_path / "bench.md").read_text()
+    for target in ("whole run, every output in Parquet", "ours through the FMUs / direct",
+                   "recording every output", "memory flat in run length"):
+        assert target in md, target
+    assert md.count("(target") >= 2 * len(bench.SCENARIOS) + 2
     assert "## Closed loop" in md and "## Per FMU" in md and "## Where our runner's time goes" in md

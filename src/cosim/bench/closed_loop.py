@@ -33,7 +33,6 @@ from pathlib import Path
 from typing import Callable, Dict, List
 
 from ..engine import master
-from ..engine.record import CSVRecorder
 from ..ssp.read import open_ssp
 
 SCENARIOS = ("s1_rope", "s2_virtual")
@@ -51,15 +50,18 @@ def _time(fn: Callable[[], object], repeat: int):
     return out, inner
 
 
-def _ours(ssp: Path, backend: str, algorithm: str, horizon: float, record: bool = True) -> Callable[[], float]:
+def _ours(ssp: Path, backend: str, algorithm: str, horizon: float, record: bool = True,
+          fmt: str = "csv") -> Callable[[], float]:
     """A whole run of our master; returns the time spent stepping (without opening and instantiating)."""
+    from ..engine.recording import recorder
+
     def run():
         with tempfile.TemporaryDirectory() as tmp:
             desc = open_ssp(ssp, tmp)
             units = master.build_units(desc, backend, Path(tmp))
             m = master.Master(units, desc.connections, algorithm)
-            rec = CSVRecorder(Path(tmp) / "r.csv", m.columns, m.column_units, boolean_columns=m.boolean_columns,
-                              integer_columns=m.integer_columns) if record else None
+            rec = recorder(Path(tmp) / f"r.{fmt}", fmt, m.columns, m.column_units, m.boolean_columns,
+                           m.integer_columns) if record else None
             try:
                 t = time.perf_counter()
                 m.run(0.0, horizon, 1e-3, rec)
@@ -114,6 +116,7 @@ def closed_loop(ssp_dir: Path, horizon: float, repeat: int) -> List[dict]:
         ssp = ssp_dir / f"{name}.ssp"
         runners = {
             "ours, Jacobi (FMUs)": _ours(ssp, "fmu", "jacobi", horizon),
+            "ours, Jacobi (FMUs), Parquet": _ours(ssp, "fmu", "jacobi", horizon, fmt="parquet"),
             "ours, Gauss-Seidel (FMUs)": _ours(ssp, "fmu", "gauss-seidel", horizon),
             "ours, Jacobi, no recording": _ours(ssp, "fmu", "jacobi", horizon, record=False),
             "direct (no FMI)": _ours(ssp, "direct", "jacobi", horizon),
@@ -274,6 +277,10 @@ def run_all(ssp_dir: Path, out: Path, horizon: float = 5.0, repeat: int = 3) -> 
     result["per_fmu"] = per_fmu(ssp_dir)
     result["memory"] = peak_memory(ssp_dir, horizon)
     result["profile"] = profile(ssp_dir, min(horizon, 2.0))
+    from . import runner_targets
+
+    result["recording"] = runner_targets.recording_cost(ssp_dir, rows=max(2000, int(horizon * 4000)))
+    result["memory_growth"] = runner_targets.memory_growth(ssp_dir, max(0.5, horizon / 2))
     extra = _study_rows(ssp_dir, horizon)
     if extra:
         result["study"] = extra
@@ -288,6 +295,11 @@ def run_all(ssp_dir: Path, out: Path, horizon: float = 5.0, repeat: int = 3) -> 
                                          "real_time_factor_best", "ratio_to_ours_jacobi",
                                          "stepping_us_per_step_min", "stepping_real_time_factor", "error"]),
           _goals(result["closed_loop"]),
+          runner_targets.targets(result["closed_loop"], result["recording"], result["memory_growth"], SCENARIOS),
+          "\n## Recording alone (every output of S1)\n",
+          _table(result["recording"], ["format", "columns", "rows", "us_per_step", "bytes_per_row"]),
+          "\n## Memory against run length (S1, direct, Parquet, metrics as the run goes)\n",
+          _table([result["memory_growth"]], ["backend", "short_s", "short_MiB", "long_s", "long_MiB", "growth"]),
           "\n## Per FMU (1 ms steps, s1_rope parameters)\n",
           _table(result["per_fmu"], ["fmu", "instantiate_ms", "doStep_us", "get_outputs_us", "outputs",
                                      "set_real_inputs_us", "real_inputs"]),

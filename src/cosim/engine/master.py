@@ -24,6 +24,7 @@ from __future__ import annotations
 
 import tempfile
 from dataclasses import dataclass
+from itertools import chain
 from pathlib import Path
 from typing import Callable, Dict, List, Optional
 
@@ -35,6 +36,7 @@ from .experiment import experiment
 from .record import CSVRecorder
 
 ALGORITHMS = ("jacobi", "gauss-seidel")
+_chain = chain.from_iterable
 
 
 class Interrupted(KeyboardInterrupt):
@@ -200,7 +202,7 @@ class Master:
                     units[d].step(t, step_size)
                 outs = [u.outputs() for u in units]
             if recorder or observer:
-                row = [v for o in outs for v in o]
+                row = list(_chain(outs))
                 t_next = t0 + (k + 1) * step_size
                 if recorder and (every == 1 or (k + 1) % every == 0 or k + 1 == n_steps):
                     recorder.write(t_next, row)

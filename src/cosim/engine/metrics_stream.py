@@ -96,7 +96,7 @@ class StreamingMetrics:
         """One row (the recorder interface)."""
         buf = self._buf
         buf.append(t)
-        buf.extend(values)
+        buf.fromlist(values)
         if len(buf) >= self.chunk_rows * self.ncols:
             self._flush()
 

@@ -69,16 +69,16 @@ class ParquetRecorder:
 
     def _table(self, buf: array):
         pa = self._pa
-        data = np.frombuffer(buf, dtype=np.float64).reshape(-1, self._ncols)
+        data = np.frombuffer(buf, dtype=np.float64).reshape(-1, self._ncols).T.copy()  # one column a row
         cols = []
         for j, kind in enumerate(self._kinds):
-            col = data[:, j]
+            col = data[j]
             if kind == "Boolean":
                 cols.append(pa.array(col != 0.0, type=pa.bool_()))
             elif kind == "Integer":
                 cols.append(pa.array(col.astype(np.int32), type=pa.int32()))
             else:
-                cols.append(pa.array(np.ascontiguousarray(col), type=pa.float64()))
+                cols.append(pa.array(col, type=pa.float64()))
         return pa.Table.from_arrays(cols, schema=self.schema)
 
     def _write_loop(self) -> None:
@@ -97,7 +97,7 @@ class ParquetRecorder:
         """One row: the time and ``values``."""
         buf = self._buf
         buf.append(t)
-        buf.extend(values)
+        buf.fromlist(values)
         self._n += 1
         if self._n % self._row_group == 0:
             self._hand_over()

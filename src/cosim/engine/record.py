@@ -72,7 +72,7 @@ class CSVRecorder:
         """One row: the time and ``values`` (floats; ints and Booleans at the integer positions)."""
         buf = self._buf
         buf.append(t)
-        buf.extend(values)
+        buf.fromlist(values)
         self._n += 1
         if self._n % self.flush_every == 0:
             self._hand_over()

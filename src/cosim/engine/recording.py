@@ -42,7 +42,7 @@ class Selected:
         self._get = get if len(positions) > 1 else (lambda v, _g=get: (_g(v),))
 
     def write(self, t: float, values) -> None:
-        self.inner.write(t, self._get(values))
+        self.inner.write(t, list(self._get(values)))
 
     def close(self) -> None:
         self.inner.close()

@@ -1,0 +1,130 @@
+"""``make bench``: the runner's rows of issue 17 (recording formats, cost per step against the direct
+runner, recording cost alone, memory flat in run length), each with its target and whether it is met.
+
+The closed-loop rows come from :func:`cosim.bench.closed_loop.closed_loop`; this module adds
+
+* :func:`recording_cost`: microseconds a step that recording every output costs on its own
+  (a recorder fed rows of the width of a full run, written to disk, including ``close``),
+  CSV and Parquet;
+* :func:`memory_growth`: the peak RSS of ``cosim run`` processes of two lengths (the metrics
+  are computed as the run goes, so the peak must not grow with the run);
+* :func:`targets`: the target lines, and where a target is missed, where the time goes.
+"""
+from __future__ import annotations
+
+import random
+import resource
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+from typing import Dict, List
+
+#: Issue 17's targets.
+RTF_TARGET, RTF_STRETCH = 15.0, 25.0
+COST_RATIO_TARGET = 1.3
+RECORD_US_TARGET = 5.0
+MEMORY_GROWTH_TARGET = 1.15   # peak RSS of a run 4x as long / of the short one
+
+
+def recording_cost(ssp_dir: Path, rows: int = 20000) -> List[dict]:
+    """Cost a step of recording every output of S1 alone, per format."""
+    from ..engine import master
+    from ..engine.recording import recorder
+    from ..ssp.read import open_ssp
+
+    with tempfile.TemporaryDirectory() as tmp:
+        desc = open_ssp(ssp_dir / "s1_rope.ssp", tmp)
+        units = master.build_units(desc, "direct", Path(tmp))
+        m = master.Master(units, desc.connections)
+        row = [v for u in units.values() for v in u.outputs()]
+        rng = random.Random(1)
+        reals = [i for i in range(len(row)) if i not in set(m.boolean_columns) | set(m.integer_columns)]
+        samples = []
+        for _ in range(64):
+            r = list(row)
+            for i in reals:
+                r[i] = rng.uniform(-3.0, 3.0)
+            samples.append(r)
+        out = []
+        for fmt in ("csv", "parquet"):
+            rec = recorder(Path(tmp) / f"r.{fmt}", fmt, m.columns, m.column_units, m.boolean_columns,
+                           m.integer_columns)
+            t = time.perf_counter()
+            for k in range(rows):
+                rec.write(k * 1e-3, samples[k & 63])
+            rec.close()
+            dt = time.perf_counter() - t
+            out.append({"format": fmt, "columns": len(row) + 1, "rows": rows, "us_per_step": dt / rows * 1e6,
+                        "bytes_per_row": (Path(tmp) / f"r.{fmt}").stat().st_size / rows})
+    return out
+
+
+def _peak_rss(ssp: Path, stop: float, backend: str, fmt: str) -> float:
+    """Max RSS (MiB) of one ``cosim run`` child process (its own rusage, from ``wait4``)."""
+    import os
+
+    with tempfile.TemporaryDirectory() as tmp:
+        p = subprocess.Popen([sys.executable, "-m", "cosim", "run", str(ssp), "--out", tmp, "--stop-time",
+                              str(stop), "--no-progress", "--backend", backend, "--format", fmt],
+                             stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+        _, status, usage = os.wait4(p.pid, 0)
+        p.returncode = os.waitstatus_to_exitcode(status)
+        if p.returncode != 0:
+            raise RuntimeError(f"cosim run exited with {p.returncode}")
+    return usage.ru_maxrss / 1024.0
+
+
+def memory_growth(ssp_dir: Path, horizon: float, backend: str = "direct") -> dict:
+    """Peak RSS of S1 runs of ``horizon`` and ``4 horizon`` simulated seconds (Parquet, metrics as it goes)."""
+    ssp = ssp_dir / "s1_rope.ssp"
+    short = _peak_rss(ssp, horizon, backend, "parquet")
+    long = _peak_rss(ssp, 4 * horizon, backend, "parquet")
+    return {"backend": backend, "short_s": horizon, "long_s": 4 * horizon, "short_MiB": short, "long_MiB": long,
+            "growth": long / short}
+
+
+def _mark(ok: bool) -> str:
+    return "met" if ok else "MISSED"
+
+
+def targets(closed: List[dict], recording: List[dict], memory: dict, scenarios) -> str:
+    """Markdown lines: each runner target of issue 17, the measured value, met or missed, and why."""
+    lines = ["\n### Runner targets (issue 17)\n"]
+    rec = {r["format"]: r for r in recording}
+    for name in scenarios:
+        r: Dict[str, dict] = {x["runner"]: x for x in closed if x["scenario"] == name and "error" not in x}
+        pq, csv = r.get("ours, Jacobi (FMUs), Parquet"), r.get("ours, Jacobi (FMUs)")
+        norec, dnorec = r.get("ours, Jacobi, no recording"), r.get("direct, no recording")
+        if pq:
+            rtf = pq["real_time_factor_best"]
+            with_csv = f"; with CSV {csv['real_time_factor_best']:.1f}x" if csv else ""
+            lines.append(f"- {name}: our runner through the FMUs, whole run, every output in Parquet: "
+                         f"{rtf:.1f}x real time (target >= {RTF_TARGET:.0f}x: {_mark(rtf >= RTF_TARGET)}; stretch "
+                         f"{RTF_STRETCH:.0f}x: {_mark(rtf >= RTF_STRETCH)}){with_csv}")
+        if norec and dnorec:
+            ratio = norec["stepping_us_per_step_min"] / dnorec["stepping_us_per_step_min"]
+            lines.append(f"- {name}: cost per step, ours through the FMUs / direct, no recording: {ratio:.2f} "
+                         f"(target <= {COST_RATIO_TARGET}: {_mark(ratio <= COST_RATIO_TARGET)})")
+            if pq and (pq["real_time_factor_best"] < RTF_TARGET or ratio > COST_RATIO_TARGET):
+                whole = pq["us_per_step_min"]
+                comp = dnorec["stepping_us_per_step_min"]
+                fmi = norec["stepping_us_per_step_min"] - comp
+                lines.append(f"  where a step's {whole:.0f} us go (whole run, Parquet): components {comp:.0f} us "
+                             f"(the direct runner's stepping), FMI calls and the FMUs' faces {fmi:.0f} us, "
+                             f"recording {pq['stepping_us_per_step_min'] - norec['stepping_us_per_step_min']:.0f} us, "
+                             f"opening, extracting and instantiating {whole - pq['stepping_us_per_step_min']:.0f} us "
+                             "(spread over the steps of this horizon)")
+    if "parquet" in rec:
+        us = rec["parquet"]["us_per_step"]
+        lines.append(f"- recording every output ({rec['parquet']['columns']} columns) in Parquet: {us:.2f} us a step "
+                     f"(target < {RECORD_US_TARGET:.0f} us: {_mark(us < RECORD_US_TARGET)}); CSV "
+                     f"{rec['csv']['us_per_step']:.2f} us a step (formatted in a writer process)")
+    if memory:
+        g = memory["growth"]
+        lines.append(f"- memory flat in run length: peak RSS {memory['short_MiB']:.0f} MiB over {memory['short_s']:g} s, "
+                     f"{memory['long_MiB']:.0f} MiB over {memory['long_s']:g} s, ratio {g:.2f} (target <= "
+                     f"{MEMORY_GROWTH_TARGET}: {_mark(g <= MEMORY_GROWTH_TARGET)}); the 1-hour run under 500 MiB "
+                     "is `make slow`")
+    return "\n".join(lines) + "\n"
