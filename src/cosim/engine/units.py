@@ -238,7 +238,12 @@ class FMUUnit:
         raise SimulationError(f"{self.name}: {what} failed: {detail}")
 
     def bind_inputs(self, positions: Sequence[int]) -> None:
-        """Fix which inputs :meth:`set_inputs` receives (positions in ``input_names``), once."""
+        """Fix which inputs :meth:`set_inputs` receives (positions in ``input_names``), once.
+
+        Per FMI type: the value references as one ctypes array, a reused value buffer, and
+        the picking of that type's values out of the list the master passes (nothing when
+        every bound input has that type, else one ``itemgetter`` call in C).
+        """
         self._in_groups = []
         self._discrete_set = False
         for t, ctype in (("Real", ctypes.c_double), ("Integer", ctypes.c_int), ("Boolean", ctypes.c_int)):
@@ -246,7 +251,13 @@ class FMUUnit:
             if idx:
                 setter = self._raw["fmi2Set" + t]
                 vr = (ctypes.c_uint * len(idx))(*[self._in_vr[positions[k]] for k in idx])
-                self._in_groups.append((t, setter, idx, vr, (ctype * len(idx))(), len(idx)))
+                if idx == list(range(len(positions))):
+                    pick = None
+                elif len(idx) == 1:
+                    pick = (lambda v, _k=idx[0]: (v[_k],))
+                else:
+                    pick = operator.itemgetter(*idx)
+                self._in_groups.append((t, setter, pick, vr, (ctype * len(idx))(), len(idx)))
 
     def set_inputs(self, values: Sequence) -> None:
         """Set the bound inputs, one FMI call per type.
@@ -256,16 +267,15 @@ class FMUUnit:
         holds (FMI 2.0: an input keeps its value until set again).
         """
         comp = self.fmu.component
-        for t, setter, idx, vr, buf, n in self._in_groups:
+        for t, setter, pick, vr, buf, n in self._in_groups:
+            vals = values if pick is None else pick(values)
             if t == "Real":
-                for j, k in enumerate(idx):
-                    buf[j] = values[k]
+                buf[:] = vals
             else:
-                new = [int(values[k]) for k in idx]
+                new = [int(v) for v in vals]
                 if new == buf[:] and self._discrete_set:
                     continue
-                for j, v in enumerate(new):
-                    buf[j] = v
+                buf[:] = new
             if setter(comp, vr, n, buf) > 1:
                 self._fail_call("fmi2Set" + t)
         self._discrete_set = True
