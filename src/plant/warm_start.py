@@ -6,12 +6,14 @@ scaled by ``dt / prev_dt`` with ``prev_dt`` the space's last step.  pymunk 7 pic
 joints and the space's settings but neither the accumulated impulses nor the last step, so an
 unpickled space starts cold and drifts from the original by an ulp within one step (hidden by
 the encoder quantisation for a while, then visible).  :func:`capture` reads these values from
-Chipmunk's structures and :func:`restore` writes them back.
+Chipmunk's structures and :func:`restore` writes them back, for every constraint of the space (groove, slide, pivot and
+rotary-limit joints).
 
 The structures are opaque to pymunk's cffi interface, so the values are read at their offsets
 in Chipmunk 7's ``cpSpace``, ``cpGrooveJoint`` and ``cpSlideJoint`` (64-bit).  Every access first
 checks the layout against fields pymunk does expose (the space's iterations, gravity, damping
-and current step; the joints' anchors, groove ends and limits), and refuses with
+and current step; the joints' anchors, groove ends and limits, and the length of the impulse
+against pymunk's ``impulse``), and refuses with
 :class:`LayoutError` rather than read the wrong memory.
 """
 from __future__ import annotations
@@ -24,8 +26,18 @@ from pymunk._chipmunk_cffi import ffi
 
 # byte offsets in Chipmunk 7 (cpConstraint header: 13 pointer-sized fields = 104 bytes)
 _SPACE_ITER, _SPACE_GRAVITY, _SPACE_DAMPING, _SPACE_CURR_DT = 0, 8, 24, 88
-_SLIDE_ANCHOR_A, _SLIDE_ANCHOR_B, _SLIDE_MIN, _SLIDE_MAX, _SLIDE_JNACC = 104, 120, 136, 144, 208
-_GROOVE_A, _GROOVE_B, _GROOVE_ANCHOR_B, _GROOVE_JACC = 120, 136, 152, 256
+#: joint type -> (offset of the accumulated impulse, its number of doubles, fields checked: (offset, getter))
+_LAYOUT = {
+    pymunk.SlideJoint: (208, 1, ((104, lambda j: j.anchor_a[0]), (112, lambda j: j.anchor_a[1]),
+                                 (120, lambda j: j.anchor_b[0]), (128, lambda j: j.anchor_b[1]),
+                                 (136, lambda j: j.min), (144, lambda j: j.max))),
+    pymunk.GrooveJoint: (256, 2, ((120, lambda j: j.groove_a[0]), (128, lambda j: j.groove_a[1]),
+                                  (136, lambda j: j.groove_b[0]), (144, lambda j: j.groove_b[1]),
+                                  (152, lambda j: j.anchor_b[0]), (160, lambda j: j.anchor_b[1]))),
+    pymunk.PivotJoint: (200, 2, ((104, lambda j: j.anchor_a[0]), (112, lambda j: j.anchor_a[1]),
+                                 (120, lambda j: j.anchor_b[0]), (128, lambda j: j.anchor_b[1]))),
+    pymunk.RotaryLimitJoint: (136, 1, ((104, lambda j: j.min), (112, lambda j: j.max))),
+}
 
 
 class LayoutError(RuntimeError):
@@ -61,42 +73,44 @@ def _space(space: pymunk.Space) -> int:
 
 
 def _joint(j) -> tuple:
-    """(address, offset of the accumulated impulse, number of doubles)."""
+    """(address, offset of the accumulated impulse, number of doubles), the layout checked.
+
+    Besides the joint's own fields, the impulse itself is checked against pymunk's
+    ``impulse`` (Chipmunk returns the length of the accumulated impulse).
+    """
+    layout = _LAYOUT.get(type(j))
+    if layout is None:
+        raise LayoutError(f"no warm-start state known for a {type(j).__name__}")
+    off, n, fields = layout
     a = _addr(j._constraint)
-    if isinstance(j, pymunk.SlideJoint):
-        _check(tuple(j.anchor_a) == (_d(a, _SLIDE_ANCHOR_A).value, _d(a, _SLIDE_ANCHOR_A + 8).value)
-               and tuple(j.anchor_b) == (_d(a, _SLIDE_ANCHOR_B).value, _d(a, _SLIDE_ANCHOR_B + 8).value)
-               and _same(j.min, _d(a, _SLIDE_MIN).value) and _same(j.max, _d(a, _SLIDE_MAX).value),
-               "slide joint's impulse")
-        return a, _SLIDE_JNACC, 1
-    if isinstance(j, pymunk.GrooveJoint):
-        _check(tuple(j.groove_a) == (_d(a, _GROOVE_A).value, _d(a, _GROOVE_A + 8).value)
-               and tuple(j.groove_b) == (_d(a, _GROOVE_B).value, _d(a, _GROOVE_B + 8).value)
-               and tuple(j.anchor_b) == (_d(a, _GROOVE_ANCHOR_B).value, _d(a, _GROOVE_ANCHOR_B + 8).value),
-               "groove joint's impulse")
-        return a, _GROOVE_JACC, 2
-    raise LayoutError(f"no warm-start state known for a {type(j).__name__}")
+    _check(all(_same(_d(a, o).value, get(j)) for o, get in fields), f"{type(j).__name__}'s fields")
+    v = [_d(a, off + 8 * i).value for i in range(n)]
+    length = abs(v[0]) if n == 1 else math.sqrt(v[0] * v[0] + v[1] * v[1])
+    _check(_same(length, j.impulse), f"{type(j).__name__}'s impulse")
+    return a, off, n
 
 
-def capture(space: pymunk.Space, joints) -> dict:
-    """The space's last step and each joint's accumulated impulse."""
+def capture(space: pymunk.Space) -> dict:
+    """The space's last step and the accumulated impulse of each of its constraints (in space order)."""
     out = {"curr_dt": _d(_space(space), _SPACE_CURR_DT).value, "joints": []}
-    for j in joints:
+    for j in space.constraints:
         a, off, n = _joint(j)
         out["joints"].append(tuple(_d(a, off + 8 * i).value for i in range(n)))
     return out
 
 
-def restore(space: pymunk.Space, joints, state: dict) -> None:
-    """Write :func:`capture`'s values into an unpickled copy of the same space and joints."""
-    joints = list(joints)
+def restore(space: pymunk.Space, state: dict) -> None:
+    """Write :func:`capture`'s values into an unpickled copy of the same space."""
+    joints = list(space.constraints)
     if len(joints) != len(state["joints"]):
         raise LayoutError("the saved solver state has another number of joints")
     a = _space(space)
     for j, values in zip(joints, state["joints"]):
-        ja, off, n = _joint(j)
+        off, n, fields = _LAYOUT.get(type(j), (None, None, None))
         if n != len(values):
             raise LayoutError(f"the saved solver state of a {type(j).__name__} has {len(values)} values")
+        ja = _addr(j._constraint)
+        _check(all(_same(_d(ja, o).value, get(j)) for o, get in fields), f"{type(j).__name__}'s fields")
         for i, v in enumerate(values):
             _d(ja, off + 8 * i).value = v
     _d(a, _SPACE_CURR_DT).value = state["curr_dt"]
