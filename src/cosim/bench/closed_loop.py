@@ -331,16 +331,13 @@ def run_all(ssp_dir: Path, out: Path, horizon: float = 5.0, repeat: int = 3) -> 
                                          "real_time_factor_best", "ratio_to_ours_jacobi",
                                          "stepping_us_per_step_min", "stepping_real_time_factor", "error"]),
           _goals(result["closed_loop"]),
-<<<<<<< HEAD
           runner_targets.targets(result["closed_loop"], result["recording"], result["memory_growth"], SCENARIOS),
           "\n## Recording alone (every output of S1)\n",
           _table(result["recording"], ["format", "columns", "rows", "us_per_step", "bytes_per_row"]),
           "\n## Memory against run length (S1, direct, Parquet, metrics as the run goes)\n",
           _table([result["memory_growth"]], ["backend", "short_s", "short_MiB", "long_s", "long_MiB", "growth"]),
-=======
           "\n## Plant: lumped arm vs linkage (S1 closed loop, direct runner, Plant.do_step alone)\n",
           _table(result["arm_models"], ["arm_model", "plant_step_us_min", "ratio_to_lumped"]),
->>>>>>> main
           "\n## Per FMU (1 ms steps, s1_rope parameters)\n",
           _table(result["per_fmu"], ["fmu", "instantiate_ms", "doStep_us", "get_outputs_us", "outputs",
                                      "set_real_inputs_us", "real_inputs"]),

@@ -63,13 +63,10 @@ def _run_locked(ssp, out_dir: Path, args, label=None) -> dict:
                               step_size=args.step_size, overrides=args.param, parameter_set=args.param_set,
                               workdir=out_dir, progress=lambda n: info["update"] and info["update"](n),
                               on_description=on_desc, should_stop=lambda: _STOP["requested"],
-<<<<<<< HEAD
                               record=getattr(args, "record", None), record_every=getattr(args, "record_every", 1),
                               fmt=fmt, metrics={}, checkpoint_every=getattr(args, "checkpoint_every", None),
-                              resume=getattr(args, "resume", False))
-=======
+                              resume=getattr(args, "resume", False),
                               allow_inconsistent=getattr(args, "allow_inconsistent", False))
->>>>>>> main
     finally:
         if "close" in info:
             info["close"]()

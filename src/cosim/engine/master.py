@@ -250,16 +250,11 @@ def simulate(ssp, out_csv, backend: str = "fmu", algorithm: str = "jacobi", stop
              step_size: Optional[float] = None, overrides=None, parameter_set: Optional[str] = None,
              workdir=None, progress: Optional[Callable[[int], None]] = None,
              on_description: Optional[Callable[[SystemDescription], None]] = None,
-<<<<<<< HEAD
-             should_stop: Optional[Callable[[], bool]] = None, record: Optional[str] = None,
+             should_stop: Optional[Callable[[], bool]] = None, allow_inconsistent: bool = False,
+             make_recorder: Optional[Callable[["Master"], object]] = None, record: Optional[str] = None,
              record_every: int = 1, fmt: str = "csv", metrics: Optional[dict] = None,
              checkpoint_every: Optional[float] = None, resume: bool = False) -> RunResult:
     """Run an .ssp end to end and write its result file.
-=======
-             should_stop: Optional[Callable[[], bool]] = None, allow_inconsistent: bool = False,
-             make_recorder: Optional[Callable[["Master"], object]] = None) -> RunResult:
-    """Run an .ssp end to end and write its CSV.
->>>>>>> main
 
     Parameters
     ----------
@@ -278,7 +273,13 @@ def simulate(ssp, out_csv, backend: str = "fmu", algorithm: str = "jacobi", stop
         Apply only the bindings of this parameter set.
     workdir : path-like, optional
         Where to extract the archive and FMUs (default: a temporary folder).
-<<<<<<< HEAD
+    allow_inconsistent : bool
+        Run even if start values contradict the walk (:func:`cosim.engine.consistency.reconcile`, which
+        otherwise re-derives them after overrides of the walk and refuses contradictions).
+    make_recorder : callable, optional
+        ``make_recorder(master)`` returns the recorder to use instead of the result file (anything with
+        ``write(t, values)`` and ``close()``, e.g. :class:`cosim.battery.run.MemoryRecorder`); ``out_csv``
+        is then unused.
     record : str, optional
         Comma-separated patterns of the outputs to record (:mod:`cosim.engine.recording`).
     record_every : int
@@ -291,41 +292,30 @@ def simulate(ssp, out_csv, backend: str = "fmu", algorithm: str = "jacobi", stop
         Write ``<result>.checkpoint`` every this many simulated seconds (:mod:`.checkpoint`).
     resume : bool
         Continue from that checkpoint.
-=======
-    allow_inconsistent : bool
-        Run even if start values contradict the walk (:func:`cosim.engine.consistency.reconcile`, which
-        otherwise re-derives them after overrides of the walk and refuses contradictions).
-    make_recorder : callable, optional
-        ``make_recorder(master)`` returns the recorder to use instead of the CSV file (anything with
-        ``write(t, values)`` and ``close()``, e.g. :class:`cosim.battery.run.MemoryRecorder`); ``out_csv``
-        is then unused.
->>>>>>> main
 
     Returns
     -------
     RunResult
     """
-<<<<<<< HEAD
     from . import checkpoint as ckpt
-    from .recording import recorder as make_recorder
+    from .consistency import reconcile
+    from .recording import recorder as file_recorder
 
-    out_csv = Path(out_csv)
-=======
     out_csv = Path(out_csv) if out_csv is not None else None
->>>>>>> main
     if workdir is not None:
         workdir = Path(workdir).resolve()
         workdir.mkdir(parents=True, exist_ok=True)
-    if int(record_every) != record_every or record_every < 1:
+    if isinstance(record_every, bool) or int(record_every) != record_every or record_every < 1:
         raise CosimError(f"--record-every {record_every!r}: expected a whole number >= 1")
-    if (checkpoint_every or resume) and fmt != "csv":
+    if (checkpoint_every is not None or resume) and (fmt != "csv" or make_recorder is not None):
         raise CosimError("--checkpoint-every and --resume need --format csv (a Parquet file cut by a kill "
                          "has no footer)")
     with tempfile.TemporaryDirectory(prefix="hmi_run_", dir=workdir) as tmp:
         tmp = Path(tmp)
         desc = open_ssp(ssp, tmp, parameter_set=parameter_set)
-<<<<<<< HEAD
-        apply_overrides(desc, parse_overrides(overrides))
+        parsed = parse_overrides(overrides)
+        apply_overrides(desc, parsed)
+        reconcile(desc, parsed, allow_inconsistent)
         check_parameters(desc, {c.name: c.variables for c in desc.components.values()})
         exp = experiment(desc.start_time, desc.stop_time if stop_time is None else stop_time,
                          desc.step_size if step_size is None else step_size,
@@ -334,20 +324,13 @@ def simulate(ssp, out_csv, backend: str = "fmu", algorithm: str = "jacobi", stop
         h, t_end = exp.step, exp.stop
         every_steps = 0
         if checkpoint_every is not None:
-            if not (checkpoint_every > 0 and checkpoint_every < float("inf")):
+            if not (0 < checkpoint_every < float("inf")):
                 raise CosimError(f"--checkpoint-every {checkpoint_every!r}: expected a time > 0 s")
             every_steps = max(1, int(round(checkpoint_every / h)))
         desc.experiment = exp
-=======
-        parsed = parse_overrides(overrides)
-        apply_overrides(desc, parsed)
-        from .consistency import reconcile
-
-        reconcile(desc, parsed, allow_inconsistent)
->>>>>>> main
         if on_description:
             on_description(desc)
-        ck_path = out_csv.with_name(out_csv.name + ".checkpoint")
+        ck_path = out_csv.with_name(out_csv.name + ".checkpoint") if out_csv is not None else None
         key = {"archive": ckpt.archive_digest(ssp) if (every_steps or resume) else None, "backend": backend,
                "algorithm": algorithm, "stop": t_end, "step": h, "overrides": sorted(overrides or []),
                "parameter_set": parameter_set, "record": record, "record_every": record_every, "format": fmt}
@@ -359,7 +342,6 @@ def simulate(ssp, out_csv, backend: str = "fmu", algorithm: str = "jacobi", stop
         steps = 0
         try:
             master = Master(units, desc.connections, algorithm)
-<<<<<<< HEAD
             if metrics is not None:
                 from .metrics_stream import StreamingMetrics
 
@@ -375,8 +357,11 @@ def simulate(ssp, out_csv, backend: str = "fmu", algorithm: str = "jacobi", stop
                     import pickle
 
                     observer = pickle.loads(blob["observer"])
-            rec = make_recorder(out_csv, fmt, master.columns, master.column_units, master.boolean_columns,
-                                master.integer_columns, patterns=record, append=blob is not None)
+            if make_recorder is not None:
+                rec = make_recorder(master)
+            else:
+                rec = file_recorder(out_csv, fmt, master.columns, master.column_units, master.boolean_columns,
+                                    master.integer_columns, patterns=record, append=blob is not None)
 
             def save(k, outs):
                 getattr(rec, "flush", lambda: None)()
@@ -386,15 +371,6 @@ def simulate(ssp, out_csv, backend: str = "fmu", algorithm: str = "jacobi", stop
             steps = master.run(desc.start_time, t_end, h, rec, progress, should_stop=should_stop,
                                record_every=int(record_every), observer=observer, first_step=first,
                                checkpoint=save if every_steps else None, checkpoint_every=every_steps)
-=======
-            if make_recorder is not None:
-                recorder = make_recorder(master)
-            else:
-                recorder = CSVRecorder(out_csv, master.columns, master.column_units,
-                                       boolean_columns=master.boolean_columns,
-                                       integer_columns=master.integer_columns)
-            steps = master.run(desc.start_time, t_end, h, recorder, progress, should_stop=should_stop)
->>>>>>> main
         finally:
             if rec:
                 rec.close()
