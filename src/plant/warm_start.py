@@ -90,12 +90,41 @@ def _joint(j) -> tuple:
     return a, off, n
 
 
+# cpBody: m 16, i 32, cog 48, p 64, v 80, a 112, w 120, transform (a, b, c, d, tx, ty) 136..176
+_BODY_P, _BODY_TRANSFORM = 64, 136
+
+
+def _body(b) -> int:
+    """Address of a body's cpBody, the layout checked against pymunk's getters."""
+    a = _addr(b._body)
+    cog, v, pos, rot = b.center_of_gravity, b.velocity, b.position, b.rotation_vector
+    _check(_same(_d(a, 16).value, b.mass) and _same(_d(a, 32).value, b.moment)
+           and (_d(a, 48).value, _d(a, 56).value) == (cog[0], cog[1])
+           and (_d(a, 80).value, _d(a, 88).value) == (v[0], v[1])
+           and _d(a, 112).value == b.angle and _d(a, 120).value == b.angular_velocity
+           and (_d(a, 136).value, _d(a, 144).value) == (rot[0], rot[1])
+           and (_d(a, 168).value, _d(a, 176).value) == (pos[0], pos[1]), "body's centre of gravity")
+    return a
+
+
+def _body_raw(a: int) -> tuple:
+    return tuple(_d(a, off).value for off in (_BODY_P, _BODY_P + 8)) + \
+        tuple(_d(a, _BODY_TRANSFORM + 8 * i).value for i in range(6))
+
+
 def capture(space: pymunk.Space) -> dict:
-    """The space's last step and the accumulated impulse of each of its constraints (in space order)."""
-    out = {"curr_dt": _d(_space(space), _SPACE_CURR_DT).value, "joints": []}
+    """The space's last step, each constraint's accumulated impulse and each body's exact centre.
+
+    A body's centre of gravity ``p`` and its transform are what Chipmunk integrates; pymunk
+    pickles the position (the transform's origin) and sets it back through ``p = T cog + position``,
+    which rounds differently for a body whose centre of gravity is off its origin (the links).
+    """
+    out = {"curr_dt": _d(_space(space), _SPACE_CURR_DT).value, "joints": [], "bodies": []}
     for j in space.constraints:
         a, off, n = _joint(j)
         out["joints"].append(tuple(_d(a, off + 8 * i).value for i in range(n)))
+    for b in space.bodies:
+        out["bodies"].append(_body_raw(_body(b)))
     return out
 
 
@@ -113,4 +142,11 @@ def restore(space: pymunk.Space, state: dict) -> None:
         _check(all(_same(_d(ja, o).value, get(j)) for o, get in fields), f"{type(j).__name__}'s fields")
         for i, v in enumerate(values):
             _d(ja, off + 8 * i).value = v
+    bodies = list(space.bodies)
+    if len(bodies) != len(state["bodies"]):
+        raise LayoutError("the saved solver state has another number of bodies")
+    for b, values in zip(bodies, state["bodies"]):
+        ba = _body(b)
+        for off, v in zip((_BODY_P, _BODY_P + 8) + tuple(_BODY_TRANSFORM + 8 * i for i in range(6)), values):
+            _d(ba, off).value = v
     _d(a, _SPACE_CURR_DT).value = state["curr_dt"]

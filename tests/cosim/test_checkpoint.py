@@ -77,17 +77,22 @@ def test_resume_with_other_options_is_refused(ssp_dir, tmp_path):
         master.simulate(ssp_dir / S2, out, backend="direct", stop_time=2.0, checkpoint_every=0.1, resume=True)
 
 
-def test_pickled_plant_continues_bit_for_bit():
-    """pymunk leaves the solver's warm start out of its pickles; the plant carries it (plant.warm_start)."""
+@pytest.mark.parametrize("arm_model", [0, 1])
+def test_pickled_plant_continues_bit_for_bit(arm_model):
+    """pymunk leaves the solver's warm start and the bodies' exact centres out of its pickles; the
+    plant carries them (plant.warm_start), for the lumped arm and the linkage."""
     from plant.plant import Plant
 
-    a = Plant()
+    def drive(p, k):
+        p.F_E_cmd_x, p.F_E_cmd_y = 40.0 * ((k // 50) % 2) - 20.0, 15.0 * ((k // 70) % 2)
+        p.F_L_cmd_x, p.F_L_cmd_y = 30.0, -15.0
+        p.do_step(k * 1e-3, 1e-3)
+
+    a = Plant(arm_model=arm_model)
     for k in range(300):
-        a.F_E_cmd_x, a.F_L_cmd_y = 20.0 * ((k // 50) % 2), -15.0
-        a.do_step(k * 1e-3, 1e-3)
+        drive(a, k)
     b = pickle.loads(pickle.dumps(a))
     for k in range(300, 900):
         for p in (a, b):
-            p.F_E_cmd_x, p.F_L_cmd_y = 20.0 * ((k // 50) % 2), -15.0
-            p.do_step(k * 1e-3, 1e-3)
+            drive(p, k)
         assert a.true_state() == b.true_state(), k
