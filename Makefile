@@ -1,6 +1,7 @@
 # Semi-mobile haptic interface co-simulation: build, run, test.
 #   make run    - set up everything, run scenario S1 (baseline vs proposed), print metrics, write plots
 #   make test   - set up everything, run the test suite
+#   make slow   - the 1-hour run at 1 ms whose metrics must stay under 500 MiB
 # Everything lands in .venv/ (pinned environment), build/ (FMUs, SSPs) and results/.
 
 SHELL        := /bin/bash
@@ -14,11 +15,11 @@ SSP_STAMP    := build/ssp/.packed
 export PYTHONPATH := $(CURDIR)/src:$(CURDIR)/fmus
 export MPLBACKEND := Agg
 
-.PHONY: all venv fmus ssp run test bench battery docs clean help
+.PHONY: all venv fmus ssp run test slow bench battery docs clean help
 all: fmus ssp
 
 help:
-	@sed -n '1,4p' Makefile
+	@sed -n '1,5p' Makefile
 
 venv: $(STAMP)
 
@@ -57,6 +58,10 @@ test: $(SSP_STAMP)
 # The walk battery: every walk x method at 1 ms and 10 ms (direct backend, 2 processes).
 battery: $(SSP_STAMP)
 	$(PY) -m cosim battery --ssp-dir build/ssp --out results/battery
+
+# the 1-hour run at 1 ms whose metrics must stay under 500 MiB (tests/cosim/test_memory_hour.py)
+slow: $(SSP_STAMP)
+	HMI_HOUR=1 $(PY) -m pytest -q tests/cosim/test_memory_hour.py
 
 bench: $(SSP_STAMP)
 	$(PY) -m cosim bench --ssp-dir build/ssp --out results/bench
