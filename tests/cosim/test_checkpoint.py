@@ -96,3 +96,32 @@ def test_pickled_plant_continues_bit_for_bit(arm_model):
         for p in (a, b):
             drive(p, k)
         assert a.true_state() == b.true_state(), k
+
+
+def _fmus_save_state(ssp) -> bool:
+    import tempfile
+
+    from cosim.ssp.read import open_ssp
+
+    with tempfile.TemporaryDirectory() as tmp:
+        desc = open_ssp(ssp, tmp)
+        from fmpy import read_model_description
+
+        cs = [read_model_description(str(c.fmu)).coSimulation for c in desc.components.values()]
+    return all(c.canGetAndSetFMUstate and c.canSerializeFMUstate for c in cs)
+
+
+def test_fmu_backend_checkpoints_through_the_fmi_state_api(ssp_dir, tmp_path):
+    """FMUs that declare canGetAndSetFMUstate/canSerializeFMUstate resume bit for bit; others are refused."""
+    ssp = ssp_dir / S2
+    kw = dict(backend="fmu", stop_time=1.0)
+    if not _fmus_save_state(ssp):
+        with pytest.raises(CosimError, match="canGetAndSetFMUstate"):
+            master.simulate(ssp, tmp_path / "r.csv", checkpoint_every=0.25, **kw)
+        return
+    ref = master.simulate(ssp, tmp_path / "ref.csv", **kw)
+    out = tmp_path / "r.csv"
+    with pytest.raises(Interrupted):
+        master.simulate(ssp, out, checkpoint_every=0.25, should_stop=_stop_after(620), **kw)
+    master.simulate(ssp, out, checkpoint_every=0.25, resume=True, **kw)
+    assert out.read_bytes() == ref.csv.read_bytes()
