@@ -368,3 +368,39 @@ def test_full_disk_ends_the_run_with_one_line_and_complete_rows(ssp_dir, work):
 def test_corpus_is_large_enough():
     n = len(ARCHIVES) + len(OPTIONS) + 3 + 3 + 4 + 3  # + the named tests above
     assert n >= 60
+
+
+def _pythonfmu_build(ssp_dir) -> bool:
+    with zipfile.ZipFile(ssp_dir / S1) as z, zipfile.ZipFile(io.BytesIO(z.read("resources/HmiPlant.fmu"))) as f:
+        return any(n.endswith("libhmi_pyglobal.so") for n in f.namelist())
+
+
+@pytest.mark.parametrize("name", ["résultats", "100%done", "run#2", "a%20b"])
+def test_output_folder_with_non_ascii_percent_or_hash(ssp_dir, work, name, request):
+    """The resource location is a file URI: the FMUs must decode it (pythonfmu's C layer crashed here)."""
+    if _pythonfmu_build(ssp_dir):
+        request.applymarker(pytest.mark.xfail(reason="pythonfmu 0.7.0's C layer crashes on such resource URIs "
+                                              "(issue 16; fixed by the project's own C layer)", strict=True))
+    cwd, _ = work
+    out = cwd / name
+    proc = _cli(["run", ssp_dir / S1, "--out", out, "--stop-time", "0.01", "--no-progress"], cwd)
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    assert len((out / "s1_rope.csv").read_text().splitlines()) == 12
+
+
+def test_fmu_whose_guid_is_not_its_binarys(ssp_dir, work, request):
+    """modelDescription.xml with another GUID than the FMU was built with: refused at fmi2Instantiate."""
+    if _pythonfmu_build(ssp_dir):
+        request.applymarker(pytest.mark.xfail(reason="pythonfmu 0.7.0 does not check the GUID", strict=True))
+    cwd, arc = work
+
+    def forge(entries):
+        return [(n, re.sub(rb'guid="\{?[0-9a-fA-F-]+\}?"', b'guid="{00000000-0000-0000-0000-000000000000}"', d)
+                 if n == "modelDescription.xml" else d) for n, d in entries]
+
+    ssp = fmu_edit("HmiPlant", forge)(ssp_dir / S1, arc / "guid.ssp")
+    out = cwd / "out"
+    before = _snapshot(cwd, arc)
+    line = _refused(_cli(["run", ssp, "--out", out, "--stop-time", "0.01", "--no-progress"], cwd), cwd, out,
+                    before, arc)
+    assert "Plant" in line
