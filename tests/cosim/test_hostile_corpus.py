@@ -334,6 +334,19 @@ def test_metrics_of_a_malformed_result(work, text):
     _refused(_cli(["metrics", cwd / "bad.csv"], cwd), cwd, cwd / "nothing", before)
 
 
+@pytest.mark.parametrize("command", ["metrics", "plot", "animate"])
+@pytest.mark.parametrize("target", ["/dev/zero", "fifo", "folder"])
+def test_reading_a_result_that_is_not_a_regular_file(work, command, target):
+    cwd, _ = work
+    path = {"/dev/zero": Path("/dev/zero"), "fifo": cwd / "r.csv", "folder": cwd}[target]
+    if target == "fifo":
+        os.mkfifo(path)
+    before = _snapshot(cwd)
+    line = _refused(_cli([command, path, "--out", cwd / "o.png"] if command != "metrics" else [command, path], cwd),
+                    cwd, cwd / "nothing", before)
+    assert "not a regular file" in line
+
+
 def test_study_with_a_stop_time_that_is_not_a_number(ssp_dir, work):
     cwd, _ = work
     (cwd / "s.toml").write_text(f'[study]\nssp = "{ssp_dir / S1}"\nstop_time = "abc"\n[grid]\n"Plant.l1" = [0.3]\n')
@@ -366,7 +379,7 @@ def test_full_disk_ends_the_run_with_one_line_and_complete_rows(ssp_dir, work):
 
 
 def test_corpus_is_large_enough():
-    n = len(ARCHIVES) + len(OPTIONS) + 3 + 3 + 4 + 3  # + the named tests above
+    n = len(ARCHIVES) + len(OPTIONS) + 3 + 3 + 4 + 9 + 3 + 4 + 1  # + the named tests above
     assert n >= 60
 
 

@@ -194,6 +194,7 @@ def read_csv(path) -> Dict[str, List[float]]:
 
     from .parquet_record import is_parquet, read_parquet
 
+    check_result_file(path)
     if is_parquet(path):
         return read_parquet(path)
     chunks = list(iter_csv(path, rows=1 << 30))
@@ -237,10 +238,22 @@ def iter_csv(path, rows: int = 65536):
                 return
 
 
+def check_result_file(path) -> None:
+    """Refuse what is not a regular file (a device such as /dev/zero, a FIFO, a folder) before reading it."""
+    import stat as _stat
+
+    from ..errors import CosimError
+
+    st = os.stat(path)  # a missing file: FileNotFoundError, one line at the command line
+    if not _stat.S_ISREG(st.st_mode):
+        raise CosimError(f"{path}: not a regular file (a device, FIFO or folder); refused")
+
+
 def iter_result(path, rows: int = 65536):
     """Chunks of a result file, CSV or Parquet (see :func:`iter_csv`)."""
     from .parquet_record import is_parquet, iter_parquet
 
+    check_result_file(path)
     return iter_parquet(path, rows) if is_parquet(path) else iter_csv(path, rows)
 
 
