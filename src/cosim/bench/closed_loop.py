@@ -346,7 +346,8 @@ def run_all(ssp_dir: Path, out: Path, horizon: float = 5.0, repeat: int = 3) -> 
           _table([{"category": k, "share": v["share"], "seconds": v["seconds"]}
                   for k, v in result["profile"].items()], ["category", "share", "seconds"])]
     if extra:
-        md += ["\n## Studies (runs per minute, 1 vs 2 workers)\n", _table(extra, list(extra[0].keys()))]
+        md += ["\n## Studies (runs per minute, 1 vs 2 workers)\n", _table(extra, list(extra[0].keys())),
+               "\n" + runner_targets.study_targets(extra)]
     (out / "bench.md").write_text("\n".join(md) + "\n")
     return result
 

@@ -26,6 +26,7 @@ RTF_TARGET, RTF_STRETCH = 15.0, 25.0
 COST_RATIO_TARGET = 1.3
 RECORD_US_TARGET = 5.0
 MEMORY_GROWTH_TARGET = 1.15   # peak RSS of a run 4x as long / of the short one
+STUDY_RATIO_TARGET = 1.8      # runs per minute with 2 workers / with 1
 
 
 def recording_cost(ssp_dir: Path, rows: int = 20000) -> List[dict]:
@@ -128,3 +129,16 @@ def targets(closed: List[dict], recording: List[dict], memory: dict, scenarios) 
                      f"{MEMORY_GROWTH_TARGET}: {_mark(g <= MEMORY_GROWTH_TARGET)}); the 1-hour run under 500 MiB "
                      "is `make slow`")
     return "\n".join(lines) + "\n"
+
+
+def study_targets(rows: List[dict]) -> str:
+    """The studies' scaling target: runs per minute with 2 workers over 1, locally and on Dask."""
+    lines = []
+    for r in rows or []:
+        if "ratio_2_to_1" not in r:
+            continue
+        g = r["ratio_2_to_1"]
+        lines.append(f"- studies ({r['executor']}): {r['runs_per_min_1_worker']:.1f} runs/min with 1 worker, "
+                     f"{r['runs_per_min_2_workers']:.1f} with 2, ratio {g:.2f} (target >= {STUDY_RATIO_TARGET} on a "
+                     f"quiet machine: {_mark(g >= STUDY_RATIO_TARGET)})")
+    return "\n".join(lines) + ("\n" if lines else "")
