@@ -17,14 +17,15 @@ import queue
 import threading
 from array import array
 from pathlib import Path
-from typing import List, Sequence
+from typing import Sequence
 
 import numpy as np
 
 from ..errors import CosimError
+from .record import RowBuffer
 
 
-class ParquetRecorder:
+class ParquetRecorder(RowBuffer):
     """Append rows to a Parquet file as the run goes (same interface as :class:`~.record.CSVRecorder`).
 
     Parameters
@@ -56,7 +57,7 @@ class ParquetRecorder:
             self._kinds.append("Boolean" if i in bools else "Integer" if i in ints else "Real")
         self.schema = pa.schema(fields)
         self._ncols = len(fields)
-        self._row_group = row_group
+        self._every = row_group
         self._buf = array("d")
         self._n = 0
         self._writer = pq.ParquetWriter(str(self.path), self.schema, compression="lz4",
@@ -92,15 +93,6 @@ class ParquetRecorder:
                 self._writer.write_table(self._table(buf), row_group_size=len(buf) // self._ncols)
             except Exception as err:  # full disk: reported by the next write or close
                 self._error = err
-
-    def write(self, t: float, values: List) -> None:
-        """One row: the time and ``values``."""
-        buf = self._buf
-        buf.append(t)
-        buf.fromlist(values)
-        self._n += 1
-        if self._n % self._row_group == 0:
-            self._hand_over()
 
     def _hand_over(self) -> None:
         if self._error is not None:

@@ -16,7 +16,20 @@ from pathlib import Path
 from typing import Dict, List, Sequence
 
 
-class CSVRecorder:
+class RowBuffer:
+    """Rows buffered as raw doubles (``_buf``), handed over (``_hand_over``) every ``_every`` rows."""
+
+    def write(self, t: float, values: List) -> None:
+        """One row: the time and ``values`` (a list: floats; ints and Booleans at the integer positions)."""
+        buf = self._buf
+        buf.append(t)
+        buf.fromlist(values)
+        self._n += 1
+        if self._n % self._every == 0:
+            self._hand_over()
+
+
+class CSVRecorder(RowBuffer):
     """Append rows to a CSV file as the run goes.
 
     Formatting a row of exact doubles costs about 0.5 us a value (shortest
@@ -68,14 +81,9 @@ class CSVRecorder:
         else:
             self._f = open(self.path, "a", newline="")
 
-    def write(self, t: float, values: List) -> None:
-        """One row: the time and ``values`` (floats; ints and Booleans at the integer positions)."""
-        buf = self._buf
-        buf.append(t)
-        buf.fromlist(values)
-        self._n += 1
-        if self._n % self.flush_every == 0:
-            self._hand_over()
+    @property
+    def _every(self) -> int:
+        return self.flush_every
 
     def flush(self) -> None:
         """Hand the buffered rows over to the writer now (before a checkpoint)."""
