@@ -201,3 +201,30 @@ def test_experiment_checks():
                        (math.nan, 1e-3), (0.0, 1e-3), (1.0, 0.0007), ("abc", 1e-3)):
         with pytest.raises(CosimError):
             experiment(0.0, stop, step)
+
+
+def test_parquet_result_stays_readable_when_the_master_is_killed(ssp_dir, tmp_path):
+    """The writer process closes the file (footer) when the master dies, even by SIGKILL."""
+    import signal
+    import time
+
+    env = {**os.environ, "PYTHONPATH": os.pathsep.join(p for p in sys.path if p)}
+    p = subprocess.Popen([sys.executable, "-m", "cosim", "run", str(ssp_dir / S2), "--out", str(tmp_path),
+                          "--stop-time", "60", "--no-progress", "--backend", "direct", "--format", "parquet"],
+                         cwd=tmp_path, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    pq = tmp_path / "s2_virtual.parquet"
+    deadline = time.time() + 300
+    while time.time() < deadline and p.poll() is None and (not pq.is_file() or pq.stat().st_size < 200_000):
+        time.sleep(0.1)
+    assert p.poll() is None, "the run ended before it could be killed"
+    p.send_signal(signal.SIGKILL)
+    p.wait()
+    time.sleep(0.5)
+    for _ in range(100):  # the writer finishes on its own
+        try:
+            d = read_result(pq)
+            break
+        except CosimError:
+            time.sleep(0.1)
+    assert len(d["time"]) >= 16384 and len(d["time"]) % 16384 == 0
+    assert np.array_equal(d["time"], np.arange(len(d["time"])) * 1e-3)

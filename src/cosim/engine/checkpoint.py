@@ -13,7 +13,8 @@ A unit's state is, for an FMU, the bytes of ``fmi2SerializeFMUstate`` (through f
 the FMU must declare ``canGetAndSetFMUstate`` and ``canSerializeFMUstate``) and, for
 the direct runner, the pickled component (pymunk spaces pickle).
 
-Only CSV results can be resumed: a Parquet file cut by a kill has no footer.
+Only CSV results can be resumed: a CSV can be cut back to the checkpoint's row, a Parquet file
+could only be rewritten.
 """
 from __future__ import annotations
 

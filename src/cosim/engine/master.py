@@ -308,8 +308,8 @@ def simulate(ssp, out_csv, backend: str = "fmu", algorithm: str = "jacobi", stop
     if isinstance(record_every, bool) or int(record_every) != record_every or record_every < 1:
         raise CosimError(f"--record-every {record_every!r}: expected a whole number >= 1")
     if (checkpoint_every is not None or resume) and (fmt != "csv" or make_recorder is not None):
-        raise CosimError("--checkpoint-every and --resume need --format csv (a Parquet file cut by a kill "
-                         "has no footer)")
+        raise CosimError("--checkpoint-every and --resume need --format csv (a CSV can be cut back to the "
+                         "checkpoint's row)")
     with tempfile.TemporaryDirectory(prefix="hmi_run_", dir=workdir) as tmp:
         tmp = Path(tmp)
         desc = open_ssp(ssp, tmp, parameter_set=parameter_set)

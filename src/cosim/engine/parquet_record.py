@@ -3,18 +3,22 @@
 One column per recorded variable, named ``Component.variable`` like the CSV header
 without its unit; the unit is kept in the field's metadata (``unit``).  Reals are
 float64 (the exact doubles, no text round trip), Integers int32, Booleans bool.
-Rows are buffered as raw doubles and written ``row_group`` rows at a time, in a
-background thread (pyarrow releases the GIL while encoding and writing, so the
-master keeps stepping on the other core).
 
-A Parquet file is readable only once its footer is written: :meth:`close` writes
-it when the run ends, fails or is interrupted (Ctrl-C, SIGTERM).  A run killed by
-SIGKILL leaves an unreadable file - record CSV when that matters.
+Like the CSV recorder, the master only appends raw doubles to a buffer and hands
+``row_group`` rows at a time to a writer process (``python -m cosim.engine.parquet_record``),
+which builds the columns and writes one row group per hand-over on the other core.
+When the run ends, fails or is interrupted :meth:`~ParquetRecorder.close` hands over
+the rest and waits; the writer then writes the file's footer.  If the master is
+killed (even by SIGKILL) the writer sees its input end and still closes the file:
+the result holds every row group it was sent and is readable.
 """
 from __future__ import annotations
 
-import queue
-import threading
+import json
+import os
+import struct
+import subprocess
+import sys
 from array import array
 from pathlib import Path
 from typing import Sequence
@@ -22,7 +26,45 @@ from typing import Sequence
 import numpy as np
 
 from ..errors import CosimError
-from .record import RowBuffer
+from .record import _ERRNO_BASE, RowBuffer
+
+
+class _Writer:
+    """Builds row groups from flat arrays of doubles and writes them (in the writer process)."""
+
+    def __init__(self, path, names: Sequence[str], units: Sequence[str], kinds: Sequence[str]):
+        import pyarrow as pa
+        import pyarrow.parquet as pq
+
+        self.pa = pa
+        types = {"Real": pa.float64(), "Integer": pa.int32(), "Boolean": pa.bool_()}
+        self.kinds = list(kinds)
+        self.schema = pa.schema([pa.field(n, types[k], metadata={"unit": u or ""})
+                                 for n, u, k in zip(names, units, kinds)])
+        self.ncols = len(self.kinds)
+        self.file = pq.ParquetWriter(str(path), self.schema, compression="lz4", write_statistics=False,
+                                     use_dictionary=False)
+
+    def table(self, buf):
+        pa = self.pa
+        data = np.frombuffer(buf, dtype=np.float64).reshape(-1, self.ncols).T.copy()  # one column a row
+        cols = []
+        for j, kind in enumerate(self.kinds):
+            col = data[j]
+            if kind == "Boolean":
+                cols.append(pa.array(col != 0.0, type=pa.bool_()))
+            elif kind == "Integer":
+                cols.append(pa.array(col.astype(np.int32), type=pa.int32()))
+            else:
+                cols.append(pa.array(col, type=pa.float64()))
+        return pa.Table.from_arrays(cols, schema=self.schema)
+
+    def write(self, buf) -> None:
+        if len(buf):
+            self.file.write_table(self.table(buf), row_group_size=len(buf) // self.ncols)
+
+    def close(self) -> None:
+        self.file.close()
 
 
 class ParquetRecorder(RowBuffer):
@@ -35,94 +77,114 @@ class ParquetRecorder(RowBuffer):
     columns, units : sequence of str
         Column names after ``time`` and their units ("" where none).
     row_group : int
-        Rows per Parquet row group (and hand-over to the writer thread).
+        Rows per Parquet row group (and hand-over to the writer).
     boolean_columns, integer_columns : sequence of int
         Positions (in ``columns``) stored as bool / int32.
+    background : bool
+        Write in a writer process (default) or in this one.
     """
 
-    def __init__(self, path, columns: Sequence[str], units: Sequence[str], row_group: int = 32768,
-                 boolean_columns: Sequence[int] = (), integer_columns: Sequence[int] = (), **_ignored):
-        import pyarrow as pa
-        import pyarrow.parquet as pq
-
+    def __init__(self, path, columns: Sequence[str], units: Sequence[str], row_group: int = 16384,
+                 boolean_columns: Sequence[int] = (), integer_columns: Sequence[int] = (),
+                 background: bool = True, **_ignored):
         self.path = Path(path)
         self.path.parent.mkdir(parents=True, exist_ok=True)
-        self._pa = pa
         bools, ints = set(boolean_columns), set(integer_columns)
-        fields = [pa.field("time", pa.float64(), metadata={"unit": "s"})]
-        self._kinds = ["Real"]
-        for i, (c, u) in enumerate(zip(columns, units)):
-            t = pa.bool_() if i in bools else pa.int32() if i in ints else pa.float64()
-            fields.append(pa.field(c, t, metadata={"unit": u or ""}))
-            self._kinds.append("Boolean" if i in bools else "Integer" if i in ints else "Real")
-        self.schema = pa.schema(fields)
-        self._ncols = len(fields)
+        names = ["time"] + list(columns)
+        units = ["s"] + list(units)
+        kinds = ["Real"] + ["Boolean" if i in bools else "Integer" if i in ints else "Real"
+                            for i in range(len(columns))]
+        self._ncols = len(names)
         self._every = row_group
         self._buf = array("d")
         self._n = 0
-        self._writer = pq.ParquetWriter(str(self.path), self.schema, compression="lz4",
-                                        write_statistics=False, use_dictionary=False)
-        self._queue: "queue.Queue" = queue.Queue(maxsize=4)
-        self._error = None
-        self._thread = threading.Thread(target=self._write_loop, name="parquet-writer", daemon=True)
-        self._thread.start()
+        self._proc = None
+        self._writer = None
         self._closed = False
+        if background:
+            spec = json.dumps({"path": str(self.path), "names": names, "units": units, "kinds": kinds})
+            self._proc = subprocess.Popen(
+                [sys.executable, "-m", "cosim.engine.parquet_record", spec], stdin=subprocess.PIPE, bufsize=0,
+                env={**os.environ, "PYTHONPATH": os.pathsep.join(p for p in sys.path if p)})
+        else:
+            self._writer = _Writer(self.path, names, units, kinds)
 
-    def _table(self, buf: array):
-        pa = self._pa
-        data = np.frombuffer(buf, dtype=np.float64).reshape(-1, self._ncols).T.copy()  # one column a row
-        cols = []
-        for j, kind in enumerate(self._kinds):
-            col = data[j]
-            if kind == "Boolean":
-                cols.append(pa.array(col != 0.0, type=pa.bool_()))
-            elif kind == "Integer":
-                cols.append(pa.array(col.astype(np.int32), type=pa.int32()))
-            else:
-                cols.append(pa.array(col, type=pa.float64()))
-        return pa.Table.from_arrays(cols, schema=self.schema)
-
-    def _write_loop(self) -> None:
-        while True:
-            buf = self._queue.get()
-            if buf is None:
-                return
-            if self._error is not None:
-                continue
-            try:
-                self._writer.write_table(self._table(buf), row_group_size=len(buf) // self._ncols)
-            except Exception as err:  # full disk: reported by the next write or close
-                self._error = err
+    def flush(self) -> None:
+        self._hand_over()
 
     def _hand_over(self) -> None:
-        if self._error is not None:
-            self._raise()
-        if self._buf:
-            self._queue.put(self._buf)
-            self._buf = array("d")
+        if not self._buf:
+            return
+        buf, self._buf = self._buf, array("d")
+        if self._proc is None:
+            try:
+                self._writer.write(buf)
+            except OSError as err:
+                raise CosimError(f"writing {self.path} failed: {err.strerror or err}") from None
+            return
+        try:
+            self._proc.stdin.write(struct.pack("<Q", len(buf) // self._ncols) + buf.tobytes())
+        except BrokenPipeError:
+            self._proc.stdin.close()
+            self._failed(self._proc.wait())
 
-    def _raise(self):
-        err = self._error
-        raise CosimError(f"writing {self.path} failed: {getattr(err, 'strerror', None) or err}")
+    def _failed(self, code: int):
+        why = os.strerror(code - _ERRNO_BASE) if code > _ERRNO_BASE else f"exit code {code}"
+        raise CosimError(f"writing {self.path} failed: {why}")
 
     def close(self) -> None:
-        """Write what is left and the footer; wait for the writer thread."""
+        """Write what is left and the footer; wait for the writer."""
         if self._closed:
             return
         self._closed = True
-        try:
-            if self._buf and self._error is None:
-                self._queue.put(self._buf)
-                self._buf = array("d")
-        finally:
-            self._queue.put(None)
-            self._thread.join()
+        if self._proc is None:
             try:
+                self._hand_over()
+            finally:
                 self._writer.close()
-            except Exception as err:
-                self._error = self._error or err
-        if self._error is not None:
-            self._raise()
+            return
+        try:
+            self._hand_over()
+        finally:
+            if not self._proc.stdin.closed:
+                try:
+                    self._proc.stdin.close()
+                except BrokenPipeError:
+                    pass
+            if self._proc.wait() != 0:
+                self._failed(self._proc.returncode)
+
+
+def _writer_main(argv) -> int:
+    """The writer process: chunks of raw rows from stdin, one row group each; the footer at the end."""
+    import signal
+
+    signal.signal(signal.SIGINT, signal.SIG_IGN)   # the master stops between steps and closes our stdin
+    signal.signal(signal.SIGTERM, signal.SIG_IGN)
+    spec = json.loads(argv[0])
+    try:
+        w = _Writer(spec["path"], spec["names"], spec["units"], spec["kinds"])
+    except OSError as err:
+        return _ERRNO_BASE + (err.errno or 5)
+    stream = sys.stdin.buffer
+    code = 0
+    try:
+        while True:
+            head = stream.read(8)
+            if len(head) < 8:
+                break
+            rows = struct.unpack("<Q", head)[0]
+            data = stream.read(rows * w.ncols * 8)
+            chunk = array("d")
+            chunk.frombytes(data[: len(data) - len(data) % (w.ncols * 8)])
+            w.write(chunk)
+    except OSError as err:
+        code = _ERRNO_BASE + (err.errno or 5)
+    try:
+        w.close()
+    except OSError as err:
+        code = code or _ERRNO_BASE + (err.errno or 5)
+    return code
 
 
 def is_parquet(path) -> bool:
@@ -156,3 +218,7 @@ def read_parquet(path) -> dict:
 
         return {n: np.zeros(0) for n in pq.read_schema(str(path)).names}
     return {k: np.concatenate([c[k] for c in chunks]) for k in chunks[0]}
+
+
+if __name__ == "__main__":
+    sys.exit(_writer_main(sys.argv[1:]))
