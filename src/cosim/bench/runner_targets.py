@@ -30,7 +30,12 @@ STUDY_RATIO_TARGET = 1.8      # runs per minute with 2 workers / with 1
 
 
 def recording_cost(ssp_dir: Path, rows: int = 20000) -> List[dict]:
-    """Cost a step of recording every output of S1 alone, per format."""
+    """Cost a step of recording every output of S1 alone, per format.
+
+    ``us_per_step`` is what the master pays (buffering and handing over; the formatting and writing
+    run in a writer process on the other core); ``us_per_step_with_writer`` is until the writer has
+    finished, which must stay below a step of the run for the writer to keep up.
+    """
     from ..engine import master
     from ..engine.recording import recorder
     from ..ssp.read import open_ssp
@@ -55,9 +60,11 @@ def recording_cost(ssp_dir: Path, rows: int = 20000) -> List[dict]:
             t = time.perf_counter()
             for k in range(rows):
                 rec.write(k * 1e-3, samples[k & 63])
+            t_master = time.perf_counter() - t
             rec.close()
             dt = time.perf_counter() - t
-            out.append({"format": fmt, "columns": len(row) + 1, "rows": rows, "us_per_step": dt / rows * 1e6,
+            out.append({"format": fmt, "columns": len(row) + 1, "rows": rows,
+                        "us_per_step": t_master / rows * 1e6, "us_per_step_with_writer": dt / rows * 1e6,
                         "bytes_per_row": (Path(tmp) / f"r.{fmt}").stat().st_size / rows})
     return out
 
@@ -120,8 +127,10 @@ def targets(closed: List[dict], recording: List[dict], memory: dict, scenarios) 
     if "parquet" in rec:
         us = rec["parquet"]["us_per_step"]
         lines.append(f"- recording every output ({rec['parquet']['columns']} columns) in Parquet: {us:.2f} us a step "
-                     f"(target < {RECORD_US_TARGET:.0f} us: {_mark(us < RECORD_US_TARGET)}); CSV "
-                     f"{rec['csv']['us_per_step']:.2f} us a step (formatted in a writer process)")
+                     f"in the master (target < {RECORD_US_TARGET:.0f} us: {_mark(us < RECORD_US_TARGET)}), "
+                     f"{rec['parquet']['us_per_step_with_writer']:.2f} us until the writer process is done; CSV "
+                     f"{rec['csv']['us_per_step']:.2f} us in the master, {rec['csv']['us_per_step_with_writer']:.2f} us "
+                     "with its writer (the shortest round-trip text of every double)")
     if memory:
         g = memory["growth"]
         lines.append(f"- memory flat in run length: peak RSS {memory['short_MiB']:.0f} MiB over {memory['short_s']:g} s, "
