@@ -15,9 +15,6 @@ the result holds every row group it was sent and is readable.
 from __future__ import annotations
 
 import json
-import os
-import struct
-import subprocess
 import sys
 from array import array
 from pathlib import Path
@@ -26,7 +23,8 @@ from typing import Sequence
 import numpy as np
 
 from ..errors import CosimError
-from .record import _ERRNO_BASE, RowBuffer
+from .record import RowBuffer
+from .writer_process import WriterProcess, chunks, exit_code
 
 
 class _Writer:
@@ -103,9 +101,7 @@ class ParquetRecorder(RowBuffer):
         self._closed = False
         if background:
             spec = json.dumps({"path": str(self.path), "names": names, "units": units, "kinds": kinds})
-            self._proc = subprocess.Popen(
-                [sys.executable, "-m", "cosim.engine.parquet_record", spec], stdin=subprocess.PIPE, bufsize=0,
-                env={**os.environ, "PYTHONPATH": os.pathsep.join(p for p in sys.path if p)})
+            self._proc = WriterProcess("cosim.engine.parquet_record", [spec], self.path, self._ncols)
         else:
             self._writer = _Writer(self.path, names, units, kinds)
 
@@ -122,15 +118,7 @@ class ParquetRecorder(RowBuffer):
             except OSError as err:
                 raise CosimError(f"writing {self.path} failed: {err.strerror or err}") from None
             return
-        try:
-            self._proc.stdin.write(struct.pack("<Q", len(buf) // self._ncols) + buf.tobytes())
-        except BrokenPipeError:
-            self._proc.stdin.close()
-            self._failed(self._proc.wait())
-
-    def _failed(self, code: int):
-        why = os.strerror(code - _ERRNO_BASE) if code > _ERRNO_BASE else f"exit code {code}"
-        raise CosimError(f"writing {self.path} failed: {why}")
+        self._proc.send(buf)
 
     def close(self) -> None:
         """Write what is left and the footer; wait for the writer."""
@@ -146,44 +134,26 @@ class ParquetRecorder(RowBuffer):
         try:
             self._hand_over()
         finally:
-            if not self._proc.stdin.closed:
-                try:
-                    self._proc.stdin.close()
-                except BrokenPipeError:
-                    pass
-            if self._proc.wait() != 0:
-                self._failed(self._proc.returncode)
+            self._proc.finish()
 
 
 def _writer_main(argv) -> int:
     """The writer process: chunks of raw rows from stdin, one row group each; the footer at the end."""
-    import signal
-
-    signal.signal(signal.SIGINT, signal.SIG_IGN)   # the master stops between steps and closes our stdin
-    signal.signal(signal.SIGTERM, signal.SIG_IGN)
     spec = json.loads(argv[0])
     try:
         w = _Writer(spec["path"], spec["names"], spec["units"], spec["kinds"])
     except OSError as err:
-        return _ERRNO_BASE + (err.errno or 5)
-    stream = sys.stdin.buffer
+        return exit_code(err)
     code = 0
     try:
-        while True:
-            head = stream.read(8)
-            if len(head) < 8:
-                break
-            rows = struct.unpack("<Q", head)[0]
-            data = stream.read(rows * w.ncols * 8)
-            chunk = array("d")
-            chunk.frombytes(data[: len(data) - len(data) % (w.ncols * 8)])
+        for chunk in chunks(w.ncols):
             w.write(chunk)
     except OSError as err:
-        code = _ERRNO_BASE + (err.errno or 5)
+        code = exit_code(err)
     try:
         w.close()
     except OSError as err:
-        code = code or _ERRNO_BASE + (err.errno or 5)
+        code = code or exit_code(err)
     return code
 
 

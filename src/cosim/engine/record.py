@@ -8,12 +8,12 @@ from __future__ import annotations
 
 import csv
 import os
-import struct
-import subprocess
 import sys
 from array import array
 from pathlib import Path
 from typing import Dict, List, Sequence
+
+from .writer_process import WriterProcess, chunks, exit_code
 
 
 class RowBuffer:
@@ -74,10 +74,9 @@ class CSVRecorder(RowBuffer):
         self._proc = None
         self._f = None
         if background:
-            self._proc = subprocess.Popen(
-                [sys.executable, "-m", "cosim.engine.record", str(self.path), str(self._ncols),
-                 ",".join(map(str, self._ints))], stdin=subprocess.PIPE, bufsize=0,
-                env={**os.environ, "PYTHONPATH": os.pathsep.join(p for p in sys.path if p)})
+            self._proc = WriterProcess("cosim.engine.record", [str(self.path), str(self._ncols),
+                                                               ",".join(map(str, self._ints))],
+                                       self.path, self._ncols, "; the rows written so far are complete")
         else:
             self._f = open(self.path, "a", newline="")
 
@@ -92,47 +91,27 @@ class CSVRecorder(RowBuffer):
     def _hand_over(self) -> None:
         if not self._buf:
             return
+        buf, self._buf = self._buf, array("d")
         if self._proc is not None:
-            rows = len(self._buf) // self._ncols
-            try:
-                self._proc.stdin.write(struct.pack("<Q", rows) + self._buf.tobytes())
-            except BrokenPipeError:  # the writer stopped (full disk): say why
-                self._proc.stdin.close()
-                self._writer_failed(self._proc.wait())
+            self._proc.send(buf)
         else:
-            _append_rows(self._f.fileno(), format_rows(self._buf, self._ncols, self._ints), self.path)
-        self._buf = array("d")
-
-    def _writer_failed(self, code: int):
-        from ..errors import CosimError
-
-        why = os.strerror(code - _ERRNO_BASE) if code > _ERRNO_BASE else f"exit code {code}"
-        raise CosimError(f"writing {self.path} failed: {why}; the rows written so far are complete")
+            _append_rows(self._f.fileno(), format_rows(buf, self._ncols, self._ints), self.path)
 
     def close(self) -> None:
         """Write what is left and wait for the writer."""
         if self._proc is not None:
-            if self._proc.stdin.closed:
+            if self._proc.closed:
                 return
             try:
                 self._hand_over()
             finally:
-                if not self._proc.stdin.closed:
-                    try:
-                        self._proc.stdin.close()
-                    except BrokenPipeError:
-                        pass
-                if self._proc.wait() != 0:
-                    self._writer_failed(self._proc.returncode)
+                self._proc.finish()
         elif self._f is not None and not self._f.closed:
             try:
                 self._hand_over()
             finally:
                 self._f.close()
 
-
-#: The writer process exits with ``_ERRNO_BASE + errno`` when a write fails (ENOSPC, EFBIG, EIO).
-_ERRNO_BASE = 64
 
 
 def _append_rows(fd: int, text: str, path) -> None:
@@ -169,28 +148,17 @@ def format_rows(values: array, ncols: int, int_columns: Sequence[int]) -> str:
 
 def _writer(argv) -> int:
     """The writer process: read chunks of raw rows from stdin, append them as CSV text."""
-    import signal
+    from ..errors import CosimError
 
-    signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C reaches the whole process group: the master
-    signal.signal(signal.SIGTERM, signal.SIG_IGN)  # stops between steps and closes our stdin; we finish
     path, ncols = argv[0], int(argv[1])
     ints = [int(i) for i in argv[2].split(",") if i] if len(argv) > 2 else []
-    stream = sys.stdin.buffer
     fd = os.open(path, os.O_WRONLY | os.O_APPEND)
-    while True:
-        head = stream.read(8)
-        if len(head) < 8:
-            return 0
-        rows = struct.unpack("<Q", head)[0]
-        data = stream.read(rows * ncols * 8)
-        chunk = array("d")
-        chunk.frombytes(data[: len(data) - len(data) % (ncols * 8)])
+    for chunk in chunks(ncols):
         try:
             _append_rows(fd, format_rows(chunk, ncols, ints), path)
-        except Exception:
-            err = sys.exc_info()[1]
-            code = getattr(err.__context__, "errno", None) or 5
-            return _ERRNO_BASE + code
+        except CosimError as err:
+            return exit_code(err.__context__)
+    return 0
 
 
 def read_csv(path) -> Dict[str, List[float]]:
