@@ -124,11 +124,12 @@ ARCHIVES = {
     "Real into Boolean": ssd_edit(_sub(r'startElement="UserModel" startConnector="head_valid"',
                                        'startElement="UserModel" startConnector="x_head_x"')),
     "Boolean into Real": ssd_edit(lambda t: t.replace(CONN, CONN.replace(
-        'startElement="Admittance" startConnector="F_E_cmd_x"', 'startElement="Plant" startConnector="at_inner_stop"'))),
+        'startElement="Admittance" startConnector="F_E_cmd_x"',
+        'startElement="Plant" startConnector="at_inner_stop"'))),
     "m into N": ssd_edit(lambda t: t.replace(CONN, CONN.replace(
         'startElement="Admittance" startConnector="F_E_cmd_x"', 'startElement="Plant" startConnector="x_E_x"'))),
-    "unit without definition": ssd_edit(_sub(r'(<ssd:Connector name="F_E_cmd_x" kind="input"[^>]*>\s*<ssc:Real unit=")N"',
-                                             r'\1furlong"')),
+    "unit without definition": ssd_edit(_sub(
+        r'(<ssd:Connector name="F_E_cmd_x" kind="input"[^>]*>\s*<ssc:Real unit=")N"', r'\1furlong"')),
     "SSD type disagrees with the FMU": ssd_edit(_sub(
         r'(<ssd:Connector name="F_E_cmd_x" kind="input"[^>]*>\s*)<ssc:Real unit="N"/>', r'\1<ssc:Integer/>')),
     "input connected twice": ssd_edit(lambda t: t.replace(CONN, CONN + CONN.replace(

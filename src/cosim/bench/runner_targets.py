@@ -13,7 +13,6 @@ The closed-loop rows come from :func:`cosim.bench.closed_loop.closed_loop`; this
 from __future__ import annotations
 
 import random
-import resource
 import subprocess
 import sys
 import tempfile
@@ -129,11 +128,13 @@ def targets(closed: List[dict], recording: List[dict], memory: dict, scenarios) 
         lines.append(f"- recording every output ({rec['parquet']['columns']} columns) in Parquet: {us:.2f} us a step "
                      f"in the master (target < {RECORD_US_TARGET:.0f} us: {_mark(us < RECORD_US_TARGET)}), "
                      f"{rec['parquet']['us_per_step_with_writer']:.2f} us until the writer process is done; CSV "
-                     f"{rec['csv']['us_per_step']:.2f} us in the master, {rec['csv']['us_per_step_with_writer']:.2f} us "
-                     "with its writer (the shortest round-trip text of every double)")
+                     f"{rec['csv']['us_per_step']:.2f} us in the master, "
+                     f"{rec['csv']['us_per_step_with_writer']:.2f} us with its writer "
+                     "(the shortest round-trip text of every double)")
     if memory:
         g = memory["growth"]
-        lines.append(f"- memory flat in run length: peak RSS {memory['short_MiB']:.0f} MiB over {memory['short_s']:g} s, "
+        lines.append(f"- memory flat in run length: peak RSS {memory['short_MiB']:.0f} MiB over "
+                     f"{memory['short_s']:g} s, "
                      f"{memory['long_MiB']:.0f} MiB over {memory['long_s']:g} s, ratio {g:.2f} (target <= "
                      f"{MEMORY_GROWTH_TARGET}: {_mark(g <= MEMORY_GROWTH_TARGET)}); the 1-hour run under 500 MiB "
                      "is `make slow`")

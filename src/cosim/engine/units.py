@@ -21,6 +21,13 @@ def _one_line(err: Exception) -> str:
     return text[:300] or type(err).__name__
 
 
+def _one(k: int):
+    """Like ``operator.itemgetter(k)``, but a 1-tuple (one value of a type is still a sequence)."""
+    def pick(values):
+        return (values[k],)
+    return pick
+
+
 def _bad_input(err: SimulationError) -> SimulationError:
     """A refusal before the first step is a problem of the input (exit code 2), not of the run (3)."""
     err.exit_code = 2
@@ -254,7 +261,7 @@ class FMUUnit:
                 if idx == list(range(len(positions))):
                     pick = None
                 elif len(idx) == 1:
-                    pick = (lambda v, _k=idx[0]: (v[_k],))
+                    pick = _one(idx[0])
                 else:
                     pick = operator.itemgetter(*idx)
                 self._in_groups.append((t, setter, pick, vr, (ctype * len(idx))(), len(idx)))

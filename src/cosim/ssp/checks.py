@@ -115,42 +115,21 @@ def _declared(v, attr) -> Optional[float]:
 
 
 def typed_parameter(name: str, value, v) -> object:
-    """``value`` as the Python value of FMI variable ``v``; refuses what does not fit (see module)."""
+    """``value`` as the Python value of FMI variable ``v`` (:func:`interface.values.coerce`), then checked:
+    an Integer within the FMI range (never wrapped), a Real not NaN, both within the declared [min, max]."""
+    from interface import values as codec
+
     t = v.type
-    if t == "Real":
-        if isinstance(value, bool):
-            raise SSPError(f"parameter {name}: a Boolean value {value!r} for a Real")
-        try:
-            x = float(value)
-        except (TypeError, ValueError):
-            raise SSPError(f"parameter {name}: {value!r} is not a Real") from None
-        if math.isnan(x):
-            raise SSPError(f"parameter {name}: NaN is not a value")
-    elif t == "Integer":
-        if isinstance(value, bool):
-            raise SSPError(f"parameter {name}: a Boolean value {value!r} for an Integer")
-        if isinstance(value, float):
-            if not (math.isfinite(value) and value == int(value)):
-                raise SSPError(f"parameter {name}: {value!r} is not an integer (no Real-to-Integer truncation)")
-            x = int(value)
-        else:
-            try:
-                x = int(str(value).strip())
-            except ValueError:
-                raise SSPError(f"parameter {name}: {value!r} is not an Integer") from None
-        if not INT_MIN <= x <= INT_MAX:
-            raise SSPError(f"parameter {name}: {x} is outside the FMI Integer range [{INT_MIN}, {INT_MAX}]")
-    elif t == "Boolean":
-        if isinstance(value, bool):
-            x = value
-        elif isinstance(value, (int, float)) and value in (0, 1):
-            x = bool(value)
-        elif isinstance(value, str) and value.strip().lower() in ("0", "1", "true", "false"):
-            x = value.strip().lower() in ("1", "true")
-        else:
-            raise SSPError(f"parameter {name}: {value!r} is not a Boolean (true, false, 1, 0)")
-    else:
+    if t not in ("Real", "Integer", "Boolean"):
         return value
+    try:
+        x = codec.coerce(t, value)
+    except (TypeError, ValueError) as err:
+        raise SSPError(f"parameter {name}: {err}") from None
+    if t == "Real" and math.isnan(x):
+        raise SSPError(f"parameter {name}: NaN is not a value")
+    if t == "Integer" and not INT_MIN <= x <= INT_MAX:
+        raise SSPError(f"parameter {name}: {x} is outside the FMI Integer range [{INT_MIN}, {INT_MAX}]")
     lo, hi = _declared(v, "min"), _declared(v, "max")
     if t != "Boolean" and ((lo is not None and x < lo) or (hi is not None and x > hi)):
         raise SSPError(f"parameter {name} = {x!r} is outside its declared range [{lo}, {hi}]")
