@@ -31,6 +31,8 @@ import math
 import pymunk
 from pymunk._chipmunk_cffi import lib as _cp
 
+from . import warm_start
+
 _get_pos = _cp.cpBodyGetPosition
 _get_vel = _cp.cpBodyGetVelocity
 _set_force = _cp.cpBodySetForce
@@ -127,6 +129,8 @@ class RawHandles:
     """Base of the pymunk worlds: raw Chipmunk handles (``_RAW``, set by ``_bind_raw``) survive copies.
 
     pymunk pickles the space and the bodies; the raw handles are dropped and rebound to the copies.
+    The solver's warm-start state, which pymunk leaves out, is carried beside them
+    (:mod:`plant.warm_start`), so that a copy continues bit for bit.
     """
 
     _RAW: tuple = ()
@@ -138,11 +142,15 @@ class RawHandles:
         state = self.__dict__.copy()
         for k in self._RAW:
             state.pop(k, None)
+        state["_warm_start"] = warm_start.capture(self.space)
         return state
 
     def __setstate__(self, state):
+        warm = state.pop("_warm_start", None)
         self.__dict__.update(state)
         self._bind_raw()
+        if warm is not None:
+            warm_start.restore(self.space, warm)
 
 
 class GantryScara(RawHandles):
