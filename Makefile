@@ -14,7 +14,7 @@ SSP_STAMP    := build/ssp/.packed
 export PYTHONPATH := $(CURDIR)/src:$(CURDIR)/fmus
 export MPLBACKEND := Agg
 
-.PHONY: all venv fmus ssp run test bench docs clean help
+.PHONY: all venv fmus ssp run test bench docs clean help examples
 all: fmus ssp
 
 help:
@@ -51,11 +51,24 @@ $(SSP_STAMP): $(FMUS) $(wildcard ssp/*.ssd ssp/*.ssv) $(shell find src/cosim -na
 run: $(SSP_STAMP)
 	$(PY) -m cosim main --ssp-dir build/ssp --out results
 
-test: $(SSP_STAMP)
+test: $(SSP_STAMP) examples
 	$(PY) -m pytest -q
 
 bench: $(SSP_STAMP)
 	$(PY) -m cosim bench --ssp-dir build/ssp --out results/bench
+
+# examples/: a vendor's C FMU of the walking user, compiled with the machine's gcc against the FMI 2.0
+# headers fmpy ships (docs/vendor-contract.md, "A worked example").
+EXAMPLE_FMUS := build/examples/VendorWalkingUser.fmu
+examples: $(EXAMPLE_FMUS)
+
+build/examples/VendorWalkingUser.fmu: examples/vendor_user/walking_user.c examples/vendor_user/modelDescription.xml | $(STAMP)
+	@rm -rf build/examples/VendorWalkingUser && mkdir -p build/examples/VendorWalkingUser/binaries/linux64
+	gcc -std=c99 -O2 -Wall -Wextra -shared -fPIC \
+	  -I"$$($(PY) -c 'import fmpy, os; print(os.path.join(os.path.dirname(fmpy.__file__), "c-code"))')" \
+	  -o build/examples/VendorWalkingUser/binaries/linux64/VendorWalkingUser.so examples/vendor_user/walking_user.c -lm
+	cp examples/vendor_user/modelDescription.xml build/examples/VendorWalkingUser/
+	rm -f $@ && cd build/examples/VendorWalkingUser && $(CURDIR)/$(PY) -m zipfile -c ../VendorWalkingUser.fmu modelDescription.xml binaries
 
 docs: $(STAMP)
 	$(PY) -m cosim docs --out docs/signals.md
