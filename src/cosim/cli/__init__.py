@@ -15,6 +15,7 @@ import sys
 from ..errors import CosimError
 from . import commands
 from .study import add_parser as add_study_parser
+from .vendor import add_parsers as add_vendor_parsers
 
 
 def _add_run_options(p):
@@ -27,6 +28,9 @@ def _add_run_options(p):
                    help="override a parameter (repeatable)")
     p.add_argument("--param-set", help="apply only the bindings of this parameter set")
     p.add_argument("--no-progress", dest="progress", action="store_false", help="no progress bar")
+    p.add_argument("--log-level", choices=("ok", "warning", "discard", "error", "fatal", "none"), default="warning",
+                   help="print FMU log messages of this status and above (default: warning); a failed run "
+                   "keeps every message in <name>.log beside the CSV")
 
 
 def parser() -> argparse.ArgumentParser:
@@ -98,6 +102,7 @@ def parser() -> argparse.ArgumentParser:
     p.add_argument("--repeat", type=int, default=3)
     p.set_defaults(func=commands.cmd_bench)
 
+    add_vendor_parsers(sub)  # swap ARCHIVE COMPONENT FMU --out NEW.ssp | check-fmu FMU --as COMPONENT
     add_study_parser(sub)   # study run FILE --out DIR [--workers N] [--scheduler ADDR] | recommend | bench
     return ap
 

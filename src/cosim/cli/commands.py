@@ -55,7 +55,8 @@ def _run_one(ssp, out_dir: Path, args, label=None) -> dict:
         res = master.simulate(ssp, csv, backend=args.backend, algorithm=args.algorithm, stop_time=args.stop_time,
                               step_size=args.step_size, overrides=args.param, parameter_set=args.param_set,
                               workdir=out_dir, progress=lambda n: info["update"] and info["update"](n),
-                              on_description=on_desc, should_stop=lambda: _STOP["requested"])
+                              on_description=on_desc, should_stop=lambda: _STOP["requested"],
+                              log_level=getattr(args, "log_level", "warning"))
     finally:
         if "close" in info:
             info["close"]()

@@ -22,6 +22,7 @@ step agree exactly whatever their length.
 """
 from __future__ import annotations
 
+import sys
 import tempfile
 from dataclasses import dataclass
 from pathlib import Path
@@ -199,8 +200,11 @@ class Master:
             u.terminate()
 
 
-def build_units(desc: SystemDescription, backend: str, workdir: Path) -> Dict[str, object]:
-    """Instantiate every component of ``desc`` as an FMU (``"fmu"``) or in-process (``"direct"``)."""
+def build_units(desc: SystemDescription, backend: str, workdir: Path, on_log=None) -> Dict[str, object]:
+    """Instantiate every component of ``desc`` as an FMU (``"fmu"``) or in-process (``"direct"``).
+
+    ``on_log`` receives every :class:`cosim.engine.fmu_log.LogMessage` the FMUs log.
+    """
     from .units import DirectUnit, FMUUnit
 
     units = {}
@@ -208,7 +212,7 @@ def build_units(desc: SystemDescription, backend: str, workdir: Path) -> Dict[st
         for name, comp in desc.components.items():
             if backend == "fmu":
                 units[name] = FMUUnit(name, comp.fmu, comp.parameters, workdir / "fmus", desc.start_time,
-                                      desc.stop_time)
+                                      desc.stop_time, on_log=on_log)
             elif backend == "direct":
                 if name not in system.COMPONENTS:
                     raise CosimError(f"the direct runner knows no component {name!r}")
@@ -226,7 +230,7 @@ def simulate(ssp, out_csv, backend: str = "fmu", algorithm: str = "jacobi", stop
              step_size: Optional[float] = None, overrides=None, parameter_set: Optional[str] = None,
              workdir=None, progress: Optional[Callable[[int], None]] = None,
              on_description: Optional[Callable[[SystemDescription], None]] = None,
-             should_stop: Optional[Callable[[], bool]] = None) -> RunResult:
+             should_stop: Optional[Callable[[], bool]] = None, log_level: str = "none") -> RunResult:
     """Run an .ssp end to end and write its CSV.
 
     Parameters
@@ -246,6 +250,11 @@ def simulate(ssp, out_csv, backend: str = "fmu", algorithm: str = "jacobi", stop
         Apply only the bindings of this parameter set.
     workdir : path-like, optional
         Where to extract the archive and FMUs (default: a temporary folder).
+    log_level : {"ok", "warning", "discard", "error", "fatal", "none"}
+        FMU log messages of this status and above are printed to stderr as they come
+        (``[status] instance (category): text``, formatted with their arguments).  Every
+        message of a run that fails, or any warning or worse of a run that succeeds, is kept
+        in ``<csv stem>.log`` beside the CSV (see :mod:`cosim.engine.fmu_log`).
 
     Returns
     -------
@@ -265,19 +274,46 @@ def simulate(ssp, out_csv, backend: str = "fmu", algorithm: str = "jacobi", stop
         t_end = stop_time if stop_time is not None else (desc.stop_time if desc.stop_time is not None else 10.0)
         if not (h > 0) or not (t_end > desc.start_time):
             raise CosimError(f"invalid experiment: step {h!r} s, from {desc.start_time!r} s to {t_end!r} s")
-        units = build_units(desc, backend, tmp)
-        master = None
-        recorder = None
-        steps = 0
+        from . import fmu_log
+
+        shown = fmu_log.level_index(log_level)
+        messages: List[fmu_log.LogMessage] = []
+
+        def on_log(msg):
+            messages.append(msg)
+            if msg.status >= shown:
+                print(msg.line(), file=sys.stderr)
+
+        log_file = out_csv.with_suffix(".log")
+        failed = True
         try:
-            master = Master(units, desc.connections, algorithm)
-            recorder = CSVRecorder(out_csv, master.columns, master.column_units,
-                                   boolean_columns=master.boolean_columns, integer_columns=master.integer_columns)
-            steps = master.run(desc.start_time, t_end, h, recorder, progress, should_stop=should_stop)
+            units = build_units(desc, backend, tmp, on_log=on_log)
+            result = _run_units(units, desc, out_csv, algorithm, t_end, h, progress, should_stop)
+            failed = False
+            return result
         finally:
-            if recorder:
-                recorder.close()
-            for u in units.values():
-                if not getattr(u, "failed", False):  # after fmi2Fatal only freeing would be allowed
-                    u.terminate()
-        return RunResult(out_csv, steps, t_end, h)
+            if failed or any(m.status >= 1 for m in messages):
+                out_csv.parent.mkdir(parents=True, exist_ok=True)
+                log_file.write_text("".join(m.line() + "\n" for m in messages)
+                                    or "(the FMUs logged no message)\n")
+            elif log_file.exists():
+                log_file.unlink()
+
+
+def _run_units(units, desc, out_csv, algorithm, t_end, h, progress, should_stop) -> RunResult:
+    """The master over built units: record, step, terminate."""
+    master = None
+    recorder = None
+    steps = 0
+    try:
+        master = Master(units, desc.connections, algorithm)
+        recorder = CSVRecorder(out_csv, master.columns, master.column_units,
+                               boolean_columns=master.boolean_columns, integer_columns=master.integer_columns)
+        steps = master.run(desc.start_time, t_end, h, recorder, progress, should_stop=should_stop)
+    finally:
+        if recorder:
+            recorder.close()
+        for u in units.values():
+            if not getattr(u, "failed", False):  # after fmi2Fatal only freeing would be allowed
+                u.terminate()
+    return RunResult(out_csv, steps, t_end, h)

@@ -127,13 +127,15 @@ class FMUUnit:
     """
 
     def __init__(self, name: str, fmu_path, parameters: Dict[str, object], unzip_dir, start_time: float,
-                 stop_time: float):
+                 stop_time: float, on_log=None):
         from fmpy import extract, read_model_description
-        from fmpy.fmi2 import FMU2Slave, fmi2CallbackFunctions, fmi2CallbackLoggerTYPE, \
-            fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE, calloc, free
+        from fmpy.fmi2 import FMU2Slave
+
+        from . import fmu_log
 
         self.name = name
-        self.messages: List[str] = []
+        self.messages: List[str] = []          # the texts, formatted with their arguments
+        self.log: List[fmu_log.LogMessage] = []  # with instance, category and status
         md = read_model_description(str(fmu_path), validate=False)
         self.md = md
         variables = {v.name: v for v in md.modelVariables}
@@ -147,14 +149,14 @@ class FMUUnit:
         self.fmu = FMU2Slave(guid=md.guid, unzipDirectory=directory,
                              modelIdentifier=md.coSimulation.modelIdentifier, instanceName=name)
 
-        def log(env, instance, status, category, message):
-            text = message.decode("utf-8", "replace") if isinstance(message, bytes) else str(message)
-            self.messages.append(text)
+        def log(msg):
+            self.messages.append(msg.text)
+            self.log.append(msg)
+            if on_log is not None:
+                on_log(msg)
 
-        callbacks = fmi2CallbackFunctions()
-        callbacks.logger = fmi2CallbackLoggerTYPE(log)
-        callbacks.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
-        callbacks.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
+        # the FMI logger is variadic: fmpy's native proxy formats each message with its arguments
+        callbacks, self._log_key = fmu_log.callbacks(log)
         self._callbacks = callbacks  # keep alive
         self._call("instantiate", lambda: self.fmu.instantiate(callbacks=callbacks, loggingOn=True))
         self._call("setupExperiment", lambda: self.fmu.setupExperiment(startTime=start_time, stopTime=stop_time))
@@ -262,7 +264,10 @@ class FMUUnit:
             raise SimulationError(f"{self.name}: step at t={t!r} refused (status {status}): {detail}")
 
     def terminate(self) -> None:
+        from . import fmu_log
+
         try:
             self.fmu.terminate()
         finally:
             self.fmu.freeInstance()
+            fmu_log.release(self._log_key)
