@@ -1,7 +1,7 @@
 """Command line of the co-simulation: ``python -m cosim <command>`` (or ``hmi-cosim``).
 
 This package only parses and dispatches: :mod:`.commands` holds what each command does,
-:mod:`.study` the ``study`` sub-commands.
+:mod:`.study` the ``study`` sub-commands, :mod:`.battery` the walk battery.
 
 Exit codes: 0 success, 2 bad input (an option, a parameter, an .ssp),
 3 a component refused a call during the run (partial results are kept),
@@ -14,6 +14,7 @@ import sys
 
 from ..errors import CosimError
 from . import commands
+from .battery import add_parser as add_battery_parser
 from .study import add_parser as add_study_parser
 from .vendor import add_parsers as add_vendor_parsers
 
@@ -27,6 +28,9 @@ def _add_run_options(p):
     p.add_argument("--param", action="append", metavar="Component.name=value",
                    help="override a parameter (repeatable)")
     p.add_argument("--param-set", help="apply only the bindings of this parameter set")
+    p.add_argument("--allow-inconsistent", action="store_true",
+                   help="run even if start values contradict the walk (otherwise refused; overrides of the "
+                   "walk re-derive them)")
     p.add_argument("--no-progress", dest="progress", action="store_false", help="no progress bar")
     p.add_argument("--log-level", choices=("ok", "warning", "discard", "error", "fatal", "none"), default="warning",
                    help="print FMU log messages of this status and above (default: warning); a failed run "
@@ -104,6 +108,7 @@ def parser() -> argparse.ArgumentParser:
 
     add_vendor_parsers(sub)  # swap ARCHIVE COMPONENT FMU --out NEW.ssp | check-fmu FMU --as COMPONENT
     add_study_parser(sub)   # study run FILE --out DIR [--workers N] [--scheduler ADDR] | recommend | bench
+    add_battery_parser(sub)  # battery [--walks ...] [--methods ...] [--step-ms ...] [--workers N]
     return ap
 
 

@@ -56,6 +56,7 @@ def _run_one(ssp, out_dir: Path, args, label=None) -> dict:
                               step_size=args.step_size, overrides=args.param, parameter_set=args.param_set,
                               workdir=out_dir, progress=lambda n: info["update"] and info["update"](n),
                               on_description=on_desc, should_stop=lambda: _STOP["requested"],
+                              allow_inconsistent=getattr(args, "allow_inconsistent", False),
                               log_level=getattr(args, "log_level", "warning"))
     finally:
         if "close" in info:

@@ -230,7 +230,8 @@ def simulate(ssp, out_csv, backend: str = "fmu", algorithm: str = "jacobi", stop
              step_size: Optional[float] = None, overrides=None, parameter_set: Optional[str] = None,
              workdir=None, progress: Optional[Callable[[int], None]] = None,
              on_description: Optional[Callable[[SystemDescription], None]] = None,
-             should_stop: Optional[Callable[[], bool]] = None, log_level: str = "none") -> RunResult:
+             should_stop: Optional[Callable[[], bool]] = None, allow_inconsistent: bool = False,
+             make_recorder: Optional[Callable[["Master"], object]] = None, log_level: str = "none") -> RunResult:
     """Run an .ssp end to end and write its CSV.
 
     Parameters
@@ -250,6 +251,13 @@ def simulate(ssp, out_csv, backend: str = "fmu", algorithm: str = "jacobi", stop
         Apply only the bindings of this parameter set.
     workdir : path-like, optional
         Where to extract the archive and FMUs (default: a temporary folder).
+    allow_inconsistent : bool
+        Run even if start values contradict the walk (:func:`cosim.engine.consistency.reconcile`, which
+        otherwise re-derives them after overrides of the walk and refuses contradictions).
+    make_recorder : callable, optional
+        ``make_recorder(master)`` returns the recorder to use instead of the CSV file (anything with
+        ``write(t, values)`` and ``close()``, e.g. :class:`cosim.battery.run.MemoryRecorder`); ``out_csv``
+        is then unused.
     log_level : {"ok", "warning", "discard", "error", "fatal", "none"}
         FMU log messages of this status and above are printed to stderr as they come
         (``[status] instance (category): text``, formatted with their arguments).  Every
@@ -260,14 +268,18 @@ def simulate(ssp, out_csv, backend: str = "fmu", algorithm: str = "jacobi", stop
     -------
     RunResult
     """
-    out_csv = Path(out_csv)
+    out_csv = Path(out_csv) if out_csv is not None else None
     if workdir is not None:
         workdir = Path(workdir).resolve()
         workdir.mkdir(parents=True, exist_ok=True)
     with tempfile.TemporaryDirectory(prefix="hmi_run_", dir=workdir) as tmp:
         tmp = Path(tmp)
         desc = open_ssp(ssp, tmp, parameter_set=parameter_set)
-        apply_overrides(desc, parse_overrides(overrides))
+        parsed = parse_overrides(overrides)
+        apply_overrides(desc, parsed)
+        from .consistency import reconcile
+
+        reconcile(desc, parsed, allow_inconsistent)
         if on_description:
             on_description(desc)
         h = step_size or desc.step_size or 1e-3
@@ -288,27 +300,30 @@ def simulate(ssp, out_csv, backend: str = "fmu", algorithm: str = "jacobi", stop
         failed = True
         try:
             units = build_units(desc, backend, tmp, on_log=on_log)
-            result = _run_units(units, desc, out_csv, algorithm, t_end, h, progress, should_stop)
+            result = _run_units(units, desc, out_csv, algorithm, t_end, h, progress, should_stop, make_recorder)
             failed = False
             return result
         finally:
-            if failed or any(m.status >= 1 for m in messages):
+            if make_recorder is None and (failed or any(m.status >= 1 for m in messages)):
                 out_csv.parent.mkdir(parents=True, exist_ok=True)
                 log_file.write_text("".join(m.line() + "\n" for m in messages)
                                     or "(the FMUs logged no message)\n")
-            elif log_file.exists():
+            elif make_recorder is None and log_file.exists():
                 log_file.unlink()
 
 
-def _run_units(units, desc, out_csv, algorithm, t_end, h, progress, should_stop) -> RunResult:
+def _run_units(units, desc, out_csv, algorithm, t_end, h, progress, should_stop, make_recorder) -> RunResult:
     """The master over built units: record, step, terminate."""
     master = None
     recorder = None
     steps = 0
     try:
         master = Master(units, desc.connections, algorithm)
-        recorder = CSVRecorder(out_csv, master.columns, master.column_units,
-                               boolean_columns=master.boolean_columns, integer_columns=master.integer_columns)
+        if make_recorder is not None:
+            recorder = make_recorder(master)
+        else:
+            recorder = CSVRecorder(out_csv, master.columns, master.column_units,
+                                   boolean_columns=master.boolean_columns, integer_columns=master.integer_columns)
         steps = master.run(desc.start_time, t_end, h, recorder, progress, should_stop=should_stop)
     finally:
         if recorder:
