@@ -14,7 +14,7 @@ SSP_STAMP    := build/ssp/.packed
 export PYTHONPATH := $(CURDIR)/src:$(CURDIR)/fmus
 export MPLBACKEND := Agg
 
-.PHONY: all venv fmus ssp run test bench battery docs clean help examples
+.PHONY: all venv fmus ssp run test bench battery docs clean help examples containers
 all: fmus ssp
 
 help:
@@ -73,6 +73,14 @@ build/examples/VendorWalkingUser.fmu: examples/vendor_user/walking_user.c exampl
 	  -o build/examples/VendorWalkingUser/binaries/linux64/VendorWalkingUser.so examples/vendor_user/walking_user.c -lm
 	cp examples/vendor_user/modelDescription.xml build/examples/VendorWalkingUser/
 	rm -f $@ && cd build/examples/VendorWalkingUser && $(CURDIR)/$(PY) -m zipfile -c ../VendorWalkingUser.fmu modelDescription.xml binaries
+
+# The whole closed loop as one FMU per scenario (fmu-manipulation-toolbox's fmucontainer), with an
+# FMI 2.0 and an FMI 3.0 interface: build/containers/fmi2/<scenario>.fmu, build/containers/fmi3/<scenario>.fmu.
+containers: build/containers/.built
+
+build/containers/.built: $(SSP_STAMP)
+	$(PY) -m cosim.thirdparty.container build/ssp build/containers
+	@touch $@
 
 docs: $(STAMP)
 	$(PY) -m cosim docs --out docs/signals.md
