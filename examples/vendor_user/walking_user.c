@@ -344,6 +344,12 @@ fmi2Status fmi2DoStep(fmi2Component c, fmi2Real t, fmi2Real h, fmi2Boolean noSet
     /* the step-grid rule: snap the end of the step to the grid of the DefaultExperiment step */
     double t1 = t + h, k = round(t1 / H0);
     if (fabs(t1 - k * H0) <= 1e-6 * H0) t1 = k * H0;
+#ifdef REFUSE_AFTER /* test builds only: what does a master do with a refused step? */
+    if (t1 > REFUSE_AFTER) {
+        logf_(u, REFUSE_STATUS, "logStatusDiscard", "test build: step to t = %g refused", t1);
+        return REFUSE_STATUS;
+    }
+#endif
     outputs_at(u, t1, u->r[XEX], u->r[XEY], u->r[VEX], u->r[VEY]);
     u->time = t1;
     return fmi2OK;
