@@ -77,13 +77,28 @@ def _dispatch(env, instance, status, category, message):
 _LOGGER = None
 
 
-def callbacks(sink: Callable[[LogMessage], None]):
+def formats_messages(generation_tool: Optional[str]) -> bool:
+    """Whether an FMU's messages are printf formats (FMI 2.0), or plain text.
+
+    pythonfmu 0.7.0's C++ layer hands its Python message to the logger *as the format*,
+    unescaped: a ``%`` in it (a file name, a parameter value) would make ``vsnprintf`` read
+    arguments that are not there and crash the process.  Its FMUs (``generationTool="PythonFMU
+    ..."``) are therefore logged without the formatting proxy, their text as it comes; every
+    other FMU follows the standard.
+    """
+    return not (generation_tool or "").startswith("PythonFMU")
+
+
+def callbacks(sink: Callable[[LogMessage], None], formatted: bool = True):
     """A callback structure whose log messages, formatted, go to ``sink``.
 
     Parameters
     ----------
     sink : callable
         Called with a :class:`LogMessage` for every message the FMU logs.
+    formatted : bool
+        Format the messages with their arguments (fmpy's native proxy); False for FMUs whose
+        messages are plain text (:func:`formats_messages`).
 
     Returns
     -------
@@ -105,12 +120,13 @@ def callbacks(sink: Callable[[LogMessage], None]):
     cb.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
     cb.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
     cb.componentEnvironment = key
-    try:
-        from fmpy.logging import addLoggerProxy
+    if formatted:
+        try:
+            from fmpy.logging import addLoggerProxy
 
-        addLoggerProxy(byref(cb))
-    except Exception:  # pragma: no cover - no proxy for this platform: messages stay unformatted
-        pass
+            addLoggerProxy(byref(cb))
+        except Exception:  # pragma: no cover - no proxy for this platform: messages stay unformatted
+            pass
     return cb, key
 
 

@@ -156,7 +156,7 @@ class FMUUnit:
                 on_log(msg)
 
         # the FMI logger is variadic: fmpy's native proxy formats each message with its arguments
-        callbacks, self._log_key = fmu_log.callbacks(log)
+        callbacks, self._log_key = fmu_log.callbacks(log, fmu_log.formats_messages(md.generationTool))
         self._callbacks = callbacks  # keep alive
         self._call("instantiate", lambda: self.fmu.instantiate(callbacks=callbacks, loggingOn=True))
         self._call("setupExperiment", lambda: self.fmu.setupExperiment(startTime=start_time, stopTime=stop_time))
