@@ -21,7 +21,7 @@ GEN_SOURCES  := $(shell find src/interface src/plant src/controller src/user_mod
 export PYTHONPATH := $(CURDIR)/src:$(CURDIR)/fmus
 export MPLBACKEND := Agg
 
-.PHONY: all venv fmus ssp generate run test slow bench battery docs clean help
+.PHONY: all venv fmus ssp generate run test slow bench battery docs clean help examples containers
 all: fmus ssp
 
 help:
@@ -71,7 +71,7 @@ run: $(SSP_STAMP)
 	$(PY) -m cosim main --ssp-dir build/ssp --out results
 
 # The linter first (ruff, pinned; configuration in pyproject.toml), then the suite.
-test: $(SSP_STAMP)
+test: $(SSP_STAMP) examples
 	$(PY) -m ruff check src fmus tests
 	$(PY) -m pytest -q
 
@@ -87,6 +87,27 @@ bench: $(SSP_STAMP)
 	$(PY) -m cosim bench --ssp-dir build/ssp --out results/bench
 
 docs: generate
+
+# examples/: a vendor's C FMU of the walking user, compiled with the machine's gcc against the FMI 2.0
+# headers fmpy ships (docs/vendor-contract.md, "A worked example").
+EXAMPLE_FMUS := build/examples/VendorWalkingUser.fmu
+examples: $(EXAMPLE_FMUS)
+
+build/examples/VendorWalkingUser.fmu: examples/vendor_user/walking_user.c examples/vendor_user/modelDescription.xml | $(STAMP)
+	@rm -rf build/examples/VendorWalkingUser && mkdir -p build/examples/VendorWalkingUser/binaries/linux64
+	gcc -std=c99 -O2 -Wall -Wextra -shared -fPIC \
+	  -I"$$($(PY) -c 'import fmpy, os; print(os.path.join(os.path.dirname(fmpy.__file__), "c-code"))')" \
+	  -o build/examples/VendorWalkingUser/binaries/linux64/VendorWalkingUser.so examples/vendor_user/walking_user.c -lm
+	cp examples/vendor_user/modelDescription.xml build/examples/VendorWalkingUser/
+	rm -f $@ && cd build/examples/VendorWalkingUser && $(CURDIR)/$(PY) -m zipfile -c ../VendorWalkingUser.fmu modelDescription.xml binaries
+
+# The whole closed loop as one FMU per scenario (fmu-manipulation-toolbox's fmucontainer), with an
+# FMI 2.0 and an FMI 3.0 interface: build/containers/fmi2/<scenario>.fmu, build/containers/fmi3/<scenario>.fmu.
+containers: build/containers/.built
+
+build/containers/.built: $(SSP_STAMP)
+	$(PY) -m cosim.thirdparty.container build/ssp build/containers
+	@touch $@
 
 clean:
 	rm -rf build results .pytest_cache

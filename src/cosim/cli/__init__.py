@@ -18,6 +18,7 @@ from ..model.scenarios import METHODS
 from . import commands
 from .battery import add_parser as add_battery_parser
 from .study import add_parser as add_study_parser
+from .vendor import add_parsers as add_vendor_parsers
 
 
 def _add_run_options(p):
@@ -41,6 +42,9 @@ def _add_run_options(p):
     p.add_argument("--checkpoint-every", type=float, metavar="T",
                    help="write a checkpoint every T simulated seconds (CSV results)")
     p.add_argument("--resume", action="store_true", help="continue an interrupted run from its checkpoint")
+    p.add_argument("--log-level", choices=("ok", "warning", "discard", "error", "fatal", "none"), default="warning",
+                   help="print FMU log messages of this status and above (default: warning); a failed run "
+                   "keeps every message in <name>.log beside the CSV")
 
 
 class _Parser(argparse.ArgumentParser):
@@ -118,6 +122,7 @@ def parser() -> argparse.ArgumentParser:
     p.add_argument("--repeat", type=int, default=3)
     p.set_defaults(func=commands.cmd_bench)
 
+    add_vendor_parsers(sub)  # swap ARCHIVE COMPONENT FMU --out NEW.ssp | check-fmu FMU --as COMPONENT
     add_study_parser(sub)   # study run FILE --out DIR [--workers N] [--scheduler ADDR] | recommend | bench
     add_battery_parser(sub)  # battery [--walks ...] [--methods ...] [--step-ms ...] [--workers N]
     return ap

@@ -66,7 +66,8 @@ def _run_locked(ssp, out_dir: Path, args, label=None) -> dict:
                               record=getattr(args, "record", None), record_every=getattr(args, "record_every", 1),
                               fmt=fmt, metrics={}, checkpoint_every=getattr(args, "checkpoint_every", None),
                               resume=getattr(args, "resume", False),
-                              allow_inconsistent=getattr(args, "allow_inconsistent", False))
+                              allow_inconsistent=getattr(args, "allow_inconsistent", False),
+                              log_level=getattr(args, "log_level", "warning"))
     finally:
         if "close" in info:
             info["close"]()

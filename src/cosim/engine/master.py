@@ -22,6 +22,7 @@ step agree exactly whatever their length.
 """
 from __future__ import annotations
 
+import sys
 import tempfile
 from dataclasses import dataclass
 from itertools import chain
@@ -222,8 +223,11 @@ class Master:
             u.terminate()
 
 
-def build_units(desc: SystemDescription, backend: str, workdir: Path) -> Dict[str, object]:
-    """Instantiate every component of ``desc`` as an FMU (``"fmu"``) or in-process (``"direct"``)."""
+def build_units(desc: SystemDescription, backend: str, workdir: Path, on_log=None) -> Dict[str, object]:
+    """Instantiate every component of ``desc`` as an FMU (``"fmu"``) or in-process (``"direct"``).
+
+    ``on_log`` receives every :class:`cosim.engine.fmu_log.LogMessage` the FMUs log.
+    """
     from .units import DirectUnit, FMUUnit
 
     units = {}
@@ -231,7 +235,7 @@ def build_units(desc: SystemDescription, backend: str, workdir: Path) -> Dict[st
         for name, comp in desc.components.items():
             if backend == "fmu":
                 units[name] = FMUUnit(name, comp.fmu, comp.parameters, workdir / "fmus", desc.start_time,
-                                      desc.stop_time)
+                                      desc.stop_time, on_log=on_log)
             elif backend == "direct":
                 if name not in system.COMPONENTS:
                     raise CosimError(f"the direct runner knows no component {name!r}")
@@ -252,7 +256,8 @@ def simulate(ssp, out_csv, backend: str = "fmu", algorithm: str = "jacobi", stop
              should_stop: Optional[Callable[[], bool]] = None, allow_inconsistent: bool = False,
              make_recorder: Optional[Callable[["Master"], object]] = None, record: Optional[str] = None,
              record_every: int = 1, fmt: str = "csv", metrics: Optional[dict] = None,
-             checkpoint_every: Optional[float] = None, resume: bool = False) -> RunResult:
+             checkpoint_every: Optional[float] = None, resume: bool = False,
+             log_level: str = "none") -> RunResult:
     """Run an .ssp end to end and write its result file.
 
     Parameters
@@ -291,6 +296,11 @@ def simulate(ssp, out_csv, backend: str = "fmu", algorithm: str = "jacobi", stop
         Write ``<result>.checkpoint`` every this many simulated seconds (:mod:`.checkpoint`).
     resume : bool
         Continue from that checkpoint.
+    log_level : {"ok", "warning", "discard", "error", "fatal", "none"}
+        FMU log messages of this status and above are printed to stderr as they come
+        (``[status] instance (category): text``, formatted with their arguments).  Every
+        message of a run that fails, or any warning or worse of a run that succeeds, is kept
+        in ``<csv stem>.log`` beside the CSV (see :mod:`cosim.engine.fmu_log`).
 
     Returns
     -------
@@ -329,56 +339,78 @@ def simulate(ssp, out_csv, backend: str = "fmu", algorithm: str = "jacobi", stop
         desc.experiment = exp
         if on_description:
             on_description(desc)
-        ck_path = out_csv.with_name(out_csv.name + ".checkpoint") if out_csv is not None else None
-        key = {"archive": ckpt.archive_digest(ssp) if (every_steps or resume) else None, "backend": backend,
-               "algorithm": algorithm, "stop": t_end, "step": h, "overrides": sorted(overrides or []),
-               "parameter_set": parameter_set, "record": record, "record_every": record_every, "format": fmt}
-        blob = ckpt.load(ck_path, key) if resume else None
-        units = build_units(desc, backend, tmp)
-        master = None
-        rec = None
-        observer = None
-        steps = 0
+        from . import fmu_log
+
+        shown = fmu_log.level_index(log_level)
+        messages: List[fmu_log.LogMessage] = []
+
+        def on_log(msg):
+            messages.append(msg)
+            if msg.status >= shown:
+                print(msg.line(), file=sys.stderr)
+
+        log_file = out_csv.with_suffix(".log") if out_csv is not None else None
+        failed = True
         try:
-            master = Master(units, desc.connections, algorithm)
-            if metrics is not None:
-                from .metrics_stream import StreamingMetrics
+            ck_path = out_csv.with_name(out_csv.name + ".checkpoint") if out_csv is not None else None
+            key = {"archive": ckpt.archive_digest(ssp) if (every_steps or resume) else None, "backend": backend,
+                   "algorithm": algorithm, "stop": t_end, "step": h, "overrides": sorted(overrides or []),
+                   "parameter_set": parameter_set, "record": record, "record_every": record_every, "format": fmt}
+            blob = ckpt.load(ck_path, key) if resume else None
+            units = build_units(desc, backend, tmp, on_log=on_log)
+            master = None
+            rec = None
+            observer = None
+            steps = 0
+            try:
+                master = Master(units, desc.connections, algorithm)
+                if metrics is not None:
+                    from .metrics_stream import StreamingMetrics
 
-                observer = StreamingMetrics(master.columns, **metrics)
-            first = 0
-            if blob is not None:
-                for n, u in units.items():
-                    ckpt.restore_unit(u, blob["states"][n])
-                master._outs = blob["outs"]
-                first = blob["step"]
-                ckpt.cut_csv(out_csv, blob["rows"])
-                if blob["observer"] is not None and observer is not None:
-                    import pickle
+                    observer = StreamingMetrics(master.columns, **metrics)
+                first = 0
+                if blob is not None:
+                    for n, u in units.items():
+                        ckpt.restore_unit(u, blob["states"][n])
+                    master._outs = blob["outs"]
+                    first = blob["step"]
+                    ckpt.cut_csv(out_csv, blob["rows"])
+                    if blob["observer"] is not None and observer is not None:
+                        import pickle
 
-                    observer = pickle.loads(blob["observer"])
-            if make_recorder is not None:
-                rec = make_recorder(master)
-            else:
-                rec = file_recorder(out_csv, fmt, master.columns, master.column_units, master.boolean_columns,
-                                    master.integer_columns, patterns=record, append=blob is not None)
+                        observer = pickle.loads(blob["observer"])
+                if make_recorder is not None:
+                    rec = make_recorder(master)
+                else:
+                    rec = file_recorder(out_csv, fmt, master.columns, master.column_units, master.boolean_columns,
+                                        master.integer_columns, patterns=record, append=blob is not None)
 
-            def save(k, outs):
-                getattr(rec, "flush", lambda: None)()
-                ckpt.save(ck_path, key=key, step=k, outs=outs, units=units, observer=observer,
-                          rows=1 + k // int(record_every))
+                def save(k, outs):
+                    getattr(rec, "flush", lambda: None)()
+                    ckpt.save(ck_path, key=key, step=k, outs=outs, units=units, observer=observer,
+                              rows=1 + k // int(record_every))
 
-            steps = master.run(desc.start_time, t_end, h, rec, progress, should_stop=should_stop,
-                               record_every=int(record_every), observer=observer, first_step=first,
-                               checkpoint=save if every_steps else None, checkpoint_every=every_steps)
+                steps = master.run(desc.start_time, t_end, h, rec, progress, should_stop=should_stop,
+                                   record_every=int(record_every), observer=observer, first_step=first,
+                                   checkpoint=save if every_steps else None, checkpoint_every=every_steps)
+            finally:
+                if rec:
+                    rec.close()
+                for u in units.values():
+                    if not getattr(u, "failed", False):  # after fmi2Fatal only freeing would be allowed
+                        u.terminate()
+            if every_steps and ck_path.exists():
+                ck_path.unlink()  # the run is complete
+            result = RunResult(out_csv, steps, t_end, h)
+            if observer is not None:
+                result.metrics = observer.result()
+            failed = False
+            return result
         finally:
-            if rec:
-                rec.close()
-            for u in units.values():
-                if not getattr(u, "failed", False):  # after fmi2Fatal only freeing would be allowed
-                    u.terminate()
-        if every_steps and ck_path.exists():
-            ck_path.unlink()  # the run is complete
-        result = RunResult(out_csv, steps, t_end, h)
-        if observer is not None:
-            result.metrics = observer.result()
-        return result
+            if make_recorder is None and log_file is not None:
+                if failed or any(m.status >= 1 for m in messages):
+                    out_csv.parent.mkdir(parents=True, exist_ok=True)
+                    log_file.write_text("".join(m.line() + "\n" for m in messages)
+                                        or "(the FMUs logged no message)\n")
+                elif log_file.exists():
+                    log_file.unlink()
