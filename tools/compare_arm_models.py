@@ -68,5 +68,45 @@ def main(argv) -> int:
     return 0
 
 
+
+
+def battery_table(lumped_json: Path, linkage_json: Path) -> str:
+    """Per method and step: walks passed and totals over the walks, lumped vs linkage (``cosim battery`` JSON).
+
+        python tools/compare_arm_models.py --battery LUMPED/battery.json LINKAGE/battery.json
+    """
+    import json
+
+    rows = {}
+    for label, path in (("lumped", lumped_json), ("linkage", linkage_json)):
+        for r in json.loads(Path(path).read_text()):
+            key = (r["method"], r["step_ms"])
+            acc = rows.setdefault(key, {}).setdefault(label, {"walks": 0, "passed": 0, "stops_s": 0.0,
+                                                              "near_s": 0.0, "held_s": 0.0, "contact_s": 0.0,
+                                                              "clear_min_m": math.inf, "errors": 0})
+            acc["walks"] += 1
+            if r.get("error"):
+                acc["errors"] += 1
+                continue
+            acc["passed"] += bool(r["passed"])
+            acc["stops_s"] += r["time_at_inner_stop_s"] + r["time_at_outer_stop_s"]
+            acc["near_s"] += r["time_near_workspace_limit_s"]
+            acc["held_s"] += r["time_held_back_s"]
+            acc["contact_s"] += r["time_user_contact_s"]
+            acc["clear_min_m"] = min(acc["clear_min_m"], r["min_user_clearance_m"])
+    out = ["| method | step (ms) | walks passed (lumped / linkage) | time on a stop, s | near a limit, s | "
+           "held back, s | user contact, s | worst clearance, m |", "|---|---|---|---|---|---|---|---|"]
+    for (method, step), v in rows.items():
+        a, b = v["lumped"], v["linkage"]
+        out.append(f"| {method} | {step:g} | {a['passed']}/{a['walks']} / {b['passed']}/{b['walks']} | "
+                   f"{a['stops_s']:.1f} / {b['stops_s']:.1f} | {a['near_s']:.1f} / {b['near_s']:.1f} | "
+                   f"{a['held_s']:.1f} / {b['held_s']:.1f} | {a['contact_s']:.1f} / {b['contact_s']:.1f} | "
+                   f"{a['clear_min_m']:.3f} / {b['clear_min_m']:.3f} |")
+    return "\n".join(out)
+
+
 if __name__ == "__main__":
+    if sys.argv[1:2] == ["--battery"]:
+        print(battery_table(Path(sys.argv[2]), Path(sys.argv[3])))
+        sys.exit(0)
     sys.exit(main(sys.argv[1:]))
