@@ -9,10 +9,12 @@ Writes ``bench.md`` (tables) and ``bench.json`` into the output folder:
   ignores bindings), libcosim and Ecos on the same ``.ssp`` where available;
   each repeated, min and median reported, ratios to our Jacobi runner;
 * per FMU: instantiation (+ initialisation), ``doStep``, one ``getReal`` of
-  all outputs, one ``setReal`` of all inputs;
+  all outputs, one ``setReal`` of all inputs (through our runner's ctypes calls),
+  and the FMI calls timed in C beside the component's own step
+  (:mod:`.fmi_calls`, with the targets of issue 17);
 * peak memory (max RSS) of a whole ``python -m cosim run`` process;
 * a profile of our runner: the share of time in ctypes/FMI transport, the
-  pythonfmu faces, the components' Python code, pymunk, and the master.
+  FMU faces, the components' Python code, pymunk, and the master.
 
 No number here is asserted by the tests; they only check that the benchmark
 runs on a short horizon and writes every row.
@@ -33,8 +35,8 @@ from pathlib import Path
 from typing import Callable, Dict, List
 
 from ..engine import master
-from ..engine.record import CSVRecorder
 from ..ssp.read import open_ssp
+from .fmi_calls import per_fmu_calls
 
 SCENARIOS = ("s1_rope", "s2_virtual")
 
@@ -51,15 +53,18 @@ def _time(fn: Callable[[], object], repeat: int):
     return out, inner
 
 
-def _ours(ssp: Path, backend: str, algorithm: str, horizon: float, record: bool = True) -> Callable[[], float]:
+def _ours(ssp: Path, backend: str, algorithm: str, horizon: float, record: bool = True,
+          fmt: str = "csv") -> Callable[[], float]:
     """A whole run of our master; returns the time spent stepping (without opening and instantiating)."""
+    from ..engine.recording import recorder
+
     def run():
         with tempfile.TemporaryDirectory() as tmp:
             desc = open_ssp(ssp, tmp)
             units = master.build_units(desc, backend, Path(tmp))
             m = master.Master(units, desc.connections, algorithm)
-            rec = CSVRecorder(Path(tmp) / "r.csv", m.columns, m.column_units, boolean_columns=m.boolean_columns,
-                              integer_columns=m.integer_columns) if record else None
+            rec = recorder(Path(tmp) / f"r.{fmt}", fmt, m.columns, m.column_units, m.boolean_columns,
+                           m.integer_columns) if record else None
             try:
                 t = time.perf_counter()
                 m.run(0.0, horizon, 1e-3, rec)
@@ -114,6 +119,7 @@ def closed_loop(ssp_dir: Path, horizon: float, repeat: int) -> List[dict]:
         ssp = ssp_dir / f"{name}.ssp"
         runners = {
             "ours, Jacobi (FMUs)": _ours(ssp, "fmu", "jacobi", horizon),
+            "ours, Jacobi (FMUs), Parquet": _ours(ssp, "fmu", "jacobi", horizon, fmt="parquet"),
             "ours, Gauss-Seidel (FMUs)": _ours(ssp, "fmu", "gauss-seidel", horizon),
             "ours, Jacobi, no recording": _ours(ssp, "fmu", "jacobi", horizon, record=False),
             "direct (no FMI)": _ours(ssp, "direct", "jacobi", horizon),
@@ -207,7 +213,7 @@ def _goals(rows: List[dict]) -> str:
             lines.append(f"  where a step's {ours['stepping_us_per_step_min']:.0f} us go: components "
                          f"{dnorec['stepping_us_per_step_min']:.0f} us (direct, no recording), FMI transport "
                          f"{norec['stepping_us_per_step_min'] - dnorec['stepping_us_per_step_min']:.0f} us "
-                         "(about 21 calls a step at 1.5-3.5 us each through pythonfmu's C++ wrapper), CSV "
+                         "(about 21 ctypes calls a step into the C layer, fmus/native), CSV "
                          f"recording {ours['stepping_us_per_step_min'] - norec['stepping_us_per_step_min']:.0f} us.")
     return "\n".join(lines) + "\n"
 
@@ -266,13 +272,13 @@ def profile(ssp_dir: Path, horizon: float) -> dict:
     prof.disable()
     stats = pstats.Stats(prof).stats
     cats = {"pymunk (physics)": 0.0, "components (plain Python physics/control)": 0.0,
-            "FMU faces (pythonfmu + hmi_fmu_face)": 0.0, "ctypes/FMI transport (C++ wrapper, calls)": 0.0,
+            "FMU faces (hmi_fmu_face)": 0.0, "ctypes/FMI transport (C layer, calls)": 0.0,
             "master + CSV recording": 0.0, "numpy/scipy": 0.0, "other": 0.0}
     for (file, _, func), (_, _, tottime, _, _) in stats.items():
         if "pymunk" in file:
             key = "pymunk (physics)"
-        elif "pythonfmu" in file or "hmi_fmu_face" in file:
-            key = "FMU faces (pythonfmu + hmi_fmu_face)"
+        elif "hmi_fmu_face" in file:
+            key = "FMU faces (hmi_fmu_face)"
         elif any(p in file for p in ("/plant/", "/controller/", "/user_model/", "/environment/", "/interface/")):
             key = "components (plain Python physics/control)"
         elif "/cosim/" in file:
@@ -280,7 +286,7 @@ def profile(ssp_dir: Path, horizon: float) -> dict:
         elif "numpy" in file or "scipy" in file:
             key = "numpy/scipy"
         elif file == "~" and ("CFuncPtr" in func or "ctypes" in func or "built-in method" not in func):
-            key = "ctypes/FMI transport (C++ wrapper, calls)"
+            key = "ctypes/FMI transport (C layer, calls)"
         else:
             key = "other"
         cats[key] += tottime
@@ -308,8 +314,13 @@ def run_all(ssp_dir: Path, out: Path, horizon: float = 5.0, repeat: int = 3) -> 
     result["closed_loop"] = closed_loop(ssp_dir, horizon, repeat)
     result["arm_models"] = arm_models(ssp_dir, horizon, repeat)
     result["per_fmu"] = per_fmu(ssp_dir)
+    result["fmi_calls"] = per_fmu_calls(ssp_dir / "s1_rope.ssp")
     result["memory"] = peak_memory(ssp_dir, horizon)
     result["profile"] = profile(ssp_dir, min(horizon, 2.0))
+    from . import runner_targets
+
+    result["recording"] = runner_targets.recording_cost(ssp_dir, rows=max(2000, int(horizon * 4000)))
+    result["memory_growth"] = runner_targets.memory_growth(ssp_dir, max(0.5, horizon / 2))
     extra = _study_rows(ssp_dir, horizon)
     if extra:
         result["study"] = extra
@@ -324,17 +335,30 @@ def run_all(ssp_dir: Path, out: Path, horizon: float = 5.0, repeat: int = 3) -> 
                                          "real_time_factor_best", "ratio_to_ours_jacobi",
                                          "stepping_us_per_step_min", "stepping_real_time_factor", "error"]),
           _goals(result["closed_loop"]),
+          runner_targets.targets(result["closed_loop"], result["recording"], result["memory_growth"], SCENARIOS),
+          "\n## Recording alone (every output of S1)\n",
+          _table(result["recording"], ["format", "columns", "rows", "us_per_step", "us_per_step_with_writer",
+                                        "bytes_per_row"]),
+          "\n## Memory against run length (S1, direct, Parquet, metrics as the run goes)\n",
+          _table([result["memory_growth"]], ["backend", "short_s", "short_MiB", "long_s", "long_MiB", "growth"]),
           "\n## Plant: lumped arm vs linkage (S1 closed loop, direct runner, Plant.do_step alone)\n",
           _table(result["arm_models"], ["arm_model", "plant_step_us_min", "ratio_to_lumped"]),
           "\n## Per FMU (1 ms steps, s1_rope parameters)\n",
           _table(result["per_fmu"], ["fmu", "instantiate_ms", "doStep_us", "get_outputs_us", "outputs",
                                      "set_real_inputs_us", "real_inputs"]),
+          "\n## Per FMU, FMI calls timed in C beside the component's own step (1 ms, s1_rope)\n",
+          "Targets: one fmi2GetReal of all outputs under 1 us; one fmi2DoStep within 2 us of the "
+          "component's own `do_step` (interleaved blocks, best of each).\n",
+          _table(result["fmi_calls"], ["fmu", "getReal_all_outputs_us", "real_outputs", "doStep_us",
+                                       "component_step_us", "doStep_minus_component_us", "target_getReal_lt_1us",
+                                       "target_doStep_within_2us"]),
           "\n## Memory\n", _table([result["memory"]], ["run", "max_rss_MiB", "exit_code"]),
           "\n## Where our runner's time goes (cProfile self time, s1_rope)\n",
           _table([{"category": k, "share": v["share"], "seconds": v["seconds"]}
                   for k, v in result["profile"].items()], ["category", "share", "seconds"])]
     if extra:
-        md += ["\n## Studies (runs per minute, 1 vs 2 workers)\n", _table(extra, list(extra[0].keys()))]
+        md += ["\n## Studies (runs per minute, 1 vs 2 workers)\n", _table(extra, list(extra[0].keys())),
+               "\n" + runner_targets.study_targets(extra)]
     (out / "bench.md").write_text("\n".join(md) + "\n")
     return result
 
