@@ -6,7 +6,7 @@ the seeds per point, the metrics to keep and the experiment.  :func:`run_study`
 expands it into runs, each identified by a run id derived from its varied
 parameters and seed, and executes them
 
-* in worker processes on this machine (``workers=N``; pythonfmu embeds one
+* in worker processes on this machine (``workers=N``; the FMUs embed one
   interpreter per process, so runs never share a process), or
 * on a Dask distributed cluster (``scheduler="tcp://host:8786"`` or a
   ``distributed.Client``); the ``.ssp`` is shipped to the workers, which need
