@@ -150,3 +150,15 @@ def test_make_rebuilds_only_the_fmus_that_bundle_a_changed_file(fmu_dir, changed
     assert proc.returncode == 0, proc.stderr
     built = {line.split()[-1] for line in proc.stdout.splitlines() if "fmus/build.py --out" in line}
     assert built == rebuilt
+
+
+def test_build_refuses_a_script_that_wraps_another_class_than_the_catalogue(monkeypatch):
+    """The catalogue is the one source: an FMU script wrapping another component does not build."""
+    sys.path.insert(0, str(ROOT / "fmus"))
+    import build
+    from cosim.model.catalog import FMU
+
+    build.check_script("HmiPlant")
+    monkeypatch.setitem(build.CATALOG, "HmiPlant", FMU("user_model.user:UserModel", ("interface",), ()))
+    with pytest.raises(SystemExit, match="fmus/HmiPlant.py must define class HmiPlant wrapping user_model.user"):
+        build.check_script("HmiPlant")
