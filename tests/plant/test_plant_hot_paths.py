@@ -161,7 +161,6 @@ def test_linkage_outputs_equal_the_reference_functions():
         if max(abs(b.angular_velocity) for b in p._mech.prox) < 0.5 * p.omega_max:
             assert (p.tau_1, p.tau_2) == pytest.approx(tuple(tau), rel=1e-12, abs=1e-12)
         t1, t2 = p.theta_1, p.theta_2
-        J = kin.jacobian(t1, t2, p.l1, p.l2)
         assert p.w == pytest.approx(kin.manipulability_joint(t1, t2, p.l1, p.l2), rel=1e-12)
         r = kin.radius_of_delta(0.5 * (t1 - t2), p.l1, p.l2)
         m_r, m_t = arm_masses(r, p.l1, p.l2, p.m_link1, p.m_link2, p.m_handle, p.J_motor)
@@ -169,7 +168,9 @@ def test_linkage_outputs_equal_the_reference_functions():
         M = m_r * np.outer((c, s), (c, s)) + m_t * np.outer((-s, c), (-s, c))
         assert (p.M_arm_xx, p.M_arm_xy, p.M_arm_yy) == pytest.approx((M[0, 0], M[0, 1], M[1, 1]), rel=1e-9,
                                                                      abs=1e-12)
-        # the force the motors exert at the handle is J^-T tau
-        assert (p.F_E_act_x, p.F_E_act_y) == pytest.approx(tuple(np.linalg.solve(J.T, (p.tau_1, p.tau_2))),
+        # the force the motors exert at the handle is J^-T tau, at the configuration tau was computed for
+        assert (p.F_E_act_x, p.F_E_act_y) == pytest.approx(tuple(np.linalg.solve(J0.T, (p.tau_1, p.tau_2))),
                                                            rel=1e-9, abs=1e-9)
+        if np.all(np.abs(J0.T @ fE) < p.tau_max) and max(abs(b.angular_velocity) for b in p._mech.prox) < 0.5:
+            assert (p.F_E_act_x, p.F_E_act_y) == tuple(fE)          # no limit acted: the command, exactly
         assert abs(p.tau_1) <= p.tau_max and abs(p.tau_2) <= p.tau_max

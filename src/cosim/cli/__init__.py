@@ -10,6 +10,7 @@ Exit codes: 0 success, 2 bad input (an option, a parameter, an .ssp),
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 
 from ..errors import CosimError
@@ -17,6 +18,7 @@ from ..model.scenarios import METHODS
 from . import commands
 from .battery import add_parser as add_battery_parser
 from .study import add_parser as add_study_parser
+from .vendor import add_parsers as add_vendor_parsers
 
 
 def _add_run_options(p):
@@ -32,10 +34,28 @@ def _add_run_options(p):
                    help="run even if start values contradict the walk (otherwise refused; overrides of the "
                    "walk re-derive them)")
     p.add_argument("--no-progress", dest="progress", action="store_false", help="no progress bar")
+    p.add_argument("--record", metavar="PATTERNS",
+                   help="outputs to record, comma-separated shell patterns (default: all), e.g. "
+                   "'Plant.*,Prepositioner.x_L_ref_*'")
+    p.add_argument("--record-every", type=int, default=1, metavar="N", help="record every N-th step (and the last)")
+    p.add_argument("--format", choices=("csv", "parquet"), default="csv", help="result file format")
+    p.add_argument("--checkpoint-every", type=float, metavar="T",
+                   help="write a checkpoint every T simulated seconds (CSV results)")
+    p.add_argument("--resume", action="store_true", help="continue an interrupted run from its checkpoint")
+    p.add_argument("--log-level", choices=("ok", "warning", "discard", "error", "fatal", "none"), default="warning",
+                   help="print FMU log messages of this status and above (default: warning); a failed run "
+                   "keeps every message in <name>.log beside the CSV")
+
+
+class _Parser(argparse.ArgumentParser):
+    """Usage errors as one ``error:`` line (exit code 2), like every other refusal."""
+
+    def error(self, message):
+        self.exit(2, f"error: {self.prog}: {' '.join(message.split())} (see --help)\n")
 
 
 def parser() -> argparse.ArgumentParser:
-    ap = argparse.ArgumentParser(prog="hmi-cosim", description=__doc__.split("\n\n")[0],
+    ap = _Parser(prog="hmi-cosim", description=__doc__.split("\n\n")[0],
                                  epilog="Exit codes: 0 ok, 2 bad input, 3 simulation refused, 130 interrupted.")
     sub = ap.add_subparsers(dest="command", required=True, metavar="command")
 
@@ -102,6 +122,7 @@ def parser() -> argparse.ArgumentParser:
     p.add_argument("--repeat", type=int, default=3)
     p.set_defaults(func=commands.cmd_bench)
 
+    add_vendor_parsers(sub)  # swap ARCHIVE COMPONENT FMU --out NEW.ssp | check-fmu FMU --as COMPONENT
     add_study_parser(sub)   # study run FILE --out DIR [--workers N] [--scheduler ADDR] | recommend | bench
     add_battery_parser(sub)  # battery [--walks ...] [--methods ...] [--step-ms ...] [--workers N]
     return ap
@@ -112,7 +133,7 @@ def main(argv=None) -> int:
     try:
         return args.func(args)
     except CosimError as err:
-        print(f"error: {err}", file=sys.stderr)
+        print(f"error: {' '.join(str(err).split())}", file=sys.stderr)
         return err.exit_code
     except KeyboardInterrupt:
         print("interrupted: the results written so far are kept", file=sys.stderr)
@@ -120,3 +141,16 @@ def main(argv=None) -> int:
     except BrokenPipeError:  # output piped into a command that stopped reading (| head)
         sys.stderr.close()
         return 0
+    except OSError as err:  # a file or folder of the user's: missing, unreadable, full disk
+        where = f"{err.filename}: " if getattr(err, "filename", None) else ""
+        print(f"error: {where}{err.strerror or err}", file=sys.stderr)
+        return 2
+    except MemoryError:
+        print("error: out of memory", file=sys.stderr)
+        return 2
+    except Exception as err:  # a bug: one line, the traceback only on request
+        if os.environ.get("HMI_TRACEBACK"):
+            raise
+        print(f"error: internal error ({type(err).__name__}: {err}); set HMI_TRACEBACK=1 for the traceback",
+              file=sys.stderr)
+        return 1
