@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import pytest
 
-from cosim.engine import master, metrics
+from cosim.engine import master, metrics_stream
 from interface import geometry as g
 
 pytestmark = pytest.mark.slow
@@ -24,7 +24,7 @@ def s1(ssp_dir, tmp_path_factory):
         name = "fused" if method == "fused_raw" else method
         res = master.simulate(ssp_dir / f"s1_{name}.ssp", out / f"{method}.csv", backend="direct",
                               overrides=overrides, workdir=out)
-        runs[method] = metrics.from_csv(res.csv)
+        runs[method] = metrics_stream.from_file(res.csv)
     return runs
 
 

@@ -6,7 +6,7 @@ import csv
 import pytest
 from lxml import etree
 
-from cosim.engine import master, metrics
+from cosim.engine import master, metrics_stream
 from cosim.ssp.read import open_ssp
 from cosim.ssp.pack import bind_parameter_set
 from cosim.study.recommend import recommend, ssv_overrides
@@ -91,7 +91,7 @@ def test_recommended_parameter_sets_validate_and_run(tuned, ssp_dir, tmp_path):
     motion = rec.motion_points[0]
     out = master.simulate(ssp_dir / "s1_rope.ssp", tmp_path / "a.csv", backend="direct", stop_time=2.0,
                           overrides=ssv_overrides(rec.ssv, res.study, motion, seed=1), workdir=tmp_path)
-    m = metrics.from_csv(out.csv, startup_distance=0.3)
+    m = metrics_stream.from_file(out.csv, startup_distance=0.3)
     row = next(r for r in res.rows if r["UserModel.R"] == motion["UserModel.R"]
                and all(r[k] == v for k, v in rec.values.items()))
     assert m["after_startup"]["margin_m"] == row["after_startup.margin_m"]

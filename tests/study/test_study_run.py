@@ -4,7 +4,7 @@ from __future__ import annotations
 import csv
 
 
-from cosim.engine import master, metrics
+from cosim.engine import master, metrics_stream
 from cosim.study.expand import run_overrides
 from cosim.study.journal import read_journal
 from cosim.study.run import run_study
@@ -70,7 +70,7 @@ def test_a_row_equals_a_direct_run_with_the_same_overrides(small_reference, ssp_
     point = {n: row[n] for n in res.study.varied}
     out = master.simulate(ssp_dir / "s1_rope.ssp", tmp_path / "one.csv", backend="fmu", stop_time=1.0,
                           overrides=run_overrides(res.study, point, row["seed"]), workdir=tmp_path)
-    m = metrics.from_csv(out.csv, startup_distance=0.1)
+    m = metrics_stream.from_file(out.csv, startup_distance=0.1)
     for name in res.study.metrics:
         part, _, key = name.partition(".")
         assert m[part][key] == row[name]

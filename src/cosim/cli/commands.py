@@ -118,10 +118,10 @@ def cmd_list(args) -> int:
 
 
 def cmd_metrics(args) -> int:
-    from ..engine import metrics
+    from ..engine import metrics, metrics_stream
 
     try:
-        m = metrics.from_csv(args.csv)
+        m = metrics_stream.from_file(args.csv)
     except KeyError as err:
         raise CosimError(f"{args.csv}: {err.args[0]}") from None
     if args.json:

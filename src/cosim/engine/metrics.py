@@ -245,15 +245,6 @@ def compute(data: Dict[str, np.ndarray], r_i: float = g.R_I, r_e: float = g.R_E,
         res["duration_s"] = float(run.dt[m].sum())
         out[key] = res
     return out
-
-
-def from_csv(path, **kwargs) -> dict:
-    """:func:`compute` on a result file (CSV or Parquet), streamed in chunks (:mod:`.metrics_stream`)."""
-    from .metrics_stream import from_file
-
-    return from_file(path, **kwargs)
-
-
 def table(named: Dict[str, dict], part: str = "all") -> str:
     """A plain-text table with one column per run."""
     names = list(named)

@@ -23,8 +23,7 @@ from typing import Sequence
 import numpy as np
 
 from ..errors import CosimError
-from .record import RowBuffer
-from .writer_process import WriterProcess, chunks, exit_code
+from .writer_process import RowBuffer, WriterProcess, chunks, exit_code
 
 
 class _Writer:

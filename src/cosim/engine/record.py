@@ -13,20 +13,7 @@ from array import array
 from pathlib import Path
 from typing import Dict, List, Sequence
 
-from .writer_process import WriterProcess, chunks, exit_code
-
-
-class RowBuffer:
-    """Rows buffered as raw doubles (``_buf``), handed over (``_hand_over``) every ``_every`` rows."""
-
-    def write(self, t: float, values: List) -> None:
-        """One row: the time and ``values`` (a list: floats; ints and Booleans at the integer positions)."""
-        buf = self._buf
-        buf.append(t)
-        buf.fromlist(values)
-        self._n += 1
-        if self._n % self._every == 0:
-            self._hand_over()
+from .writer_process import RowBuffer, WriterProcess, chunks, exit_code
 
 
 class CSVRecorder(RowBuffer):

@@ -13,7 +13,7 @@ import struct
 import subprocess
 import sys
 from array import array
-from typing import Iterator, Sequence
+from typing import Iterator, List, Sequence
 
 from ..errors import CosimError
 
@@ -90,3 +90,16 @@ def chunks(ncols: int) -> Iterator[array]:
 def exit_code(err: OSError) -> int:
     """The writer's exit code for a failed write."""
     return ERRNO_BASE + (getattr(err, "errno", None) or 5)
+
+
+class RowBuffer:
+    """Rows buffered as raw doubles (``_buf``), handed over (``_hand_over``) every ``_every`` rows."""
+
+    def write(self, t: float, values: List) -> None:
+        """One row: the time and ``values`` (a list: floats; ints and Booleans at the integer positions)."""
+        buf = self._buf
+        buf.append(t)
+        buf.fromlist(values)
+        self._n += 1
+        if self._n % self._every == 0:
+            self._hand_over()

@@ -55,7 +55,7 @@ def execute_run(task: dict, ssp) -> dict:
         ``run_id, point, seed, config_hash, status ("ok" | "error"), error, error_kind, metrics
         ({"all": ..., "after_startup": ...} or None), steps, wall_time_s, backend, host, pid``.
     """
-    from ..engine import master, metrics
+    from ..engine import master, metrics_stream
 
     t0 = time.perf_counter()
     rec = {k: task[k] for k in ("run_id", "point", "seed", "config_hash", "backend")}
@@ -70,7 +70,7 @@ def execute_run(task: dict, ssp) -> dict:
             res = master.simulate(path, csv, backend=task["backend"], algorithm=task["algorithm"],
                                   stop_time=task["stop_time"], step_size=task["step_size"], overrides=overrides,
                                   workdir=tmp)
-            m = metrics.from_csv(csv, startup_distance=task["startup_distance"])
+            m = metrics_stream.from_file(csv, startup_distance=task["startup_distance"])
         rec["metrics"] = {p: m[p] for p in PARTS}
         rec["steps"] = res.steps
     except Exception as err:  # recorded, the study goes on
