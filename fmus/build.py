@@ -68,7 +68,7 @@ def check_script(name: str) -> None:
 def bundled_sources(name: str) -> List[Path]:
     """Every file whose change requires rebuilding FMU ``name``."""
     files = [FMUS_DIR / f"{name}.py", FMUS_DIR / "hmi_fmu_face.py", FMUS_DIR / "build.py", ROOT / "constraints.txt",
-             FMUS_DIR / "model_description.py", FMUS_DIR / "native_build.py", FMUS_DIR / "pymunk_state.py",
+             FMUS_DIR / "model_description.py", FMUS_DIR / "native_build.py",
              SRC / "cosim" / "model" / "catalog.py", *NATIVE_SOURCES]
     for pkg in CATALOG[name].packages:
         files += sorted(p for p in (SRC / pkg).rglob("*.py") if "__pycache__" not in p.parts)
@@ -129,7 +129,6 @@ def archive_entries(name: str) -> Dict[str, bytes]:
                                                   mod.STOP_TIME),
         f"binaries/linux64/{name}.so": fmi_binary().read_bytes(),
         "resources/hmi_fmu_face.py": (FMUS_DIR / "hmi_fmu_face.py").read_bytes(),
-        "resources/pymunk_state.py": (FMUS_DIR / "pymunk_state.py").read_bytes(),
         f"resources/{name}.py": (FMUS_DIR / f"{name}.py").read_bytes(),
         "resources/requirements.txt": requirements.encode(),
         "resources/hmi_fmu.json": (json.dumps(meta, indent=1, sort_keys=True) + "\n").encode(),

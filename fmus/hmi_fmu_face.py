@@ -25,7 +25,6 @@ import json
 import math
 import os
 import pickle
-import sys
 
 from interface import Component, ComponentError
 
@@ -135,13 +134,9 @@ class Face:
     def save(model) -> bytes:
         """The whole component as bytes (fmi2GetFMUstate, fmi2SerializeFMUstate).
 
-        With pymunk loaded, pymunk spaces carry Chipmunk's warm-start state too
-        (``pymunk_state``, bundled next to this file), so a restore continues bit for bit.
+        A component whose state pickling leaves out carries it in its own pickling (the plant's
+        pymunk space: :mod:`plant.pymunk_state`), so a restore continues bit for bit.
         """
-        if "pymunk" in sys.modules:
-            import pymunk_state
-
-            return pymunk_state.dumps(model)
         return pickle.dumps(model, protocol=pickle.HIGHEST_PROTOCOL)
 
     @staticmethod

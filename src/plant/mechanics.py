@@ -31,7 +31,7 @@ import math
 import pymunk
 from pymunk._chipmunk_cffi import lib as _cp
 
-from . import warm_start
+from . import pymunk_state
 
 _get_pos = _cp.cpBodyGetPosition
 _get_vel = _cp.cpBodyGetVelocity
@@ -130,7 +130,7 @@ class RawHandles:
 
     pymunk pickles the space and the bodies; the raw handles are dropped and rebound to the copies.
     The solver's warm-start state, which pymunk leaves out, is carried beside them
-    (:mod:`plant.warm_start`), so that a copy continues bit for bit.
+    (:mod:`plant.pymunk_state`), so that a copy continues bit for bit.
     """
 
     _RAW: tuple = ()
@@ -142,7 +142,7 @@ class RawHandles:
         state = self.__dict__.copy()
         for k in self._RAW:
             state.pop(k, None)
-        state["_warm_start"] = warm_start.capture(self.space)
+        state["_warm_start"] = pymunk_state.capture(self.space)
         return state
 
     def __setstate__(self, state):
@@ -150,7 +150,7 @@ class RawHandles:
         self.__dict__.update(state)
         self._bind_raw()
         if warm is not None:
-            warm_start.restore(self.space, warm)
+            pymunk_state.restore(self.space, warm)
 
 
 class GantryScara(RawHandles):

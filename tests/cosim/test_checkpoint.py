@@ -80,7 +80,7 @@ def test_resume_with_other_options_is_refused(ssp_dir, tmp_path):
 @pytest.mark.parametrize("arm_model", [0, 1])
 def test_pickled_plant_continues_bit_for_bit(arm_model):
     """pymunk leaves the solver's warm start and the bodies' exact centres out of its pickles; the
-    plant carries them (plant.warm_start), for the lumped arm and the linkage."""
+    plant carries them (plant.pymunk_state), for the lumped arm and the linkage."""
     from plant.plant import Plant
 
     def drive(p, k):

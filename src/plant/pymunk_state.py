@@ -13,18 +13,17 @@ angle, about the centre of gravity), so the bodies' raw numbers (centre of gravi
 velocity, force, angle, rates, torque, transform) are carried as Chipmunk holds them.
 
 Without them a restored space continues *differently* in the last bits (the linkage's chain of
-pivot joints shows it after one step).  :func:`dumps` / :func:`loads` pickle an object graph and
-carry these numbers for every :class:`pymunk.Space` in it.  The raw offsets are not guessed: they
+pivot joints shows it after one step).  :func:`capture` reads these numbers from a space and
+:func:`restore` writes them into its unpickled copy; the plant's pickling carries them
+(:class:`plant.mechanics.RawHandles`), so a pickled plant continues bit for bit.  The raw offsets are not guessed: they
 are found once per process by stepping a probe space and locating, in each constraint's memory,
 the impulse that ``constraint.impulse`` (``cpConstraintGetImpulse``) reports, and in the space's
 memory the step size that ``space.current_time_step`` reports.  A constraint kind the probe does
-not cover makes :func:`dumps` raise, so a state is never saved inexactly without saying so.
+not cover makes :func:`capture` raise, so a state is never saved inexactly without saying so.
 Spaces with shapes are refused too (contact arbiters are not carried).
 """
 from __future__ import annotations
 
-import copyreg
-import io
 import math
 import pickle
 import struct
@@ -143,7 +142,14 @@ def _layouts():
     return _LAYOUTS
 
 
-def _capture(space: pymunk.Space):
+def capture(space: pymunk.Space):
+    """The numbers of ``space`` that pymunk's pickling leaves out, as Chipmunk holds them.
+
+    Raises
+    ------
+    pickle.PicklingError
+        For a constraint kind the probe does not cover, or a space with shapes.
+    """
     layouts, dt_off, body = _layouts()
     if space.shapes:
         raise pickle.PicklingError("a pymunk space with shapes: its contact arbiters cannot be saved exactly")
@@ -159,9 +165,9 @@ def _capture(space: pymunk.Space):
     return raws, _raw(space._space, dt_off, 8), bodies
 
 
-def _restore(space: pymunk.Space, state) -> None:
-    pymunk_state, (raws, dt, bodies) = state
-    space.__setstate__(pymunk_state)
+def restore(space: pymunk.Space, state) -> None:
+    """Write :func:`capture`'s numbers into an unpickled copy of the same space."""
+    raws, dt, bodies = state
     layouts, dt_off, body = _layouts()
     constraints = space.constraints
     if len(constraints) != len(raws):
@@ -173,22 +179,3 @@ def _restore(space: pymunk.Space, state) -> None:
         raise pickle.UnpicklingError("pymunk space: body count differs from the saved one")
     for b, raw in zip(space.bodies, bodies):
         _write(b._body, body[0], raw)
-
-
-class _Pickler(pickle.Pickler):
-    def reducer_override(self, obj):
-        if type(obj) is pymunk.Space:
-            return copyreg.__newobj__, (pymunk.Space,), (obj.__getstate__(), _capture(obj)), None, None, _restore
-        return NotImplemented
-
-
-def dumps(obj) -> bytes:
-    """``pickle.dumps(obj)`` that also carries every pymunk space's warm-start state."""
-    f = io.BytesIO()
-    _Pickler(f, protocol=pickle.HIGHEST_PROTOCOL).dump(obj)
-    return f.getvalue()
-
-
-def loads(blob: bytes):
-    """The inverse of :func:`dumps` (``pickle.loads``)."""
-    return pickle.loads(blob)
