@@ -105,20 +105,11 @@ class ParquetRecorder(RowBuffer):
         else:
             self._writer = _Writer(self.path, names, units, kinds)
 
-    def flush(self) -> None:
-        self._hand_over()
-
-    def _hand_over(self) -> None:
-        if not self._buf:
-            return
-        buf, self._buf = self._buf, array("d")
-        if self._proc is None:
-            try:
-                self._writer.write(buf)
-            except OSError as err:
-                raise CosimError(f"writing {self.path} failed: {err.strerror or err}") from None
-            return
-        self._proc.send(buf)
+    def _write_here(self, buf: array) -> None:
+        try:
+            self._writer.write(buf)
+        except OSError as err:
+            raise CosimError(f"writing {self.path} failed: {err.strerror or err}") from None
 
     def close(self) -> None:
         """Write what is left and the footer; wait for the writer."""

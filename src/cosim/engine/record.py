@@ -28,6 +28,23 @@ class RowBuffer:
         if self._n % self._every == 0:
             self._hand_over()
 
+    def flush(self) -> None:
+        """Hand the buffered rows over to the writer now (before a checkpoint)."""
+        self._hand_over()
+
+    def _hand_over(self) -> None:
+        """Send the buffered rows to the writer process (``_proc``), or write them here (``_write_here``)."""
+        if not self._buf:
+            return
+        buf, self._buf = self._buf, array("d")
+        if self._proc is not None:
+            self._proc.send(buf)
+        else:
+            self._write_here(buf)
+
+    def _write_here(self, buf: array) -> None:
+        raise NotImplementedError
+
 
 class CSVRecorder(RowBuffer):
     """Append rows to a CSV file as the run goes.
@@ -84,18 +101,8 @@ class CSVRecorder(RowBuffer):
     def _every(self) -> int:
         return self.flush_every
 
-    def flush(self) -> None:
-        """Hand the buffered rows over to the writer now (before a checkpoint)."""
-        self._hand_over()
-
-    def _hand_over(self) -> None:
-        if not self._buf:
-            return
-        buf, self._buf = self._buf, array("d")
-        if self._proc is not None:
-            self._proc.send(buf)
-        else:
-            _append_rows(self._f.fileno(), format_rows(buf, self._ncols, self._ints), self.path)
+    def _write_here(self, buf: array) -> None:
+        _append_rows(self._f.fileno(), format_rows(buf, self._ncols, self._ints), self.path)
 
     def close(self) -> None:
         """Write what is left and wait for the writer."""
