@@ -35,35 +35,31 @@ def _drive(unit, steps, dt=1e-3):
     return trace
 
 
-@pytest.mark.parametrize("name", FMU_NAMES)
-def test_fmu_equals_component(fmu_dir, tmp_path, name):
+def _fmu_and_direct(fmu_dir, tmp_path, name, params, steps=300):
+    """FMU ``name`` through fmpy and its component called directly, each driven ``steps`` steps."""
     cls = component_class(name)
-    fmu = FMUUnit(name, fmu_dir / f"{name}.fmu", {}, tmp_path, 0.0, 1.0)
-    direct = DirectUnit(name, cls, {})
+    fmu = FMUUnit(name, fmu_dir / f"{name}.fmu", params, tmp_path, 0.0, 1.0)
+    direct = DirectUnit(name, cls, params)
     for u in (fmu, direct):
         u.signals = cls.SIGNALS
     try:
-        a = _drive(fmu, 300)
+        a = _drive(fmu, steps)
     finally:
         fmu.terminate()
-    b = _drive(direct, 300)
+    return fmu, direct, a, _drive(direct, steps)
+
+
+@pytest.mark.parametrize("name", FMU_NAMES)
+def test_fmu_equals_component(fmu_dir, tmp_path, name):
+    fmu, direct, a, b = _fmu_and_direct(fmu_dir, tmp_path, name, {})
     assert fmu.output_names == direct.output_names
     assert a == b  # exact equality, every output, every step
 
 
 @pytest.mark.parametrize("arm_model", [0, 1])
 def test_plant_fmu_equals_component_for_both_arm_models(fmu_dir, tmp_path, arm_model):
-    cls = component_class("HmiPlant")
-    params = {"arm_model": arm_model}
-    fmu = FMUUnit("HmiPlant", fmu_dir / "HmiPlant.fmu", params, tmp_path, 0.0, 1.0)
-    direct = DirectUnit("HmiPlant", cls, params)
-    for u in (fmu, direct):
-        u.signals = cls.SIGNALS
-    try:
-        a = _drive(fmu, 300)
-    finally:
-        fmu.terminate()
-    assert a == _drive(direct, 300)
+    _, _, a, b = _fmu_and_direct(fmu_dir, tmp_path, "HmiPlant", {"arm_model": arm_model})
+    assert a == b
 
 
 def _bad_real_input(cls):
