@@ -12,6 +12,8 @@ import pytest
 from interface import geometry as g
 from plant import Plant
 
+from plant_common import smooth_inputs
+
 Lumped = functools.partial(Plant, arm_model=0)
 
 
@@ -159,16 +161,9 @@ def test_internal_actuator_force_conserves_momentum():
 
 def test_1ms_and_10ms_communication_steps_agree():
     # smooth, zero-mean-velocity force profiles, sampled at mid-step; no stop is hit
-    def inputs(q, t):
-        q.F_E_cmd_x = 10.0 * math.cos(math.pi * t)
-        q.F_E_cmd_y = -8.0 * math.cos(0.8 * math.pi * t)
-        q.F_L_cmd_x = 60.0 * math.cos(0.6 * math.pi * t)
-        q.F_L_cmd_y = -50.0 * math.cos(math.pi * t)
-        q.F_U_x = 3.0 * math.cos(1.2 * math.pi * t)
-
     a, b = Lumped(force_noise_std=0.0), Lumped(force_noise_std=0.0)
-    ra = run(a, 2.0, 1e-3, inputs, lambda q: (q.true_state(), true_r(q)))[9::10]
-    rb = run(b, 2.0, 1e-2, inputs, lambda q: (q.true_state(), true_r(q)))
+    ra = run(a, 2.0, 1e-3, smooth_inputs, lambda q: (q.true_state(), true_r(q)))[9::10]
+    rb = run(b, 2.0, 1e-2, smooth_inputs, lambda q: (q.true_state(), true_r(q)))
     assert len(ra) == len(rb) == 200
     assert all(a.r_i + 0.01 < x[1] < a.r_e - 0.01 for x in ra)
     for (sa, _), (sb, _) in zip(ra, rb):

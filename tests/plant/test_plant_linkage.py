@@ -16,6 +16,8 @@ from plant import Plant
 from plant import capability as cap
 from plant import kinematics as kin
 
+from plant_common import smooth_inputs
+
 L1, L2 = g.L1, g.L2
 HEAVY_PPU = {"m_Lx": 1.0e5, "m_Ly": 5.0e4}          # a PPU that barely moves: the arm alone
 
@@ -313,19 +315,12 @@ def test_first_order_force_lag_has_the_bandwidth():
 
 def test_1ms_and_10ms_communication_steps_agree():
     """The driver maps J^T F every sub-step, so 10 ms communication steps give the 1 ms trajectory."""
-    def inputs(q, t):
-        q.F_E_cmd_x = 10.0 * math.cos(math.pi * t)
-        q.F_E_cmd_y = -8.0 * math.cos(0.8 * math.pi * t)
-        q.F_L_cmd_x = 60.0 * math.cos(0.6 * math.pi * t)
-        q.F_L_cmd_y = -50.0 * math.cos(math.pi * t)
-        q.F_U_x = 3.0 * math.cos(1.2 * math.pi * t)
-
     out = {}
     for dt in (1e-3, 1e-2):
         p = linkage()
         rec = []
         for k in range(int(round(2.0 / dt))):
-            inputs(p, (k // int(round(1e-2 / dt))) * 1e-2 + 5e-3)     # the same held inputs per 10 ms
+            smooth_inputs(p, (k // int(round(1e-2 / dt))) * 1e-2 + 5e-3)   # the same held inputs per 10 ms
             p.do_step(k * dt, dt)
             rec.append(p.true_state())
         out[dt] = rec[int(round(1e-2 / dt)) - 1::int(round(1e-2 / dt))]
