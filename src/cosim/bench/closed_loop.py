@@ -231,7 +231,9 @@ def per_fmu(ssp_dir: Path, n: int = 2000) -> List[dict]:
             t_inst = time.perf_counter() - t
             reals = [k for k, (_, ty) in enumerate(u.input_names) if ty == "Real"]
             u.bind_inputs(reals)
-            values = [0.0] * len(reals)
+            # the inputs' start values: inside every declared range (0 is not, e.g. the arm's inertia)
+            starts = {v.name: v.start for v in u.md.modelVariables}
+            values = [float(starts.get(u.input_names[k][0]) or 0.0) for k in reals]
             out = u.outputs()
             t = time.perf_counter()
             for _ in range(n):

@@ -15,23 +15,6 @@ from typing import Dict, List, Sequence
 
 from .writer_process import RowBuffer, WriterProcess, chunks, exit_code
 
-    def flush(self) -> None:
-        """Hand the buffered rows over to the writer now (before a checkpoint)."""
-        self._hand_over()
-
-    def _hand_over(self) -> None:
-        """Send the buffered rows to the writer process (``_proc``), or write them here (``_write_here``)."""
-        if not self._buf:
-            return
-        buf, self._buf = self._buf, array("d")
-        if self._proc is not None:
-            self._proc.send(buf)
-        else:
-            self._write_here(buf)
-
-    def _write_here(self, buf: array) -> None:
-        raise NotImplementedError
-
 
 class CSVRecorder(RowBuffer):
     """Append rows to a CSV file as the run goes.

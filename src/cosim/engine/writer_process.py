@@ -103,3 +103,20 @@ class RowBuffer:
         self._n += 1
         if self._n % self._every == 0:
             self._hand_over()
+
+    def flush(self) -> None:
+        """Hand the buffered rows over to the writer now (before a checkpoint)."""
+        self._hand_over()
+
+    def _hand_over(self) -> None:
+        """Send the buffered rows to the writer process (``_proc``), or write them here (``_write_here``)."""
+        if not self._buf:
+            return
+        buf, self._buf = self._buf, array("d")
+        if self._proc is not None:
+            self._proc.send(buf)
+        else:
+            self._write_here(buf)
+
+    def _write_here(self, buf: array) -> None:
+        raise NotImplementedError
