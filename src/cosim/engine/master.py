@@ -296,7 +296,7 @@ def simulate(ssp, out_csv, backend: str = "fmu", algorithm: str = "jacobi", stop
             if msg.status >= shown:
                 print(msg.line(), file=sys.stderr)
 
-        log_file = out_csv.with_suffix(".log")
+        log_file = out_csv.with_suffix(".log") if make_recorder is None and out_csv is not None else None
         failed = True
         try:
             units = build_units(desc, backend, tmp, on_log=on_log)
@@ -304,11 +304,11 @@ def simulate(ssp, out_csv, backend: str = "fmu", algorithm: str = "jacobi", stop
             failed = False
             return result
         finally:
-            if make_recorder is None and (failed or any(m.status >= 1 for m in messages)):
-                out_csv.parent.mkdir(parents=True, exist_ok=True)
+            if log_file is not None and (failed or any(m.status >= 1 for m in messages)):
+                log_file.parent.mkdir(parents=True, exist_ok=True)
                 log_file.write_text("".join(m.line() + "\n" for m in messages)
                                     or "(the FMUs logged no message)\n")
-            elif make_recorder is None and log_file.exists():
+            elif log_file is not None and log_file.exists():
                 log_file.unlink()
 
 
