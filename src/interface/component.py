@@ -17,6 +17,7 @@ import keyword
 import math
 from typing import Dict, Tuple
 
+from . import values
 from .errors import InputError, ParameterError
 from .signals import Signal, by_causality
 
@@ -141,28 +142,18 @@ def _finite_check(names: Tuple[str, ...]):
     fn = _FINITE_CHECKS.get(names)
     if fn is None:
         if not names:
-            fn = lambda obj: True  # noqa: E731
+            fn = lambda obj: True  # noqa: E731 (one of three same-shaped check functions)
         elif all(n.isidentifier() and not keyword.iskeyword(n) for n in names):
             src = "lambda obj: _isfinite(" + " + ".join(f"obj.{n}" for n in names) + ")"
             fn = eval(src, {"_isfinite": _isfinite})
         else:  # names that are not attribute syntax: the same sum, generically
-            fn = lambda obj: _isfinite(sum(getattr(obj, n) for n in names))  # noqa: E731
+            fn = lambda obj: _isfinite(sum(getattr(obj, n) for n in names))  # noqa: E731 (as above)
         _FINITE_CHECKS[names] = fn
     return fn
 
 
 def _coerce(s: Signal, value):
     try:
-        if s.type == "Real":
-            return float(value)
-        if s.type == "Integer":
-            if isinstance(value, float) and not value.is_integer():
-                raise ValueError
-            return int(value)
-        if s.type == "Boolean":
-            if isinstance(value, str):
-                return value.strip().lower() in ("1", "true", "yes")
-            return bool(value)
-        return str(value)
+        return values.coerce(s.type, value)
     except (TypeError, ValueError):
         raise ParameterError(s.name, value, f"is not a valid {s.type}") from None

@@ -10,7 +10,8 @@ def test_bench_writes_every_row(ssp_dir, tmp_path):
     res = bench.run_all(ssp_dir, tmp_path, horizon=0.2, repeat=1)
     data = json.loads((tmp_path / "bench.json").read_text())
     assert data["closed_loop"] == json.loads(json.dumps(res["closed_loop"]))
-    runners = {"ours, Jacobi (FMUs)", "ours, Gauss-Seidel (FMUs)", "direct (no FMI)", "fmpy simulate_ssp"}
+    runners = {"ours, Jacobi (FMUs)", "ours, Jacobi (FMUs), Parquet", "ours, Gauss-Seidel (FMUs)", "direct (no FMI)",
+               "fmpy simulate_ssp"}
     for scenario in bench.SCENARIOS:
         rows = {r["runner"]: r for r in data["closed_loop"] if r["scenario"] == scenario}
         assert runners <= set(rows)
@@ -21,11 +22,25 @@ def test_bench_writes_every_row(ssp_dir, tmp_path):
     assert [r["arm_model"] for r in data["arm_models"]] == ["lumped", "linkage"]
     assert all(r["plant_step_us_min"] > 0 for r in data["arm_models"])
     assert {r["fmu"] for r in data["per_fmu"]} == {"UserModel", "Plant", "Admittance", "Prepositioner", "Target"}
+    calls = {r["fmu"]: r for r in data["fmi_calls"]}
+    assert set(calls) == {"UserModel", "Plant", "Admittance", "Prepositioner", "Target"}
+    for r in calls.values():
+        assert r["getReal_all_outputs_us"] > 0 and r["doStep_us"] > 0 and r["component_step_us"] > 0
+        for target in ("target_getReal_lt_1us", "target_doStep_within_2us"):
+            assert r[target] in ("met", "missed")
     assert data["memory"]["exit_code"] == 0 and data["memory"]["max_rss_MiB"] > 10
     shares = [v["share"] for v in data["profile"].values()]
     assert abs(sum(shares) - 1.0) < 1e-9
     assert {r["executor"] for r in data["study"]} == {"local", "dask"}
     for r in data["study"]:
         assert r["runs_per_min_1_worker"] > 0 and r["runs_per_min_2_workers"] > 0
+    assert {r["format"] for r in data["recording"]} == {"csv", "parquet"}
+    assert all(r["us_per_step"] > 0 for r in data["recording"])
+    assert data["memory_growth"]["short_MiB"] > 10 and data["memory_growth"]["long_MiB"] > 10
     md = (tmp_path / "bench.md").read_text()
+    for target in ("whole run, every output in Parquet", "ours through the FMUs / direct",
+                   "recording every output", "memory flat in run length"):
+        assert target in md, target
+    assert md.count("(target") >= 2 * len(bench.SCENARIOS) + 2
     assert "## Closed loop" in md and "## Per FMU" in md and "## Where our runner's time goes" in md
+    assert "FMI calls timed in C" in md

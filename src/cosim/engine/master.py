@@ -25,15 +25,21 @@ from __future__ import annotations
 import sys
 import tempfile
 from dataclasses import dataclass
+from itertools import chain
 from pathlib import Path
-from typing import Callable, Dict, List, Optional
+from typing import Callable, Dict, List, Optional, Tuple
+
+from interface import values as codec
 
 from ..errors import CosimError
 from ..model import system
+from ..ssp.checks import check_parameters
 from ..ssp.read import SystemDescription, open_ssp
+from .experiment import experiment
 from .record import CSVRecorder
 
 ALGORITHMS = ("jacobi", "gauss-seidel")
+_chain = chain.from_iterable
 
 
 class Interrupted(KeyboardInterrupt):
@@ -50,6 +56,7 @@ class RunResult:
     steps: int
     stop_time: float
     step_size: float
+    metrics: Optional[dict] = None
 
 
 def parse_overrides(items) -> Dict[str, Dict[str, object]]:
@@ -65,20 +72,10 @@ def parse_overrides(items) -> Dict[str, Dict[str, object]]:
 
 
 def _typed(value, type_: str):
-    if not isinstance(value, str):
-        return value
     try:
-        if type_ == "Real":
-            return float(value)
-        if type_ == "Integer":
-            return int(value)
-        if type_ == "Boolean":
-            if value.strip().lower() not in ("0", "1", "true", "false"):
-                raise ValueError
-            return value.strip().lower() in ("1", "true")
-    except ValueError:
+        return codec.coerce(type_, value)
+    except (TypeError, ValueError):
         raise CosimError(f"value {value!r} is not a valid {type_}") from None
-    return value
 
 
 def apply_overrides(desc: SystemDescription, overrides: Dict[str, Dict[str, object]]) -> None:
@@ -157,40 +154,66 @@ class Master:
 
     def run(self, t0: float, stop_time: float, step_size: float, recorder: Optional[CSVRecorder] = None,
             progress: Optional[Callable[[int], None]] = None, max_steps: Optional[int] = None,
-            should_stop: Optional[Callable[[], bool]] = None) -> int:
+            should_stop: Optional[Callable[[], bool]] = None, record_every: int = 1, observer=None,
+            first_step: int = 0, checkpoint: Optional[Callable[[int, list], None]] = None,
+            checkpoint_every: int = 0, clock: Optional[Callable[[int], Tuple[float, float]]] = None) -> int:
         """Step from ``t0`` to ``stop_time``; returns the number of steps taken.
 
-        ``should_stop`` is polled between steps (never inside an FMU call); when it
-        returns True the run ends with :class:`Interrupted` after the last complete step.
+        ``recorder`` receives the initial row and then every ``record_every``-th row (and the
+        last); ``observer`` (the run's metrics) every row.  ``first_step`` > 0 continues a run
+        restored from a checkpoint (no initial row).  ``checkpoint(k, outs)`` is called after
+        every ``checkpoint_every``-th step.  ``should_stop`` is polled between steps (never
+        inside an FMU call); when it returns True the run ends with :class:`Interrupted` after
+        the last complete step.
+        ``clock`` (``k -> (t_k, dt_k)``, :func:`cosim.thirdparty.compare.clock`) replaces the
+        times passed to the units' ``step`` (ours: ``t0 + k h`` and ``h``), to reproduce another
+        master; the recorded times stay ``t0 + k h``.
         """
         units = [self.units[n] for n in self.names]
         index = {n: i for i, n in enumerate(self.names)}
-        outs = [u.outputs() for u in units]
-        if recorder:
-            recorder.write(t0, [v for o in outs for v in o])
+        outs = self._outs if first_step and getattr(self, "_outs", None) else [u.outputs() for u in units]
         n_steps = int(round((stop_time - t0) / step_size))
         if max_steps is not None:
             n_steps = min(n_steps, max_steps)
+        if not first_step:
+            row = [v for o in outs for v in o]
+            if recorder:
+                recorder.write(t0, row)
+            if observer:
+                observer.write(t0, row)
         gs = self.algorithm == "gauss-seidel"
         order = [index[n] for n in self.order]
-        for k in range(n_steps):
-            t = t0 + k * step_size
+        every = max(1, int(record_every))
+        dt = step_size
+        for k in range(first_step, n_steps):
+            if clock is None:
+                t = t0 + k * step_size
+            else:
+                t, dt = clock(k)
             if gs:
                 for d in order:
                     units[d].set_inputs(self._inputs(d, outs))
-                    units[d].step(t, step_size)
+                    units[d].step(t, dt)
                     outs[d] = units[d].outputs()
             else:
                 for d in order:
                     units[d].set_inputs(self._inputs(d, outs))
                 for d in order:
-                    units[d].step(t, step_size)
+                    units[d].step(t, dt)
                 outs = [u.outputs() for u in units]
-            if recorder:
-                recorder.write(t0 + (k + 1) * step_size, [v for o in outs for v in o])
+            if recorder or observer:
+                row = list(_chain(outs))
+                t_next = t0 + (k + 1) * step_size
+                if recorder and (every == 1 or (k + 1) % every == 0 or k + 1 == n_steps):
+                    recorder.write(t_next, row)
+                if observer:
+                    observer.write(t_next, row)
             if (k + 1) % 1000 == 0:
                 if progress:
                     progress(1000)
+            if checkpoint_every and (k + 1) % checkpoint_every == 0 and k + 1 < n_steps and checkpoint:
+                self._outs = outs
+                checkpoint(k + 1, outs)
             if should_stop is not None and should_stop():
                 raise Interrupted(k + 1)
         return n_steps
@@ -231,20 +254,23 @@ def simulate(ssp, out_csv, backend: str = "fmu", algorithm: str = "jacobi", stop
              workdir=None, progress: Optional[Callable[[int], None]] = None,
              on_description: Optional[Callable[[SystemDescription], None]] = None,
              should_stop: Optional[Callable[[], bool]] = None, allow_inconsistent: bool = False,
-             make_recorder: Optional[Callable[["Master"], object]] = None, log_level: str = "none") -> RunResult:
-    """Run an .ssp end to end and write its CSV.
+             make_recorder: Optional[Callable[["Master"], object]] = None, record: Optional[str] = None,
+             record_every: int = 1, fmt: str = "csv", metrics: Optional[dict] = None,
+             checkpoint_every: Optional[float] = None, resume: bool = False,
+             log_level: str = "none") -> RunResult:
+    """Run an .ssp end to end and write its result file.
 
     Parameters
     ----------
     ssp : path-like
         The archive.
     out_csv : path-like
-        Result file; written as the run goes.
+        Result file (CSV or Parquet, see ``fmt``); written as the run goes.
     backend : {"fmu", "direct"}
         FMUs through fmpy, or the same components in-process.
     algorithm : {"jacobi", "gauss-seidel"}
     stop_time, step_size : float, optional
-        Override the DefaultExperiment.
+        Override the DefaultExperiment (checked by :func:`cosim.engine.experiment.experiment`).
     overrides : list of str
         ``Component.name=value`` parameter overrides.
     parameter_set : str, optional
@@ -255,9 +281,21 @@ def simulate(ssp, out_csv, backend: str = "fmu", algorithm: str = "jacobi", stop
         Run even if start values contradict the walk (:func:`cosim.engine.consistency.reconcile`, which
         otherwise re-derives them after overrides of the walk and refuses contradictions).
     make_recorder : callable, optional
-        ``make_recorder(master)`` returns the recorder to use instead of the CSV file (anything with
+        ``make_recorder(master)`` returns the recorder to use instead of the result file (anything with
         ``write(t, values)`` and ``close()``, e.g. :class:`cosim.battery.run.MemoryRecorder`); ``out_csv``
         is then unused.
+    record : str, optional
+        Comma-separated patterns of the outputs to record (:mod:`cosim.engine.recording`).
+    record_every : int
+        Record every N-th step (and the last).
+    fmt : {"csv", "parquet"}
+    metrics : dict, optional
+        When given (keyword arguments of :func:`cosim.engine.metrics.compute`), the metrics
+        are computed as the run goes, over every step, in flat memory; in ``RunResult.metrics``.
+    checkpoint_every : float, optional
+        Write ``<result>.checkpoint`` every this many simulated seconds (:mod:`.checkpoint`).
+    resume : bool
+        Continue from that checkpoint.
     log_level : {"ok", "warning", "discard", "error", "fatal", "none"}
         FMU log messages of this status and above are printed to stderr as they come
         (``[status] instance (category): text``, formatted with their arguments).  Every
@@ -268,24 +306,39 @@ def simulate(ssp, out_csv, backend: str = "fmu", algorithm: str = "jacobi", stop
     -------
     RunResult
     """
+    from . import checkpoint as ckpt
+    from .consistency import reconcile
+    from .recording import recorder as file_recorder
+
     out_csv = Path(out_csv) if out_csv is not None else None
     if workdir is not None:
         workdir = Path(workdir).resolve()
         workdir.mkdir(parents=True, exist_ok=True)
+    if isinstance(record_every, bool) or int(record_every) != record_every or record_every < 1:
+        raise CosimError(f"--record-every {record_every!r}: expected a whole number >= 1")
+    if (checkpoint_every is not None or resume) and (fmt != "csv" or make_recorder is not None):
+        raise CosimError("--checkpoint-every and --resume need --format csv (a CSV can be cut back to the "
+                         "checkpoint's row)")
     with tempfile.TemporaryDirectory(prefix="hmi_run_", dir=workdir) as tmp:
         tmp = Path(tmp)
         desc = open_ssp(ssp, tmp, parameter_set=parameter_set)
         parsed = parse_overrides(overrides)
         apply_overrides(desc, parsed)
-        from .consistency import reconcile
-
         reconcile(desc, parsed, allow_inconsistent)
+        check_parameters(desc, {c.name: c.variables for c in desc.components.values()})
+        exp = experiment(desc.start_time, desc.stop_time if stop_time is None else stop_time,
+                         desc.step_size if step_size is None else step_size,
+                         stop_from="stopTime" if stop_time is None else "--stop-time",
+                         step_from="baseStepSize" if step_size is None else "--step-size")
+        h, t_end = exp.step, exp.stop
+        every_steps = 0
+        if checkpoint_every is not None:
+            if not (0 < checkpoint_every < float("inf")):
+                raise CosimError(f"--checkpoint-every {checkpoint_every!r}: expected a time > 0 s")
+            every_steps = max(1, int(round(checkpoint_every / h)))
+        desc.experiment = exp
         if on_description:
             on_description(desc)
-        h = step_size or desc.step_size or 1e-3
-        t_end = stop_time if stop_time is not None else (desc.stop_time if desc.stop_time is not None else 10.0)
-        if not (h > 0) or not (t_end > desc.start_time):
-            raise CosimError(f"invalid experiment: step {h!r} s, from {desc.start_time!r} s to {t_end!r} s")
         from . import fmu_log
 
         shown = fmu_log.level_index(log_level)
@@ -296,39 +349,68 @@ def simulate(ssp, out_csv, backend: str = "fmu", algorithm: str = "jacobi", stop
             if msg.status >= shown:
                 print(msg.line(), file=sys.stderr)
 
-        log_file = out_csv.with_suffix(".log") if make_recorder is None and out_csv is not None else None
+        log_file = out_csv.with_suffix(".log") if out_csv is not None else None
         failed = True
         try:
+            ck_path = out_csv.with_name(out_csv.name + ".checkpoint") if out_csv is not None else None
+            key = {"archive": ckpt.archive_digest(ssp) if (every_steps or resume) else None, "backend": backend,
+                   "algorithm": algorithm, "stop": t_end, "step": h, "overrides": sorted(overrides or []),
+                   "parameter_set": parameter_set, "record": record, "record_every": record_every, "format": fmt}
+            blob = ckpt.load(ck_path, key) if resume else None
             units = build_units(desc, backend, tmp, on_log=on_log)
-            result = _run_units(units, desc, out_csv, algorithm, t_end, h, progress, should_stop, make_recorder)
+            master = None
+            rec = None
+            observer = None
+            steps = 0
+            try:
+                master = Master(units, desc.connections, algorithm)
+                if metrics is not None:
+                    from .metrics_stream import StreamingMetrics
+
+                    observer = StreamingMetrics(master.columns, **metrics)
+                first = 0
+                if blob is not None:
+                    for n, u in units.items():
+                        ckpt.restore_unit(u, blob["states"][n])
+                    master._outs = blob["outs"]
+                    first = blob["step"]
+                    ckpt.cut_csv(out_csv, blob["rows"])
+                    if blob["observer"] is not None and observer is not None:
+                        import pickle
+
+                        observer = pickle.loads(blob["observer"])
+                if make_recorder is not None:
+                    rec = make_recorder(master)
+                else:
+                    rec = file_recorder(out_csv, fmt, master.columns, master.column_units, master.boolean_columns,
+                                        master.integer_columns, patterns=record, append=blob is not None)
+
+                def save(k, outs):
+                    getattr(rec, "flush", lambda: None)()
+                    ckpt.save(ck_path, key=key, step=k, outs=outs, units=units, observer=observer,
+                              rows=1 + k // int(record_every))
+
+                steps = master.run(desc.start_time, t_end, h, rec, progress, should_stop=should_stop,
+                                   record_every=int(record_every), observer=observer, first_step=first,
+                                   checkpoint=save if every_steps else None, checkpoint_every=every_steps)
+            finally:
+                if rec:
+                    rec.close()
+                for u in units.values():
+                    if not getattr(u, "failed", False):  # after fmi2Fatal only freeing would be allowed
+                        u.terminate()
+            if every_steps and ck_path.exists():
+                ck_path.unlink()  # the run is complete
+            result = RunResult(out_csv, steps, t_end, h)
+            if observer is not None:
+                result.metrics = observer.result()
             failed = False
             return result
         finally:
-            if log_file is not None and (failed or any(m.status >= 1 for m in messages)):
-                log_file.parent.mkdir(parents=True, exist_ok=True)
-                log_file.write_text("".join(m.line() + "\n" for m in messages)
-                                    or "(the FMUs logged no message)\n")
-            elif log_file is not None and log_file.exists():
-                log_file.unlink()
-
-
-def _run_units(units, desc, out_csv, algorithm, t_end, h, progress, should_stop, make_recorder) -> RunResult:
-    """The master over built units: record, step, terminate."""
-    master = None
-    recorder = None
-    steps = 0
-    try:
-        master = Master(units, desc.connections, algorithm)
-        if make_recorder is not None:
-            recorder = make_recorder(master)
-        else:
-            recorder = CSVRecorder(out_csv, master.columns, master.column_units,
-                                   boolean_columns=master.boolean_columns, integer_columns=master.integer_columns)
-        steps = master.run(desc.start_time, t_end, h, recorder, progress, should_stop=should_stop)
-    finally:
-        if recorder:
-            recorder.close()
-        for u in units.values():
-            if not getattr(u, "failed", False):  # after fmi2Fatal only freeing would be allowed
-                u.terminate()
-    return RunResult(out_csv, steps, t_end, h)
+            if make_recorder is None and log_file is not None:
+                if failed or any(m.status >= 1 for m in messages):
+                    out_csv.parent.mkdir(parents=True, exist_ok=True)
+                    log_file.write_text("".join(m.line() + "\n" for m in messages)
+                                        or "(the FMUs logged no message)\n")
+                elif log_file.exists():
+                    log_file.unlink()

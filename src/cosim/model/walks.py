@@ -17,9 +17,12 @@ from __future__ import annotations
 import math
 from typing import Dict
 
+from environment.signals import Mapping
 from user_model.scenarios import S1, S2_INSIDE, S2_OUTSIDE
+from user_model.signals import PathKind
 
 _PI = math.pi
+_MC = int(Mapping.MOTION_COMPRESSION)
 
 #: Walls of the inside corner (room corner in front of the hand): y = 3.55 and x = 3.55, 5 cm inside
 #: the hand goal 0.4 m to the side of the paths along y = 3.2 / x = 3.2; normals towards the user.
@@ -47,34 +50,34 @@ def _circle(**kw) -> dict:
     return d
 
 
-def _walk(description: str, user: dict, walls: str = "", mapping: int = 0, seeds=(1,)) -> dict:
+def _walk(description: str, user: dict, walls: str = "", mapping: int = int(Mapping.IDENTITY), seeds=(1,)) -> dict:
     return dict(description=description, user=user, walls=walls, mapping=mapping, seeds=tuple(seeds))
 
 
-_SQUARE = dict(path_kind=1, waypoints="1.0,1.0;3.0,1.0;3.0,3.0;1.0,3.0;1.0,1.4", r_turn=0.3,
+_SQUARE = dict(path_kind=int(PathKind.POLYLINE), waypoints="1.0,1.0;3.0,1.0;3.0,3.0;1.0,3.0;1.0,1.4", r_turn=0.3,
                hand_lateral=0.0, v_walk=0.8)
 
 #: name -> walk: ``user`` (UserModel parameters over their defaults), ``walls`` (Target walls, user
-#: frame), ``mapping`` (Target mapping: 1 = Motion Compression onto the user's circle), ``seeds``.
+#: frame), ``mapping`` (Target mapping: ``_MC`` = Motion Compression onto the user's circle), ``seeds``.
 WALKS: Dict[str, dict] = {
     # -- circles: radius, direction, start point, speed, wander, standing start -------------------
-    "circle_r15_ccw": _walk("S1: 1.5 m circle, counter-clockwise, 0.8 m/s", _circle(), mapping=1),
-    "circle_r15_cw": _walk("1.5 m circle, clockwise, from the bottom", _circle(direction=-1), mapping=1),
+    "circle_r15_ccw": _walk("S1: 1.5 m circle, counter-clockwise, 0.8 m/s", _circle(), mapping=_MC),
+    "circle_r15_cw": _walk("1.5 m circle, clockwise, from the bottom", _circle(direction=-1), mapping=_MC),
     "circle_r12_ccw_slow": _walk("1.2 m circle, counter-clockwise, 0.5 m/s, start on the left",
-                                 _circle(R=1.2, phi0=_PI, v_walk=0.5), mapping=1),
+                                 _circle(R=1.2, phi0=_PI, v_walk=0.5), mapping=_MC),
     "circle_r16_ccw_wander10": _walk("1.6 m circle, 0.9 m/s, 10 cm lateral hand wander, start on the right",
-                                     _circle(R=1.6, phi0=0.0, v_walk=0.9, wander_lat_amp=0.10), mapping=1),
+                                     _circle(R=1.6, phi0=0.0, v_walk=0.9, wander_lat_amp=0.10), mapping=_MC),
     "circle_r16_cw_wander15": _walk("1.6 m circle, clockwise, 0.9 m/s, 15 cm hand wander, start at the top",
                                     _circle(R=1.6, direction=-1, phi0=_PI / 2, v_walk=0.9, wander_lat_amp=0.15,
-                                            wander_fa_amp=0.05), mapping=1),
+                                            wander_fa_amp=0.05), mapping=_MC),
     "circle_r18_cw": _walk("1.8 m circle (body radius 0.2 m), clockwise, 1.0 m/s, start upper right",
-                           _circle(R=1.8, r_body=0.2, direction=-1, phi0=_PI / 4, v_walk=1.0), mapping=1),
+                           _circle(R=1.8, r_body=0.2, direction=-1, phi0=_PI / 4, v_walk=1.0), mapping=_MC),
     "circle_r175_ccw_fast": _walk("1.75 m circle, 1.4 m/s, no standing start",
-                                  _circle(R=1.75, v_walk=1.4, t_stand0=0.0, path_length=30.0), mapping=1),
+                                  _circle(R=1.75, v_walk=1.4, t_stand0=0.0, path_length=30.0), mapping=_MC),
     "circle_r15_stand3": _walk("1.5 m circle, 3 s standing start, start upper left",
-                               _circle(t_stand0=3.0, phi0=3 * _PI / 4), mapping=1),
+                               _circle(t_stand0=3.0, phi0=3 * _PI / 4), mapping=_MC),
     "circle_r15_cw_stand2": _walk("1.5 m circle, clockwise, 2 s standing start",
-                                  _circle(direction=-1, t_stand0=2.0), mapping=1),
+                                  _circle(direction=-1, t_stand0=2.0), mapping=_MC),
     # -- wall corners (S2), both ways ------------------------------------------------------------
     "s2_outside": _walk("S2: along two walls around an outside corner (left turn, hand left)",
                         dict(S2_OUTSIDE), walls=S2_OUTSIDE_WALLS),
@@ -92,18 +95,18 @@ WALKS: Dict[str, dict] = {
                                dict(_SQUARE, waypoints="0.7,2.8;3.3,2.8;3.3,1.2;0.7,1.2;0.7,2.4",
                                     r_turn=0.2, v_walk=1.2)),
     "figure_eight": _walk("figure-eight of two 0.8 m circles crossing at the floor centre, 0.8 m/s",
-                          dict(path_kind=2, R=0.8, c_x=2.0, c_y=2.0, phi0=_PI / 4, direction=1,
+                          dict(path_kind=int(PathKind.FIGURE_EIGHT), R=0.8, c_x=2.0, c_y=2.0, phi0=_PI / 4, direction=1,
                                path_length=4 * _PI * 0.8 * 1.5, v_walk=0.8)),
     "stop_and_go": _walk("1.5 m circle, stopping 1.5 s after every 3 m", _circle(stop_every=3.0, stop_for=1.5),
-                         mapping=1),
+                         mapping=_MC),
     "turn_on_spot": _walk("walk 2.2 m, stop, turn 180 degrees on the spot (1.5 rad/s), walk back",
-                          dict(path_kind=1, waypoints="0.8,2.0;3.0,2.0;3.0,2.1;0.8,2.1", r_turn=0.05,
-                               psi_dot_max=1.5, v_walk=0.8, hand_lateral=0.0)),
+                          dict(path_kind=int(PathKind.POLYLINE), waypoints="0.8,2.0;3.0,2.0;3.0,2.1;0.8,2.1",
+                               r_turn=0.05, psi_dot_max=1.5, v_walk=0.8, hand_lateral=0.0)),
     # -- tracker: scheduled loss, noisy trackers over seeds ---------------------------------------
     "tracker_loss_5s": _walk("1.5 m circle, the tracker loses the head for 5 s from t = 12 s",
-                             _circle(dropout_schedule="12,5"), mapping=1),
+                             _circle(dropout_schedule="12,5"), mapping=_MC),
     "noisy_circle": _walk("1.5 m circle, 5 cm noise, 5 % outliers of 1 m, dropouts; 5 seeds",
-                          _circle(**BAD_TRACKER), mapping=1, seeds=NOISY_SEEDS),
+                          _circle(**BAD_TRACKER), mapping=_MC, seeds=NOISY_SEEDS),
     "noisy_square": _walk("2 m square, 5 cm noise, 5 % outliers of 1 m, dropouts; 5 seeds",
                           dict(_SQUARE, **BAD_TRACKER), seeds=NOISY_SEEDS),
 }
