@@ -9,7 +9,10 @@ from the end-effector (eqs. 2-3); its direction comes from the head angle
 2. virtual head on a 0.5 m rope from the hand, with a 0.3 m safety region,
    and the tail rope on the virtual head (no head measurement at all);
 3. measured and virtual head fused by a gated complementary filter
-   (:class:`controller.head_fusion.HeadFusion`).
+   (:class:`controller.head_fusion.HeadFusion`);
+4. constrained predictive (not in the paper): the fused head of method 3 and
+   the PPU direction with margins to the box, the body and the annulus around
+   the predicted hand (:class:`controller.constrained.ConstrainedPlanner`).
 
 The reference is clipped to the PPU box, rate limited, and a high-gain PD
 turns it into the PPU force command.  See ``docs/prepositioner.md``.
@@ -21,6 +24,7 @@ import math
 from interface import Component, ParameterError
 
 from . import rope
+from .constrained import ConstrainedPlanner
 from .head_fusion import HeadFusion
 from .prepositioner_signals import SIGNALS
 
@@ -59,12 +63,12 @@ class Prepositioner(Component):
             raise ParameterError("r_opt", self.r_opt,
                                  f"must lie strictly inside the manipulator workspace "
                                  f"(r_i, r_e) = ({r_i:.3f}, {r_e:.3f}) m")
-        if self.method not in (0, 1, 2, 3):
-            raise ParameterError("method", self.method, "unknown method; use 0, 1, 2 or 3")
+        if self.method not in (0, 1, 2, 3, 4):
+            raise ParameterError("method", self.method, "unknown method; use 0, 1, 2, 3 or 4")
         if self.method in (1, 2, 3) and not self.L_tail > 0.0:
             raise ParameterError("L_tail", self.L_tail,
                                  f"the tail rope must be longer than 0 for method {self.method}")
-        if self.method in (2, 3):
+        if self.method in (2, 3, 4):
             if not self.L_head > 0.0:
                 raise ParameterError("L_head", self.L_head,
                                      f"the head rope must be longer than 0 for method {self.method}")
@@ -110,7 +114,7 @@ class Prepositioner(Component):
             hx, hy = self.x_head0_x, self.x_head0_y
         self._hx, self._hy = hx, hy
         self._fusion = None
-        if self.method == 3:
+        if self.method in (3, 4):
             self._fusion = HeadFusion(hx, hy, dx, dy, self.gate, self.tau_fusion, self.t_hold,
                                       self.t_reacq, self.L_head, self.r_safety)
         # tail: at the head (slack start) or taut straight behind the head
@@ -136,6 +140,11 @@ class Prepositioner(Component):
         self._k_dt = None                              # low-pass gain of the last dt
         self._k_v = 0.0
         self.head_accepted = False
+        self._planner = None
+        if self.method == 4:
+            self._planner = ConstrainedPlanner(
+                hx, hy, dx, dy, fwd_x, fwd_y, math.atan2(fy, fx),
+                (self.x_L_min, self.x_L_max, self.y_L_min, self.y_L_max), self)
         self._update_geometry()
         self._sx0 = None                               # t = 0 used the initial guess only
         if self.omega_ref_max > 0.0:
@@ -158,7 +167,7 @@ class Prepositioner(Component):
             self._hx, self._hy, sx, sy = _virtual_head_step(
                 self._hx, self._hy, self._dx, self._dy, dx, dy, self.L_head, self.r_safety)
             self.head_accepted = False
-        elif method == 3:
+        elif method >= 3:
             f = self._fusion
             sx, sy = f.update(dx, dy, self.x_head_meas_x, self.x_head_meas_y,
                               bool(self.head_valid), dt)
@@ -182,6 +191,9 @@ class Prepositioner(Component):
         self._tx += sx
         self._ty += sy
         self._dx, self._dy = dx, dy
+        if method == 4:
+            self._step_constrained(t, dt)
+            return
         ux, uy = self._update_geometry()
 
         # direction rate limit (optional)
@@ -193,7 +205,10 @@ class Prepositioner(Component):
             self._psi += dpsi
             ux, uy = _cos(self._psi), _sin(self._psi)
         r_opt = self.r_opt
-        tx, ty = dx + r_opt * ux, dy + r_opt * uy
+        self._track(dx + r_opt * ux, dy + r_opt * uy, dt)
+
+    def _track(self, tx, ty, dt):
+        """Box clip, rate limit, velocity low-pass and PD of the target ``(tx, ty)``; sets the outputs."""
         lo, hi = self._lo_x, self._hi_x
         cx = lo if tx < lo else (hi if tx > hi else tx)
         lo, hi = self._lo_y, self._hi_y
@@ -227,6 +242,20 @@ class Prepositioner(Component):
         self.F_L_cmd_y = fmax if fy > fmax else (-fmax if fy < -fmax else fy)
         self.x_tail_x, self.x_tail_y = self._tx, self._ty
         self.x_head_est_x, self.x_head_est_y = self._hx, self._hy
+
+    def _step_constrained(self, t, dt):
+        """Method 4: the planner's target, then the common clip, rate limit and PD."""
+        pl = self._planner
+        dx, dy, hx, hy = self._dx, self._dy, self._hx, self._hy
+        tx, ty = pl.step(dx, dy, self.v_E_x, self.v_E_y, hx, hy, dt)
+        # outputs of the rope state: the heading rope's end as tail, lambda as kappa
+        bx, by = hx - dx, hy - dy
+        lam = (pl.phi - _atan2(by, bx)) % _TWO_PI
+        self.kappa = self.lambda_hand = lam
+        self._tx, self._ty = pl.fx, pl.fy
+        self.rope_slack = False
+        self.kappa_bounded = not pl.feasible
+        self._track(tx, ty, dt)
 
     # ------------------------------------------------------------------ helpers
     def _update_geometry(self):

@@ -22,8 +22,10 @@ SIGNALS = flatten(
     P("method", "Integer", "", 2,
       "Prepositioning method: 0 = maximum distance (rope length 0, measured head), "
       "1 = 5 m tail rope on the measured head (Sec. III.C), 2 = virtual head on the hand "
-      "(no head measurement, Sec. III.D), 3 = measured and virtual head fused (gated filter).",
-      0, 3),
+      "(no head measurement, Sec. III.D), 3 = measured and virtual head fused (gated filter), "
+      "4 = constrained predictive: fused head, PPU direction with margins to the box, the body and "
+      "the annulus around the predicted hand (not in the paper).",
+      0, 4),
     P("startup", "Integer", "", 2,
       "Start-up of the tail rope (not in the paper): 0 = taut rope straight behind the initial "
       "facing; 1 = tail starts at the head with a slack rope, lambda blended from pi over "
@@ -104,6 +106,43 @@ SIGNALS = flatten(
     P("t_reacq", "Real", "s", 0.3,
       "Time of consistent out-of-gate measurements after which the fused head re-acquires "
       "them (method 3).", 1.0e-3, 60.0),
+    # ------------------------------------------------------------ constrained (method 4)
+    P("T_pred", "Real", "s", 0.0,
+      "Method 4: horizon over which the hand is predicted with its low-passed velocity (eq. C1).",
+      0.0, 2.0),
+    P("T_box", "Real", "s", 0.6,
+      "Method 4: horizon over which the hand is predicted on the walked curvature to keep the "
+      "chosen direction allowed by the box then too (eq. C5).", 0.0, 5.0),
+    P("tau_v_pred", "Real", "s", 0.05,
+      "Method 4: time constant of the low-pass on the hand velocity used for the prediction.",
+      1.0e-4, 10.0),
+    P("margin_box", "Real", "m", 0.08,
+      "Method 4: margin the reference keeps inside the PPU box (eq. C2).", 0.0, 0.5),
+    P("clear_body", "Real", "m", 0.08,
+      "Method 4: clearance between the user's body and the PPU and links that the chosen "
+      "direction keeps (eq. C3).", 0.0, 1.0),
+    P("r_body", "Real", "m", 0.25,
+      "Method 4: radius of the user's body disc about the head (as the plant's r_body).", 0.0, 1.0),
+    P("r_ppu_body", "Real", "m", 0.15,
+      "Method 4: radius of the PPU carriage disc (as the plant's r_ppu_body).", 0.0, 1.0),
+    P("r_link", "Real", "m", 0.02,
+      "Method 4: half width of the links (as the plant's r_link).", 0.0, 0.2),
+    P("margin_r", "Real", "m", 0.1,
+      "Method 4: the radii tried when r_opt leaves no allowed direction keep this margin to "
+      "r_i and r_e.", 0.0, 0.3),
+    P("L_heading", "Real", "m", 0.3,
+      "Method 4: length of the heading rope dragged by the head; its direction is the walking "
+      "heading psi (eq. C4).", 0.01, 5.0),
+    P("l_curv", "Real", "m", 0.5,
+      "Method 4: walked distance over which the curvature estimate is low-passed (eq. C4).",
+      0.01, 10.0),
+    P("L_turn", "Real", "m", 2.0,
+      "Method 4: the preferred PPU direction is the heading the user will have after walking "
+      "L_turn further on the current curvature (eq. C4: psi + L_turn k).", 0.0, 10.0),
+    P("theta_max", "Real", "rad", 1.3,
+      "Method 4: largest inward turn of the preferred PPU direction (eq. C4).", 0.0, math.pi),
+    P("omega_max", "Real", "rad/s", 2.5,
+      "Method 4: largest rate of the direction hand -> PPU reference.", 0.01, 100.0),
     # ------------------------------------------------------------ initial state
     vec(P, "x_E0", "m", _XE0,
         "Initial end-effector position, floor frame (must match the plant's)", 0.0, _FMAX),

@@ -1,0 +1,345 @@
+"""Constrained predictive prepositioning (method 4): the PPU direction with margins to all constraints.
+
+Not in the paper; it goes beyond Secs. III.C-D where the battery of walks shows
+them falling short (see ``docs/prepositioner.md``).  The PPU reference is
+
+    x_L,ref = D_p + r * (cos phi, sin phi),    D_p = D + T_pred * v_D        (C1)
+
+a point at the radius ``r`` (``r_opt`` when it fits) around the hand ``D``
+predicted ``T_pred`` ahead with its low-passed velocity ``v_D``.  The direction
+``phi`` is chosen on the circle (C1) as the allowed direction closest to a
+preferred one, where *allowed* means a margin to every constraint:
+
+* the PPU box shrunk by ``margin_box``: each edge excludes an arc of directions,
+  e.g. ``D_p,x + r cos phi <= x_max - m``  <=>  ``|phi| >= arccos((x_max - m - D_p,x) / r)``  (C2)
+* the user's body: the PPU disc and the links must keep ``clear_body`` from the body
+  disc about the (fused) head ``E``; for a head at distance ``d`` from the hand this
+  excludes the arc ``|phi - angle(E - D)| < Delta_min(d, r)``                       (C3)
+  (``Delta_min`` tabulated at start from the arm's geometry, :func:`body_half_angle`);
+* the annulus ``[r_i, r_e]``: ``r`` stays at ``r_opt`` (or the nearest radius of
+  ``radii`` for which the allowed set is not empty), the prediction (C1) keeps the
+  lagging PPU at that radius from the moving hand.
+
+The preferred direction turns the walking heading ``psi`` towards the inside of
+the curve in proportion to the walked curvature ``k`` (eq. 6: ``1/rho``),
+
+    phi_pref = psi + clip(L_turn * k, -theta_max, theta_max)                         (C4)
+
+with ``psi`` the direction of a short heading rope (length ``L_heading``) dragged by
+the head (the tractrix rule of eq. 7) and ``k`` the rate of change of ``psi`` per
+walked distance, low-passed over ``l_curv``.  Standing still, ``psi`` and ``k`` keep
+their values: the start-up needs no rope to build up, so there is no dip towards
+``r_i`` while a long rope gathers curvature.  The direction state moves towards the
+chosen direction at most ``omega_max`` per second, and always the way round that
+does not pass the user's body (the PPU never swings through the user).
+"""
+from __future__ import annotations
+
+import math
+
+from .rope import EPS_DIST, pull
+
+_PI = math.pi
+_TWO_PI = 2.0 * math.pi
+_acos, _atan2, _cos, _sin, _sqrt = math.acos, math.atan2, math.cos, math.sin, math.sqrt
+
+
+def wrap(a: float) -> float:
+    """Angle wrapped to ``[-pi, pi)``, rad."""
+    return (a + _PI) % _TWO_PI - _PI
+
+
+def _seg_dist(px, py, ax, ay, bx, by):
+    """Distance from point p to the segment a-b, m."""
+    dx, dy = bx - ax, by - ay
+    L2 = dx * dx + dy * dy
+    qx, qy = px - ax, py - ay
+    t = 0.0 if L2 <= 0.0 else max(0.0, min(1.0, (qx * dx + qy * dy) / L2))
+    return math.hypot(qx - t * dx, qy - t * dy)
+
+
+def arm_body_clearance(d: float, delta: float, r: float, l1: float, l2: float,
+                       r_body: float, r_ppu: float, r_link: float) -> float:
+    """The controller's model of the clearance between the user's body and the arm.
+
+    Parameters
+    ----------
+    d : float
+        Distance hand D -> body centre E, m (E at angle 0 seen from D).
+    delta : float
+        Angle of the PPU seen from the hand, measured from D->E, rad.
+    r : float
+        Hand-PPU distance, m (clamped into ``[l2 - l1, l1 + l2]``).
+    l1, l2 : float
+        Link lengths, m.
+    r_body, r_ppu, r_link : float
+        Body radius, PPU carriage radius, link half width, m.
+
+    Returns
+    -------
+    float
+        Surface distance of the body disc to the PPU disc and the four links
+        (PPU -> elbow -> hand, elbows at +-gamma from the PPU->hand line with
+        ``cos gamma = (l1^2 + r^2 - l2^2) / (2 l1 r)``), m; negative = overlap.
+
+    Notes
+    -----
+    A planar top view like the plant's (docs/plant.md), evaluated here only to
+    tabulate :func:`body_half_angle` when the controller starts.
+    """
+    r = min(max(r, l2 - l1 + 1e-9), l1 + l2 - 1e-9)
+    px, py = r * _cos(delta), r * _sin(delta)        # PPU, hand at the origin
+    ex, ey = d, 0.0                                  # body centre
+    ux, uy = -px / r, -py / r                        # PPU -> hand
+    cg = max(-1.0, min(1.0, (l1 * l1 + r * r - l2 * l2) / (2.0 * l1 * r)))
+    g = _acos(cg)
+    c, s = _cos(g), _sin(g)
+    e1x, e1y = px + l1 * (ux * c - uy * s), py + l1 * (ux * s + uy * c)
+    e2x, e2y = px + l1 * (ux * c + uy * s), py + l1 * (-ux * s + uy * c)
+    c_ppu = math.hypot(ex - px, ey - py) - r_body - r_ppu
+    c_links = min(_seg_dist(ex, ey, px, py, e1x, e1y), _seg_dist(ex, ey, e1x, e1y, 0.0, 0.0),
+                  _seg_dist(ex, ey, px, py, e2x, e2y), _seg_dist(ex, ey, e2x, e2y, 0.0, 0.0))
+    return min(c_ppu, c_links - r_body - r_link)
+
+
+def body_half_angle(d: float, r: float, clear: float, l1: float, l2: float,
+                    r_body: float, r_ppu: float, r_link: float) -> float:
+    """Half width ``Delta_min`` of the arc of PPU directions the body excludes (C3).
+
+    Parameters
+    ----------
+    d, r, l1, l2, r_body, r_ppu, r_link : float
+        As :func:`arm_body_clearance`.
+    clear : float
+        Clearance to keep, m.
+
+    Returns
+    -------
+    float
+        Smallest ``Delta`` in ``[0, pi]`` with clearance >= ``clear`` at ``Delta``
+        (bisection; the clearance grows as the PPU turns away from the body), rad.
+        When the hand itself is too close to the body for ``clear`` (``d < r_body +
+        r_link + clear``), the clearance aimed at is the one of the direction straight
+        away from the body less 2 cm, so that an allowed arc always remains.
+    """
+    c_max = arm_body_clearance(d, _PI, r, l1, l2, r_body, r_ppu, r_link)
+    clear = min(clear, c_max - 0.02)
+
+    def ok(a):
+        return arm_body_clearance(d, a, r, l1, l2, r_body, r_ppu, r_link) >= clear
+    if ok(0.0):
+        return 0.0
+    lo, hi = 0.0, _PI
+    for _ in range(30):
+        mid = 0.5 * (lo + hi)
+        if ok(mid):
+            hi = mid
+        else:
+            lo = mid
+    return hi
+
+
+class ConstrainedPlanner:
+    """State and step of the constrained predictive prepositioner (method 4).
+
+    Parameters
+    ----------
+    hx0, hy0 : float
+        Initial head estimate E, m.
+    dx0, dy0 : float
+        Initial hand position D, m.
+    fwd_x, fwd_y : float
+        Initial facing (unit vector), taken as the heading until the user walks.
+    phi0 : float
+        Initial direction hand -> PPU, rad.
+    box : tuple of float
+        ``(x_min, x_max, y_min, y_max)`` of the PPU box, m.
+    p : object
+        The prepositioner's parameters (attributes ``r_opt, l1, l2, margin_box,
+        clear_body, r_body, r_ppu_body, r_link, T_pred, tau_v_pred, L_heading,
+        l_curv, L_turn, theta_max, omega_max, margin_r, T_box``).
+
+    Notes
+    -----
+    Plain floats; one :meth:`step` per simulation step, about as costly as the
+    rope method's step (``make bench``).
+    """
+
+    def __init__(self, hx0, hy0, dx0, dy0, fwd_x, fwd_y, phi0, box, p):
+        self.r_opt = float(p.r_opt)
+        r_i, r_e = abs(p.l2 - p.l1), p.l1 + p.l2
+        lo_r, hi_r = r_i + p.margin_r, r_e - p.margin_r
+        radii = [self.r_opt]
+        for dr in (-0.08, 0.08, -0.16, 0.16, -0.24):
+            rr = self.r_opt + dr
+            if lo_r <= rr <= hi_r:
+                radii.append(rr)
+        self.radii = radii
+        m = p.margin_box
+        self.box = (box[0] + m, box[1] - m, box[2] + m, box[3] - m)
+        # Delta_min(d, r) on a grid of d (linear interpolation), one row per radius
+        self._d_step = 0.02
+        n = 101                                      # d in [0, 2] m
+        self._tables = [[body_half_angle(i * self._d_step, rr, p.clear_body, p.l1, p.l2, p.r_body,
+                                         p.r_ppu_body, p.r_link) for i in range(n)] for rr in radii]
+        self._n = n
+        self.T_pred, self.tau_v = float(p.T_pred), float(p.tau_v_pred)
+        self.L_heading, self.l_curv = float(p.L_heading), float(p.l_curv)
+        self.L_turn, self.theta_max, self.omega_max = float(p.L_turn), float(p.theta_max), float(p.omega_max)
+        # heading rope: point F dragged by the head on a rope of length L_heading
+        self.fx, self.fy = hx0 - self.L_heading * fwd_x, hy0 - self.L_heading * fwd_y
+        self.psi = _atan2(fwd_y, fwd_x)
+        self.k = 0.0
+        self.vx = self.vy = 0.0
+        self.v_walk = 0.0
+        self.tau_walk = 0.3                          # s, low-pass of the walking speed
+        self.T_box = float(p.T_box)
+        self.level = 0
+        self.phi = phi0
+        self.r = self.r_opt
+        self.feasible = True
+        self.phi_pref = phi0
+
+    # ------------------------------------------------------------------
+    def _half_angle(self, j, d):
+        tab = self._tables[j]
+        x = d / self._d_step
+        i = int(x)
+        if i >= self._n - 1:
+            return tab[-1]
+        f = x - i
+        return tab[i] + f * (tab[i + 1] - tab[i])
+
+    def _box_arcs(self, r, px, py, shift, arcs):
+        """Append the arcs the box excludes for a hand at ``(px, py)``, turned back by ``shift``.
+
+        Returns False when the box excludes every direction at radius ``r`` (C2).
+        """
+        x0, x1, y0, y1 = self.box
+        for a, c in (((x1 - px) / r, 0.0), ((px - x0) / r, _PI), ((y1 - py) / r, 0.5 * _PI),
+                     ((py - y0) / r, -0.5 * _PI)):
+            if a < 1.0:
+                if a <= -1.0:
+                    return False
+                arcs.append((c - shift, _acos(a)))
+        return True
+
+    @staticmethod
+    def _closest(pref, arcs):
+        """Allowed direction closest to ``pref`` (None if the arcs cover the circle)."""
+        inside = False
+        for c, h in arcs:
+            if abs(wrap(pref - c)) < h:
+                inside = True
+                break
+        if not inside:
+            return pref
+        best, best_e = None, 10.0
+        for c, h in arcs:
+            for cand in (c + h + 1e-6, c - h - 1e-6):
+                e = abs(wrap(cand - pref))
+                if e >= best_e:
+                    continue
+                ok = True
+                for c2, h2 in arcs:
+                    if abs(wrap(cand - c2)) < h2:
+                        ok = False
+                        break
+                if ok:
+                    best, best_e = cand, e
+        return best
+
+    # ------------------------------------------------------------------
+    def step(self, dx, dy, vdx, vdy, hx, hy, dt):
+        """Advance the planner by one step; returns the reference ``(x, y)`` before box clip and rate limit.
+
+        Parameters
+        ----------
+        dx, dy : float
+            Hand (end-effector) position D, m.
+        vdx, vdy : float
+            Hand velocity, m/s.
+        hx, hy : float
+            Head estimate E (fused), m.
+        dt : float
+            Step, s.
+        """
+        # heading rope (eq. 7 rule) and walked curvature (eq. 6)
+        fx, fy, taut = pull(hx, hy, self.fx, self.fy, self.L_heading)
+        ds = 0.0
+        if taut:
+            ds = math.hypot(fx - self.fx, fy - self.fy)
+            psi_new = _atan2(hy - fy, hx - fx)
+            dpsi = wrap(psi_new - self.psi)
+            self.psi += dpsi
+            if ds > 0.0:
+                w = ds / (self.l_curv + ds)
+                self.k += w * (dpsi / ds - self.k)
+        self.fx, self.fy = fx, fy
+        self.v_walk += dt / (self.tau_walk + dt) * (ds / dt - self.v_walk)
+        # low-passed hand velocity and prediction (C1)
+        a = dt / (self.tau_v + dt)
+        self.vx += a * (vdx - self.vx)
+        self.vy += a * (vdy - self.vy)
+        T = self.T_pred
+        px, py = dx + T * self.vx, dy + T * self.vy
+        ex, ey = hx + T * self.vx, hy + T * self.vy
+        bx, by = ex - px, ey - py
+        d = _sqrt(bx * bx + by * by)
+        body_c = _atan2(by, bx) if d > EPS_DIST else self.phi + _PI
+        # preferred direction (C4)
+        th = self.L_turn * self.k
+        th = self.theta_max if th > self.theta_max else (-self.theta_max if th < -self.theta_max else th)
+        pref = self.psi + th
+        self.phi_pref = pref
+        # hand predicted T_box ahead on the current curvature (C5); the whole set-up turns by rot
+        v = self.v_walk
+        om = v * self.k
+        Tb = self.T_box
+        rot = om * Tb
+        if rot * rot > 1e-12:
+            fa, fb = _sin(rot) / om, (1.0 - _cos(rot)) / om
+        else:
+            fa, fb = Tb, 0.5 * om * Tb * Tb
+        cp, sp = _cos(self.psi), _sin(self.psi)
+        cr, sr = _cos(rot), _sin(rot)
+        ox, oy = px - ex, py - ey
+        qx = ex + v * (fa * cp - fb * sp) + cr * ox - sr * oy
+        qy = ey + v * (fa * sp + fb * cp) + sr * ox + cr * oy
+        # allowed direction closest to the preference (C2, C3, C5): radius r_opt first, then the
+        # other radii; if none, without the predicted box, then with the body only
+        target, r_t, level = None, self.r_opt, 0
+        for level in (0, 1):
+            for j in range(len(self.radii)):
+                rr = self.radii[j]
+                arcs = [(body_c, self._half_angle(j, d))]
+                if not self._box_arcs(rr, px, py, 0.0, arcs):
+                    continue
+                if level == 0 and not self._box_arcs(rr, qx, qy, rot, arcs):
+                    continue
+                target = self._closest(pref, arcs)
+                if target is not None:
+                    r_t = rr
+                    break
+            if target is not None:
+                break
+        if target is None:
+            level = 2
+            target = self._closest(pref, [(body_c, self._half_angle(0, d))])
+            if target is None:
+                target = body_c + _PI
+        self.level = level
+        self.feasible = level == 0
+        # move phi towards the target the way round that does not pass the body
+        phi = self.phi
+        step = wrap(target - phi)
+        e = wrap(body_c - phi)
+        if step != 0.0 and (e > 0.0) == (step > 0.0) and abs(e) < abs(step):
+            step -= math.copysign(_TWO_PI, step)
+        lim = self.omega_max * dt
+        step = lim if step > lim else (-lim if step < -lim else step)
+        phi += step
+        self.phi = phi
+        self.r += dt / (0.3 + dt) * (r_t - self.r)     # radius changes over about 0.3 s
+        r = self.r
+        return px + r * _cos(phi), py + r * _sin(phi)
