@@ -157,7 +157,7 @@ class ConstrainedPlanner:
     p : object
         The prepositioner's parameters (attributes ``r_opt, l1, l2, margin_box,
         clear_body, r_body, r_ppu_body, r_link, T_pred, tau_v_pred, L_heading,
-        l_curv, L_turn, theta_max, omega_max, margin_r, T_box``).
+        l_curv, L_turn, theta_max, omega_max, margin_r, T_box, w_travel, w_body, s_start``).
 
     Notes
     -----
@@ -192,9 +192,14 @@ class ConstrainedPlanner:
         self.k = 0.0
         self.vx = self.vy = 0.0
         self.v_walk = 0.0
+        self.started = False
+        self.hx0, self.hy0 = hx0, hy0
+        self.s_start = float(p.s_start)
         self.tau_walk = 0.3                          # s, low-pass of the walking speed
         self.T_box = float(p.T_box)
         self.level = 0
+        self.w_travel = float(p.w_travel)
+        self.w_body = float(p.w_body)
         self.phi = phi0
         self.r = self.r_opt
         self.feasible = True
@@ -224,28 +229,39 @@ class ConstrainedPlanner:
                 arcs.append((c - shift, _acos(a)))
         return True
 
-    @staticmethod
-    def _closest(pref, arcs):
-        """Allowed direction closest to ``pref`` (None if the arcs cover the circle)."""
-        inside = False
+    def _travel(self, a, b, body_c):
+        """Angle the direction state travels from ``a`` to ``b`` the way round that avoids the body, rad."""
+        step = wrap(b - a)
+        e = wrap(body_c - a)
+        if step != 0.0 and (e > 0.0) == (step > 0.0) and abs(e) < abs(step):
+            step -= math.copysign(_TWO_PI, step)
+        return step
+
+    def _choose(self, pref, arcs, body_c):
+        """The allowed direction with the least cost (C6), or None if the arcs cover the circle.
+
+        The cost of a direction is its distance from the preferred one, plus ``w_travel`` times
+        the angle the direction state must travel to reach it without passing the body, minus
+        ``w_body`` times its angle from the body direction (the side away from the body is
+        preferred, which decides between the two sides of an arc the box excludes).
+        """
         for c, h in arcs:
             if abs(wrap(pref - c)) < h:
-                inside = True
                 break
-        if not inside:
+        else:
             return pref
-        best, best_e = None, 10.0
+        phi, w, wb = self.phi, self.w_travel, self.w_body
+        best, best_e = None, 1e9
         for c, h in arcs:
             for cand in (c + h + 1e-6, c - h - 1e-6):
-                e = abs(wrap(cand - pref))
+                e = (abs(wrap(cand - pref)) + w * abs(self._travel(phi, cand, body_c))
+                     - wb * abs(wrap(cand - body_c)))
                 if e >= best_e:
                     continue
-                ok = True
                 for c2, h2 in arcs:
                     if abs(wrap(cand - c2)) < h2:
-                        ok = False
                         break
-                if ok:
+                else:
                     best, best_e = cand, e
         return best
 
@@ -264,6 +280,16 @@ class ConstrainedPlanner:
         dt : float
             Step, s.
         """
+        # start-up: the heading is the direction the head actually walks off in, once it has
+        # moved s_start from where it stood (the initial facing is only a guess)
+        if not self.started:
+            ux, uy = hx - self.hx0, hy - self.hy0
+            m = _sqrt(ux * ux + uy * uy)
+            if m >= self.s_start:
+                self.started = True
+                self.psi = _atan2(uy, ux)
+                self.fx, self.fy = hx - self.L_heading * ux / m, hy - self.L_heading * uy / m
+                self.k = 0.0
         # heading rope (eq. 7 rule) and walked curvature (eq. 6)
         fx, fy, taut = pull(hx, hy, self.fx, self.fy, self.L_heading)
         ds = 0.0
@@ -272,7 +298,7 @@ class ConstrainedPlanner:
             psi_new = _atan2(hy - fy, hx - fx)
             dpsi = wrap(psi_new - self.psi)
             self.psi += dpsi
-            if ds > 0.0:
+            if ds > 0.0 and self.started:
                 w = ds / (self.l_curv + ds)
                 self.k += w * (dpsi / ds - self.k)
         self.fx, self.fy = fx, fy
@@ -317,7 +343,7 @@ class ConstrainedPlanner:
                     continue
                 if level == 0 and not self._box_arcs(rr, qx, qy, rot, arcs):
                     continue
-                target = self._closest(pref, arcs)
+                target = self._choose(pref, arcs, body_c)
                 if target is not None:
                     r_t = rr
                     break
@@ -325,17 +351,14 @@ class ConstrainedPlanner:
                 break
         if target is None:
             level = 2
-            target = self._closest(pref, [(body_c, self._half_angle(0, d))])
+            target = self._choose(pref, [(body_c, self._half_angle(0, d))], body_c)
             if target is None:
                 target = body_c + _PI
         self.level = level
         self.feasible = level == 0
         # move phi towards the target the way round that does not pass the body
         phi = self.phi
-        step = wrap(target - phi)
-        e = wrap(body_c - phi)
-        if step != 0.0 and (e > 0.0) == (step > 0.0) and abs(e) < abs(step):
-            step -= math.copysign(_TWO_PI, step)
+        step = self._travel(phi, target, body_c)
         lim = self.omega_max * dt
         step = lim if step > lim else (-lim if step < -lim else step)
         phi += step

@@ -142,8 +142,11 @@ class Prepositioner(Component):
         self.head_accepted = False
         self._planner = None
         if self.method == 4:
+            # facing: from the head to the hand (the hand is held in front of the body)
+            m = math.hypot(dx - hx, dy - hy)
+            ffx, ffy = ((dx - hx) / m, (dy - hy) / m) if m > 1e-6 else (fwd_x, fwd_y)
             self._planner = ConstrainedPlanner(
-                hx, hy, dx, dy, fwd_x, fwd_y, math.atan2(fy, fx),
+                hx, hy, dx, dy, ffx, ffy, math.atan2(fy, fx),
                 (self.x_L_min, self.x_L_max, self.y_L_min, self.y_L_max), self)
         self._update_geometry()
         self._sx0 = None                               # t = 0 used the initial guess only

@@ -130,6 +130,9 @@ SIGNALS = flatten(
     P("margin_r", "Real", "m", 0.1,
       "Method 4: the radii tried when r_opt leaves no allowed direction keep this margin to "
       "r_i and r_e.", 0.0, 0.3),
+    P("s_start", "Real", "m", 0.15,
+      "Method 4: once the head has moved this far from where it stood at the start, the "
+      "heading is set to the direction of that displacement (start-up).", 0.01, 5.0),
     P("L_heading", "Real", "m", 0.3,
       "Method 4: length of the heading rope dragged by the head; its direction is the walking "
       "heading psi (eq. C4).", 0.01, 5.0),
@@ -141,6 +144,13 @@ SIGNALS = flatten(
       "L_turn further on the current curvature (eq. C4: psi + L_turn k).", 0.0, 10.0),
     P("theta_max", "Real", "rad", 1.3,
       "Method 4: largest inward turn of the preferred PPU direction (eq. C4).", 0.0, math.pi),
+    P("w_travel", "Real", "1", 1.0,
+      "Method 4: weight of the angle the PPU direction must travel (around the hand, not through "
+      "the body) against the distance from the preferred direction, when the preferred direction "
+      "is not allowed (eq. C6).", 0.0, 100.0),
+    P("w_body", "Real", "1", 1.5,
+      "Method 4: weight of the angle from the body direction (counted negative) in the cost of "
+      "a direction (the side away from the body is preferred, eq. C6).", 0.0, 100.0),
     P("omega_max", "Real", "rad/s", 2.5,
       "Method 4: largest rate of the direction hand -> PPU reference.", 0.01, 100.0),
     # ------------------------------------------------------------ initial state

@@ -19,9 +19,10 @@ from user_model.user import initial_state
 
 from .walks import WALKS, walk_stop_time
 
-METHODS = {"maxdist": 0, "rope": 1, "virtual": 2, "fused": 3}
+METHODS = {"maxdist": 0, "rope": 1, "virtual": 2, "fused": 3, "constrained": 4}
 METHOD_TITLES = {"maxdist": "maximum distance (L = 0)", "rope": "rope, measured head",
-                 "virtual": "virtual head, no head measurement", "fused": "measured + virtual head, noisy tracking"}
+                 "virtual": "virtual head, no head measurement", "fused": "measured + virtual head, noisy tracking",
+                 "constrained": "constrained predictive (fused head, margins to box, body, annulus)"}
 
 #: S2 walls (user frame = target frame): the block's bottom face y = 1.15 and right face x = 2.65,
 #: i.e. 0.35 m to the left of the user's path, 5 cm inside the hand goal, so the hand presses on them.
