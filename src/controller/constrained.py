@@ -157,7 +157,7 @@ class ConstrainedPlanner:
     p : object
         The prepositioner's parameters (attributes ``r_opt, l1, l2, margin_box,
         clear_body, r_body, r_ppu_body, r_link, T_pred, tau_v_pred, L_heading,
-        l_curv, L_turn, theta_max, omega_max, margin_r, T_box, w_travel, w_body, s_start``).
+        l_curv, L_turn, theta_max, omega_max, margin_r, T_box, w_travel, w_body, s_start, T_phi, alpha_max``).
 
     Notes
     -----
@@ -194,11 +194,15 @@ class ConstrainedPlanner:
         self.v_walk = 0.0
         self.started = False
         self.hx0, self.hy0 = hx0, hy0
+        self.ex_last, self.ey_last = hx0, hy0
+        self.jump2 = 0.03 * 0.03                      # a head step longer than 3 cm is a jump
         self.s_start = float(p.s_start)
         self.tau_walk = 0.3                          # s, low-pass of the walking speed
         self.T_box = float(p.T_box)
         self.level = 0
         self.w_travel = float(p.w_travel)
+        self.T_phi, self.alpha_max = float(p.T_phi), float(p.alpha_max)
+        self.w = 0.0                                 # rate of phi, rad/s
         self.w_body = float(p.w_body)
         self.phi = phi0
         self.r = self.r_opt
@@ -290,6 +294,13 @@ class ConstrainedPlanner:
                 self.psi = _atan2(uy, ux)
                 self.fx, self.fy = hx - self.L_heading * ux / m, hy - self.L_heading * uy / m
                 self.k = 0.0
+        # a jump of the head estimate (re-acquired after a tracker loss) moves the heading rope
+        # with it: a jump is no walking and must not turn the heading
+        jx, jy = hx - self.ex_last, hy - self.ey_last
+        if jx * jx + jy * jy > self.jump2:
+            self.fx += jx
+            self.fy += jy
+        self.ex_last, self.ey_last = hx, hy
         # heading rope (eq. 7 rule) and walked curvature (eq. 6)
         fx, fy, taut = pull(hx, hy, self.fx, self.fy, self.L_heading)
         ds = 0.0
@@ -356,12 +367,21 @@ class ConstrainedPlanner:
                 target = body_c + _PI
         self.level = level
         self.feasible = level == 0
-        # move phi towards the target the way round that does not pass the body
-        phi = self.phi
-        step = self._travel(phi, target, body_c)
-        lim = self.omega_max * dt
-        step = lim if step > lim else (-lim if step < -lim else step)
-        phi += step
+        # move phi towards the target the way round that does not pass the body, with a rate
+        # and an acceleration limit and braking in time (C7): the PPU's motion relative to the
+        # hand, r phi', stays small and smooth, as the arm's own limits ask (Sec. IV.A)
+        err = self._travel(self.phi, target, body_c)
+        w_des = err / self.T_phi
+        lim = self.omega_max
+        brake = _sqrt(2.0 * self.alpha_max * abs(err))
+        if brake < lim:
+            lim = brake
+        w_des = lim if w_des > lim else (-lim if w_des < -lim else w_des)
+        dw = w_des - self.w
+        lim = self.alpha_max * dt
+        dw = lim if dw > lim else (-lim if dw < -lim else dw)
+        self.w += dw
+        phi = self.phi + self.w * dt
         self.phi = phi
         self.r += dt / (0.3 + dt) * (r_t - self.r)     # radius changes over about 0.3 s
         r = self.r

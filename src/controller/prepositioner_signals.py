@@ -151,8 +151,15 @@ SIGNALS = flatten(
     P("w_body", "Real", "1", 1.5,
       "Method 4: weight of the angle from the body direction (counted negative) in the cost of "
       "a direction (the side away from the body is preferred, eq. C6).", 0.0, 100.0),
-    P("omega_max", "Real", "rad/s", 2.5,
-      "Method 4: largest rate of the direction hand -> PPU reference.", 0.01, 100.0),
+    P("omega_max", "Real", "rad/s", 1.2,
+      "Method 4: largest rate of the direction hand -> PPU reference (eq. C7; r_opt omega_max "
+      "is the largest speed of the PPU relative to the hand that turning adds).", 0.01, 100.0),
+    P("alpha_max", "Real", "rad/s2", 6.0,
+      "Method 4: largest angular acceleration of the direction hand -> PPU reference (eq. C7).",
+      0.01, 1000.0),
+    P("T_phi", "Real", "s", 0.15,
+      "Method 4: time constant with which the direction follows the chosen one (eq. C7).",
+      1.0e-3, 10.0),
     # ------------------------------------------------------------ initial state
     vec(P, "x_E0", "m", _XE0,
         "Initial end-effector position, floor frame (must match the plant's)", 0.0, _FMAX),
