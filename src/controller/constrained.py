@@ -157,7 +157,7 @@ class ConstrainedPlanner:
     p : object
         The prepositioner's parameters (attributes ``r_opt, l1, l2, margin_box,
         clear_body, r_body, r_ppu_body, r_link, T_pred, tau_v_pred, L_heading,
-        l_curv, L_turn, theta_max, omega_max, margin_r, T_box, w_travel, w_body, s_start, T_phi, alpha_max``).
+        l_curv, L_turn, theta_max, omega_max, margin_r, T_box, w_travel, w_body, s_start, T_phi, alpha_max, R_circ_max``).
 
     Notes
     -----
@@ -202,6 +202,7 @@ class ConstrainedPlanner:
         self.level = 0
         self.w_travel = float(p.w_travel)
         self.T_phi, self.alpha_max = float(p.T_phi), float(p.alpha_max)
+        self.k_circ2 = 1.0 / (float(p.R_circ_max) ** 2)
         self.w = 0.0                                 # rate of phi, rad/s
         self.w_body = float(p.w_body)
         self.phi = phi0
@@ -343,6 +344,23 @@ class ConstrainedPlanner:
         ox, oy = px - ex, py - ey
         qx = ex + v * (fa * cp - fb * sp) + cr * ox - sr * oy
         qy = ey + v * (fa * sp + fb * cp) + sr * ox + cr * oy
+        # steady turn about C = E + n / k (C8): a PPU at angle beta from D->C lies at
+        # R_L^2 = rho_d^2 + r^2 - 2 rho_d r cos(beta) from C, which must not exceed the distance
+        # rho_c of C from the box's edges for the whole turn to fit the box
+        circ = False
+        kk = self.k
+        if kk * kk > self.k_circ2:
+            cxx, cyy = ex - sp / kk, ey + cp / kk
+            x0, x1, y0, y1 = self.box
+            rho_c = min(cxx - x0, x1 - cxx, cyy - y0, y1 - cyy)
+            if rho_c > 0.0:
+                ax, ay = px - cxx, py - cyy
+                rho_d2 = ax * ax + ay * ay
+                rho_d = _sqrt(rho_d2)
+                if rho_d > EPS_DIST:
+                    circ = True
+                    rho_c2 = rho_c * rho_c
+                    away = _atan2(ay, ax)
         # allowed direction closest to the preference (C2, C3, C5): radius r_opt first, then the
         # other radii; if none, without the predicted box, then with the body only
         target, r_t, level = None, self.r_opt, 0
@@ -352,8 +370,14 @@ class ConstrainedPlanner:
                 arcs = [(body_c, self._half_angle(j, d))]
                 if not self._box_arcs(rr, px, py, 0.0, arcs):
                     continue
-                if level == 0 and not self._box_arcs(rr, qx, qy, rot, arcs):
-                    continue
+                if level == 0:
+                    if not self._box_arcs(rr, qx, qy, rot, arcs):
+                        continue
+                    if circ:
+                        # steady turn (C8): the PPU's circle about the turn centre fits the box
+                        c0 = (rho_c2 - rho_d2 - rr * rr) / (2.0 * rho_d * rr)
+                        if c0 < 1.0 and c0 > -1.0:
+                            arcs.append((away, _acos(c0)))
                 target = self._choose(pref, arcs, body_c)
                 if target is not None:
                     r_t = rr

@@ -151,10 +151,13 @@ SIGNALS = flatten(
     P("w_body", "Real", "1", 1.5,
       "Method 4: weight of the angle from the body direction (counted negative) in the cost of "
       "a direction (the side away from the body is preferred, eq. C6).", 0.0, 100.0),
-    P("omega_max", "Real", "rad/s", 1.2,
+    P("R_circ_max", "Real", "m", 4.0,
+      "Method 4: on a walked curve of radius below this, the direction must also keep the PPU's "
+      "circle about the turn centre inside the box (steady-turn constraint, eq. C8).", 0.1, 100.0),
+    P("omega_max", "Real", "rad/s", 1.0,
       "Method 4: largest rate of the direction hand -> PPU reference (eq. C7; r_opt omega_max "
       "is the largest speed of the PPU relative to the hand that turning adds).", 0.01, 100.0),
-    P("alpha_max", "Real", "rad/s2", 6.0,
+    P("alpha_max", "Real", "rad/s2", 3.0,
       "Method 4: largest angular acceleration of the direction hand -> PPU reference (eq. C7).",
       0.01, 1000.0),
     P("T_phi", "Real", "s", 0.15,
