@@ -133,8 +133,10 @@ class Prepositioner(Component):
         self._psi = None                               # direction-rate-limit state
         self._rx, self._ry = self.x_L0_x, self.x_L0_y  # reference state (rate limited)
         self._vx = self._vy = 0.0
-        self._lo_x, self._hi_x = self.x_L_min + self.box_margin, self.x_L_max - self.box_margin
-        self._lo_y, self._hi_y = self.y_L_min + self.box_margin, self.y_L_max - self.box_margin
+        # method 4 never commands the PPU onto its end stops: clip at least clip_margin inside
+        bm = max(self.box_margin, self.clip_margin) if self.method == 4 else self.box_margin
+        self._lo_x, self._hi_x = self.x_L_min + bm, self.x_L_max - bm
+        self._lo_y, self._hi_y = self.y_L_min + bm, self.y_L_max - bm
         self._slack_length = self.L_tail * (1.0 - 1e-9)
         self._track_psi = self.omega_ref_max > 0.0     # only the rate limit needs psi_target
         self._k_dt = None                              # low-pass gain of the last dt

@@ -118,6 +118,9 @@ SIGNALS = flatten(
       1.0e-4, 10.0),
     P("margin_box", "Real", "m", 0.08,
       "Method 4: margin the reference keeps inside the PPU box (eq. C2).", 0.0, 0.5),
+    P("clip_margin", "Real", "m", 0.02,
+      "Method 4: the reference is clipped at least this far inside the PPU box (never onto the "
+      "end stops); must stay below margin_box to matter.", 0.0, 0.5),
     P("clear_body", "Real", "m", 0.08,
       "Method 4: clearance between the user's body and the PPU and links that the chosen "
       "direction keeps (eq. C3).", 0.0, 1.0),
