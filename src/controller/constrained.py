@@ -157,7 +157,7 @@ class ConstrainedPlanner:
     p : object
         The prepositioner's parameters (attributes ``r_opt, l1, l2, margin_box,
         clear_body, r_body, r_ppu_body, r_link, T_pred, tau_v_pred, L_heading,
-        l_curv, L_turn, theta_max, omega_max, margin_r, T_box, w_travel, w_body, s_start, T_phi, alpha_max, R_circ_max``).
+        l_curv, L_turn, theta_max, omega_max, margin_r, T_box, w_travel, w_body, s_start, T_phi, alpha_max, R_circ_max, omega_cap``).
 
     Notes
     -----
@@ -203,6 +203,8 @@ class ConstrainedPlanner:
         self.w_travel = float(p.w_travel)
         self.T_phi, self.alpha_max = float(p.T_phi), float(p.alpha_max)
         self.k_circ2 = 1.0 / (float(p.R_circ_max) ** 2)
+        self.omega_cap = max(float(p.omega_cap), self.omega_max)
+        self.k_steady2 = 1.0 / (0.8 * 0.8)
         self.w = 0.0                                 # rate of phi, rad/s
         self.w_body = float(p.w_body)
         self.phi = phi0
@@ -394,9 +396,16 @@ class ConstrainedPlanner:
         # move phi towards the target the way round that does not pass the body, with a rate
         # and an acceleration limit and braking in time (C7): the PPU's motion relative to the
         # hand, r phi', stays small and smooth, as the arm's own limits ask (Sec. IV.A)
+        # (on a steady turn, radius above 0.8 m, the whole set-up turns at the walk's rate
+        # om = v k, so the rate limit is at least 1.15 |om|, up to omega_cap; a tight corner is
+        # a transient, the PPU there keeps omega_max)
         err = self._travel(self.phi, target, body_c)
         w_des = err / self.T_phi
-        lim = self.omega_max
+        lim = 1.15 * abs(om) if kk * kk < self.k_steady2 else 0.0
+        if lim > self.omega_cap:
+            lim = self.omega_cap
+        if lim < self.omega_max:
+            lim = self.omega_max
         brake = _sqrt(2.0 * self.alpha_max * abs(err))
         if brake < lim:
             lim = brake

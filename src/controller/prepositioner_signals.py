@@ -110,7 +110,7 @@ SIGNALS = flatten(
     P("T_pred", "Real", "s", 0.0,
       "Method 4: horizon over which the hand is predicted with its low-passed velocity (eq. C1).",
       0.0, 2.0),
-    P("T_box", "Real", "s", 0.6,
+    P("T_box", "Real", "s", 1.0,
       "Method 4: horizon over which the hand is predicted on the walked curvature to keep the "
       "chosen direction allowed by the box then too (eq. C5).", 0.0, 5.0),
     P("tau_v_pred", "Real", "s", 0.05,
@@ -157,9 +157,12 @@ SIGNALS = flatten(
     P("R_circ_max", "Real", "m", 4.0,
       "Method 4: on a walked curve of radius below this, the direction must also keep the PPU's "
       "circle about the turn centre inside the box (steady-turn constraint, eq. C8).", 0.1, 100.0),
-    P("omega_max", "Real", "rad/s", 1.0,
+    P("omega_max", "Real", "rad/s", 0.7,
       "Method 4: largest rate of the direction hand -> PPU reference (eq. C7; r_opt omega_max "
       "is the largest speed of the PPU relative to the hand that turning adds).", 0.01, 100.0),
+    P("omega_cap", "Real", "rad/s", 1.0,
+      "Method 4: on a steady turn the rate limit grows to 1.15 times the walk's turn rate, up "
+      "to omega_cap (eq. C7).", 0.01, 100.0),
     P("alpha_max", "Real", "rad/s2", 3.0,
       "Method 4: largest angular acceleration of the direction hand -> PPU reference (eq. C7).",
       0.01, 1000.0),
