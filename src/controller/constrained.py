@@ -195,6 +195,7 @@ class ConstrainedPlanner:
         self.started = False
         self.hx0, self.hy0 = hx0, hy0
         self.ex_last, self.ey_last = hx0, hy0
+        self.L_pull2 = (self.L_heading + 0.02) ** 2
         self.jump2 = 0.03 * 0.03                      # a head step longer than 3 cm is a jump
         self.s_start = float(p.s_start)
         self.tau_walk = 0.3                          # s, low-pass of the walking speed
@@ -304,8 +305,13 @@ class ConstrainedPlanner:
             self.fx += jx
             self.fy += jy
         self.ex_last, self.ey_last = hx, hy
-        # heading rope (eq. 7 rule) and walked curvature (eq. 6)
-        fx, fy, taut = pull(hx, hy, self.fx, self.fy, self.L_heading)
+        # heading rope (eq. 7 rule) and walked curvature (eq. 6); before the walk-off and within
+        # a 2 cm dead band of the rope length (tracker jitter of a standing user) it stays put
+        fx, fy, taut = self.fx, self.fy, False
+        if self.started:
+            vx, vy = self.fx - hx, self.fy - hy
+            if vx * vx + vy * vy > self.L_pull2:
+                fx, fy, taut = pull(hx, hy, self.fx, self.fy, self.L_heading)
         ds = 0.0
         if taut:
             ds = math.hypot(fx - self.fx, fy - self.fy)

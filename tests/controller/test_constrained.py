@@ -1,0 +1,155 @@
+"""Method 4 (constrained predictive prepositioning): geometry of the constraints, estimates, start-up.
+
+Fast tests for ``make test``; the criteria over the full battery walks are in
+``test_constrained_battery.py`` (marker ``battery``, run by ``make battery``).
+"""
+from __future__ import annotations
+
+import math
+import random
+
+import numpy as np
+import pytest
+
+from controller import constrained as C
+from controller.prepositioner import Prepositioner
+from controller.reachability import feasible_mask, infeasible_time
+from interface import geometry as g
+
+ARM = dict(l1=g.L1, l2=g.L2, r_body=0.25, r_ppu=0.15, r_link=0.02)
+
+
+def _pp(**kw):
+    p = Prepositioner(method=4, **kw)
+    p.initialize()
+    return p
+
+
+def test_body_half_angle_is_where_the_clearance_reaches_the_wanted_value():
+    # physics: turning the PPU away from the body increases the clearance; at Delta_min it equals
+    # the wanted clearance, a little further it exceeds it, a little nearer it falls short
+    for d in (0.42, 0.45, 0.55, 0.7):
+        for r in (0.6, 0.805, 0.9):
+            a = C.body_half_angle(d, r, 0.08, **ARM)
+            assert 0.0 < a < math.pi
+            assert C.arm_body_clearance(d, a + 0.02, r, **ARM) >= 0.08
+            assert C.arm_body_clearance(d, a - 0.02, r, **ARM) < 0.08 + 1e-3
+            cl = [C.arm_body_clearance(d, x, r, **ARM) for x in np.linspace(a, math.pi, 40)]
+            assert min(cl) >= 0.08 - 1e-9
+
+
+def test_arm_clearance_matches_the_plants_top_view():
+    # the controller's arm model (PPU disc, four links) is the plant's geometry
+    from plant.clearance import clearances
+    from plant.kinematics import elbows
+
+    rng = random.Random(3)
+    for _ in range(200):
+        d, delta, r = rng.uniform(0.3, 1.2), rng.uniform(-math.pi, math.pi), rng.uniform(0.45, 0.97)
+        L = (r * math.cos(delta), r * math.sin(delta))
+        e = elbows(L[0], L[1], 0.0, 0.0, g.L1, g.L2)
+        c_ppu, c_links = clearances(d, 0.0, 0.25, L[0], L[1], 0.15, *e, 0.0, 0.0, 0.02)
+        assert C.arm_body_clearance(d, delta, r, **ARM) == pytest.approx(min(c_ppu, c_links), abs=1e-9)
+
+
+def test_directions_outside_the_box_arcs_keep_the_reference_in_the_shrunk_box():
+    p = _pp()
+    pl = p._planner
+    x0, x1, y0, y1 = pl.box
+    rng = random.Random(1)
+    for _ in range(300):
+        px, py = rng.uniform(0.3, 3.7), rng.uniform(0.0, 4.0)
+        arcs = []
+        if not pl._box_arcs(0.805, px, py, 0.0, arcs):
+            continue
+        for k in range(72):
+            phi = -math.pi + k * math.pi / 36
+            inside = x0 - 1e-9 <= px + 0.805 * math.cos(phi) <= x1 + 1e-9 and \
+                y0 - 1e-9 <= py + 0.805 * math.sin(phi) <= y1 + 1e-9
+            excluded = any(abs(C.wrap(phi - c)) < h for c, h in arcs)
+            assert inside == (not excluded)
+
+
+def test_the_chosen_direction_is_allowed_and_the_preference_when_that_is():
+    p = _pp()
+    pl = p._planner
+    rng = random.Random(2)
+    for _ in range(500):
+        arcs = [(rng.uniform(-math.pi, math.pi), rng.uniform(0.0, 1.2)) for _ in range(rng.randint(1, 4))]
+        pref, body = rng.uniform(-math.pi, math.pi), arcs[0][0]
+        pl.phi = rng.uniform(-math.pi, math.pi)
+        out = pl._choose(pref, arcs, body)
+        if out is None:
+            continue
+        assert all(abs(C.wrap(out - c)) >= h for c, h in arcs)
+        if all(abs(C.wrap(pref - c)) >= h for c, h in arcs):
+            assert out == pref
+
+
+def test_the_direction_never_travels_through_the_body():
+    p = _pp()
+    pl = p._planner
+    rng = random.Random(4)
+    for _ in range(1000):
+        a, b, body = (rng.uniform(-math.pi, math.pi) for _ in range(3))
+        step = pl._travel(a, b, body)
+        assert C.wrap(a + step - b) == pytest.approx(0.0, abs=1e-9) or abs(abs(C.wrap(a + step - b)) - 2 * math.pi) < 1e-9
+        # the body direction is not strictly between a and a + step
+        e = C.wrap(body - a)
+        assert not (0.0 < e * math.copysign(1.0, step) < abs(step) - 1e-12) or step == 0.0
+
+
+@pytest.mark.parametrize("R, direction", [(1.2, 1), (1.5, -1), (1.8, 1)])
+def test_heading_and_curvature_estimates_follow_a_walked_circle(R, direction):
+    # a head walking a circle at 0.8 m/s: the heading rope's direction is the heading up to the
+    # tractrix lag (steady state: the rope is tangent to the tail's circle of radius
+    # sqrt(R^2 - L^2), so it lags by asin(L / R)), and the walked curvature is 1 / R with the
+    # sign of the turn
+    p = _pp()
+    pl = p._planner
+    c = (2.0, 2.0)
+    v, dt = 0.8, 1e-3
+    L = pl.L_heading
+    for k in range(int(2 * math.pi * R / v / dt)):
+        s = v * k * dt
+        a = -math.pi / 2 + direction * s / R
+        hx, hy = c[0] + R * math.cos(a), c[1] + R * math.sin(a)
+        psi = a + direction * math.pi / 2
+        dx, dy = hx + 0.45 * math.cos(psi), hy + 0.45 * math.sin(psi)
+        pl.step(dx, dy, v * math.cos(psi), v * math.sin(psi), hx, hy, dt)
+    assert pl.k == pytest.approx(direction / R, rel=0.05)
+    assert C.wrap(psi - pl.psi) * direction == pytest.approx(math.asin((L + 0.02) / R), abs=0.02)  # 2 cm dead band
+    assert pl.v_walk == pytest.approx(v, rel=0.08)      # the tail walks v cos(lag), in 2 cm pulls
+
+
+def test_a_standing_user_leaves_heading_and_curvature_alone():
+    p = _pp()
+    pl = p._planner
+    psi0 = pl.psi
+    rng = random.Random(5)
+    for _ in range(3000):   # 3 s of 1 cm tracker jitter at a standing head
+        pl.step(p.x_E0_x, p.x_E0_y, 0.0, 0.0, p.x_head0_x + rng.gauss(0, 0.01), p.x_head0_y + rng.gauss(0, 0.01), 1e-3)
+    assert pl.k == 0.0 and pl.psi == psi0 and not pl.started
+
+
+def test_prepositioner_method_4_validates_and_outputs_a_reference_in_the_box():
+    p = _pp()
+    for k in range(2000):
+        p.x_E_x, p.x_E_y = p.x_E0_x + 0.4e-3 * k, p.x_E0_y
+        p.x_head_meas_x, p.x_head_meas_y = p.x_head0_x + 0.4e-3 * k, p.x_head0_y
+        p.step(k * 1e-3, 1e-3)
+        assert p.x_L_min < p.x_L_ref_x < p.x_L_max and p.y_L_min < p.x_L_ref_y < p.y_L_max
+        assert 0.0 <= p.kappa < 2 * math.pi
+
+
+def test_reachability_bound_finds_an_impossible_configuration_and_a_possible_one():
+    box = (g.BOX_X_MIN, g.BOX_X_MAX, g.BOX_Y_MIN, g.BOX_Y_MAX)
+    xs, ys = np.meshgrid(np.arange(box[0], box[1], 0.025), np.arange(box[2], box[3], 0.025))
+    # hand in the middle of the floor, head behind it: many PPU positions do
+    assert feasible_mask(xs.ravel(), ys.ravel(), (2.0, 2.0), (1.55, 2.0), **ARM).sum() > 100
+    # hand beyond a floor corner, farther than r_e from the box: none does
+    assert not feasible_mask(xs.ravel(), ys.ravel(), (4.3, 4.3), (3.9, 3.9), **ARM).any()
+    t = np.arange(3) * 0.1
+    b = infeasible_time(t, np.array([(2.0, 2.0), (4.3, 4.3), (4.3, 4.3)]),
+                        np.array([(1.55, 2.0), (3.9, 3.9), (3.9, 3.9)]), box, g.L1, g.L2)
+    assert b["infeasible_s"] == pytest.approx(0.2) and b["first_s"] == pytest.approx(0.1)
