@@ -52,11 +52,12 @@ run: $(SSP_STAMP)
 	$(PY) -m cosim main --ssp-dir build/ssp --out results
 
 test: $(SSP_STAMP)
-	$(PY) -m pytest -q
+	$(PY) -m pytest -q -m "not battery"
 
 # The walk battery: every walk x method at 1 ms and 10 ms (direct backend, 2 processes).
 battery: $(SSP_STAMP)
 	$(PY) -m cosim battery --ssp-dir build/ssp --out results/battery
+	$(PY) -m pytest -q -m battery
 
 bench: $(SSP_STAMP)
 	$(PY) -m cosim bench --ssp-dir build/ssp --out results/bench

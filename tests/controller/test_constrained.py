@@ -153,3 +153,23 @@ def test_reachability_bound_finds_an_impossible_configuration_and_a_possible_one
     b = infeasible_time(t, np.array([(2.0, 2.0), (4.3, 4.3), (4.3, 4.3)]),
                         np.array([(1.55, 2.0), (3.9, 3.9), (3.9, 3.9)]), box, g.L1, g.L2)
     assert b["infeasible_s"] == pytest.approx(0.2) and b["first_s"] == pytest.approx(0.1)
+
+
+@pytest.mark.parametrize("walk, step, horizon", [
+    ("circle_r15_cw_stand2", 1e-2, 8.0), ("circle_r15_stand3", 1e-3, 5.0), ("circle_r16_ccw_wander10", 1e-2, 8.0),
+    ("s2_outside", 1e-2, 8.0), ("circle_r175_ccw_fast", 1e-3, 3.0), ("noisy_circle", 1e-2, 6.0)])
+def test_start_up_keeps_every_margin_at_a_short_horizon(ssp_dir, walk, step, horizon):
+    # the start-up of the walks (standing starts, walk-off into a turn, a fast start, a bad
+    # tracker): no stop, never within 2 cm of one, the body 5 cm clear, the user not held back
+    from cosim import battery
+
+    task = dict(walk=walk, method="constrained", code=4, step_size=step, seed=1, stop_time=horizon)
+    res = battery.run_task(task, ssp_dir, keep_data=True)
+    assert res["error"] is None
+    d = res["data"]
+    r = np.hypot(d["Plant.x_E_x"] - d["Plant.x_L_x"], d["Plant.x_E_y"] - d["Plant.x_L_y"])
+    assert r.min() >= g.R_I + 0.02 and r.max() <= g.R_E - 0.02
+    assert not d["Plant.at_inner_stop"].any() and not d["Plant.at_outer_stop"].any()
+    # from the first step on (the t = 0 sample holds the plant's default head input)
+    assert d["Plant.clearance_user"][1:].min() >= 0.05
+    assert d["UserModel.e_hand"].max() <= 0.15
