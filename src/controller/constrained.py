@@ -207,6 +207,9 @@ class ConstrainedPlanner:
         self.omega_cap = max(float(p.omega_cap), self.omega_max)
         self.k_steady2 = 1.0 / (0.8 * 0.8)
         self.w = 0.0                                 # rate of phi, rad/s
+        self._count, self._every, self._every_dt = 0, 1, None
+        self._k_dt = None
+        self._plan_out = None
         self.w_body = float(p.w_body)
         self.phi = phi0
         self.r = self.r_opt
@@ -273,63 +276,8 @@ class ConstrainedPlanner:
                     best, best_e = cand, e
         return best
 
-    # ------------------------------------------------------------------
-    def step(self, dx, dy, vdx, vdy, hx, hy, dt):
-        """Advance the planner by one step; returns the reference ``(x, y)`` before box clip and rate limit.
-
-        Parameters
-        ----------
-        dx, dy : float
-            Hand (end-effector) position D, m.
-        vdx, vdy : float
-            Hand velocity, m/s.
-        hx, hy : float
-            Head estimate E (fused), m.
-        dt : float
-            Step, s.
-        """
-        # start-up: the heading is the direction the head actually walks off in, once it has
-        # moved s_start from where it stood (the initial facing is only a guess)
-        if not self.started:
-            ux, uy = hx - self.hx0, hy - self.hy0
-            m = _sqrt(ux * ux + uy * uy)
-            if m >= self.s_start:
-                self.started = True
-                self.psi = _atan2(uy, ux)
-                self.fx, self.fy = hx - self.L_heading * ux / m, hy - self.L_heading * uy / m
-                self.k = 0.0
-        # a jump of the head estimate (re-acquired after a tracker loss) moves the heading rope
-        # with it: a jump is no walking and must not turn the heading
-        jx, jy = hx - self.ex_last, hy - self.ey_last
-        if jx * jx + jy * jy > self.jump2:
-            self.fx += jx
-            self.fy += jy
-        self.ex_last, self.ey_last = hx, hy
-        # heading rope (eq. 7 rule) and walked curvature (eq. 6); before the walk-off and within
-        # a 2 cm dead band of the rope length (tracker jitter of a standing user) it stays put
-        fx, fy, taut = self.fx, self.fy, False
-        if self.started:
-            vx, vy = self.fx - hx, self.fy - hy
-            if vx * vx + vy * vy > self.L_pull2:
-                fx, fy, taut = pull(hx, hy, self.fx, self.fy, self.L_heading)
-        ds = 0.0
-        if taut:
-            ds = math.hypot(fx - self.fx, fy - self.fy)
-            psi_new = _atan2(hy - fy, hx - fx)
-            dpsi = wrap(psi_new - self.psi)
-            self.psi += dpsi
-            if ds > 0.0 and self.started:
-                w = ds / (self.l_curv + ds)
-                self.k += w * (dpsi / ds - self.k)
-        self.fx, self.fy = fx, fy
-        self.v_walk += dt / (self.tau_walk + dt) * (ds / dt - self.v_walk)
-        # low-passed hand velocity and prediction (C1)
-        a = dt / (self.tau_v + dt)
-        self.vx += a * (vdx - self.vx)
-        self.vy += a * (vdy - self.vy)
-        T = self.T_pred
-        px, py = dx + T * self.vx, dy + T * self.vy
-        ex, ey = hx + T * self.vx, hy + T * self.vy
+    def _plan(self, px, py, ex, ey):
+        """The chosen direction: ``(target, r_t, body_c, om)`` (C2-C6, C8); sets ``level, feasible``."""
         bx, by = ex - px, ey - py
         d = _sqrt(bx * bx + by * by)
         body_c = _atan2(by, bx) if d > EPS_DIST else self.phi + _PI
@@ -399,29 +347,115 @@ class ConstrainedPlanner:
                 target = body_c + _PI
         self.level = level
         self.feasible = level == 0
+        return target, r_t, body_c, om
+
+    def _set_every(self, dt):
+        """Steps between two choices of the direction at step ``dt`` (about 5 ms apart)."""
+        self._every_dt = dt
+        self._every = max(1, int(round(0.005 / dt)))
+        return self._every
+
+    # ------------------------------------------------------------------
+    def step(self, dx, dy, vdx, vdy, hx, hy, dt):
+        """Advance the planner by one step; returns the reference ``(x, y)`` before box clip and rate limit.
+
+        Parameters
+        ----------
+        dx, dy : float
+            Hand (end-effector) position D, m.
+        vdx, vdy : float
+            Hand velocity, m/s.
+        hx, hy : float
+            Head estimate E (fused), m.
+        dt : float
+            Step, s.
+        """
+        # start-up: the heading is the direction the head actually walks off in, once it has
+        # moved s_start from where it stood (the initial facing is only a guess)
+        if not self.started:
+            ux, uy = hx - self.hx0, hy - self.hy0
+            m = _sqrt(ux * ux + uy * uy)
+            if m >= self.s_start:
+                self.started = True
+                self.psi = _atan2(uy, ux)
+                self.fx, self.fy = hx - self.L_heading * ux / m, hy - self.L_heading * uy / m
+                self.k = 0.0
+        # a jump of the head estimate (re-acquired after a tracker loss) moves the heading rope
+        # with it: a jump is no walking and must not turn the heading
+        jx, jy = hx - self.ex_last, hy - self.ey_last
+        if jx * jx + jy * jy > self.jump2:
+            self.fx += jx
+            self.fy += jy
+        self.ex_last, self.ey_last = hx, hy
+        # heading rope (eq. 7 rule) and walked curvature (eq. 6); before the walk-off and within
+        # a 2 cm dead band of the rope length (tracker jitter of a standing user) it stays put
+        fx, fy, taut = self.fx, self.fy, False
+        if self.started:
+            vx, vy = self.fx - hx, self.fy - hy
+            if vx * vx + vy * vy > self.L_pull2:
+                fx, fy, taut = pull(hx, hy, self.fx, self.fy, self.L_heading)
+        ds = 0.0
+        if taut:
+            ds = math.hypot(fx - self.fx, fy - self.fy)
+            psi_new = _atan2(hy - fy, hx - fx)
+            dpsi = wrap(psi_new - self.psi)
+            self.psi += dpsi
+            if ds > 0.0 and self.started:
+                w = ds / (self.l_curv + ds)
+                self.k += w * (dpsi / ds - self.k)
+        self.fx, self.fy = fx, fy
+        if dt != self._k_dt:
+            self._k_dt = dt
+            self._k_walk, self._k_v, self._k_r = dt / (self.tau_walk + dt), dt / (self.tau_v + dt), dt / (0.3 + dt)
+        self.v_walk += self._k_walk * (ds / dt - self.v_walk)
+        # low-passed hand velocity and prediction (C1)
+        T = self.T_pred
+        if T != 0.0:
+            a = self._k_v
+            self.vx += a * (vdx - self.vx)
+            self.vy += a * (vdy - self.vy)
+            px, py = dx + T * self.vx, dy + T * self.vy
+            ex, ey = hx + T * self.vx, hy + T * self.vy
+        else:
+            px, py, ex, ey = dx, dy, hx, hy
+        # the choice of direction (C2-C6, C8) is made every plan_every steps (about 5 ms): the
+        # direction follows it with a 0.15 s time constant, so a faster choice buys nothing
+        self._count -= 1
+        if self._count <= 0:
+            self._count = self._every if dt == self._every_dt else self._set_every(dt)
+            self._plan_out = self._plan(px, py, ex, ey)
+        target, r_t, body_c, om = self._plan_out
         # move phi towards the target the way round that does not pass the body, with a rate
         # and an acceleration limit and braking in time (C7): the PPU's motion relative to the
         # hand, r phi', stays small and smooth, as the arm's own limits ask (Sec. IV.A)
         # (on a steady turn, radius above 0.8 m, the whole set-up turns at the walk's rate
         # om = v k, so the rate limit is at least 1.15 |om|, up to omega_cap; a tight corner is
         # a transient, the PPU there keeps omega_max)
-        err = self._travel(self.phi, target, body_c)
+        phi = self.phi
+        # self._travel(phi, target, body_c), written out (same operations)
+        err = (target - phi + _PI) % _TWO_PI - _PI
+        e = (body_c - phi + _PI) % _TWO_PI - _PI
+        if err != 0.0 and (e > 0.0) == (err > 0.0) and abs(e) < abs(err):
+            err -= math.copysign(_TWO_PI, err)
         w_des = err / self.T_phi
+        kk = self.k
         lim = 1.15 * abs(om) if kk * kk < self.k_steady2 else 0.0
         if lim > self.omega_cap:
             lim = self.omega_cap
         if lim < self.omega_max:
             lim = self.omega_max
-        brake = _sqrt(2.0 * self.alpha_max * abs(err))
-        if brake < lim:
-            lim = brake
+        b2 = 2.0 * self.alpha_max * abs(err)
+        if b2 < lim * lim:
+            lim = _sqrt(b2)
         w_des = lim if w_des > lim else (-lim if w_des < -lim else w_des)
         dw = w_des - self.w
         lim = self.alpha_max * dt
         dw = lim if dw > lim else (-lim if dw < -lim else dw)
         self.w += dw
-        phi = self.phi + self.w * dt
+        phi += self.w * dt
         self.phi = phi
-        self.r += dt / (0.3 + dt) * (r_t - self.r)     # radius changes over about 0.3 s
         r = self.r
+        if r != r_t:
+            r += self._k_r * (r_t - r)                  # radius changes over about 0.3 s
+            self.r = r
         return px + r * _cos(phi), py + r * _sin(phi)
