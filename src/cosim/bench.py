@@ -310,6 +310,8 @@ def run_all(ssp_dir: Path, out: Path, horizon: float = 5.0, repeat: int = 3) -> 
     result["per_fmu"] = per_fmu(ssp_dir)
     result["memory"] = peak_memory(ssp_dir, horizon)
     result["profile"] = profile(ssp_dir, min(horizon, 2.0))
+    from .bench_prepositioner import per_method
+    result["prepositioner"] = per_method(horizon, repeat=repeat)
     extra = _study_rows(ssp_dir, horizon)
     if extra:
         result["study"] = extra
@@ -332,7 +334,10 @@ def run_all(ssp_dir: Path, out: Path, horizon: float = 5.0, repeat: int = 3) -> 
           "\n## Memory\n", _table([result["memory"]], ["run", "max_rss_MiB", "exit_code"]),
           "\n## Where our runner's time goes (cProfile self time, s1_rope)\n",
           _table([{"category": k, "share": v["share"], "seconds": v["seconds"]}
-                  for k, v in result["profile"].items()], ["category", "share", "seconds"])]
+                  for k, v in result["profile"].items()], ["category", "share", "seconds"]),
+          "\n## Prepositioner step per method (replayed S1 inputs, component only; issue #15: constrained "
+          "<= 2x rope)\n",
+          _table(result["prepositioner"], ["method", "us_per_step", "ratio_to_rope"])]
     if extra:
         md += ["\n## Studies (runs per minute, 1 vs 2 workers)\n", _table(extra, list(extra[0].keys()))]
     (out / "bench.md").write_text("\n".join(md) + "\n")

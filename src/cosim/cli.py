@@ -13,6 +13,7 @@ import sys
 import time
 from pathlib import Path
 
+from .scenarios import METHODS
 from .errors import CosimError
 
 
@@ -256,8 +257,8 @@ def parser() -> argparse.ArgumentParser:
                        "side, print both metric tables, write plots.")
     p.add_argument("--ssp-dir", default="build/ssp")
     p.add_argument("--out", default="results")
-    p.add_argument("--methods", nargs="+", default=["maxdist", "rope", "virtual"],
-                   choices=["maxdist", "rope", "virtual", "fused"])
+    p.add_argument("--methods", nargs="+", default=["maxdist", "rope", "virtual", "constrained"],
+                   choices=list(METHODS))
     p.add_argument("--no-animate", dest="animate", action="store_false", help="skip the GIF")
     _add_run_options(p)
     p.set_defaults(func=cmd_main)
