@@ -27,11 +27,27 @@ the curve in proportion to the walked curvature ``k`` (eq. 6: ``1/rho``),
 
 with ``psi`` the direction of a short heading rope (length ``L_heading``) dragged by
 the head (the tractrix rule of eq. 7) and ``k`` the rate of change of ``psi`` per
-walked distance, low-passed over ``l_curv``.  Standing still, ``psi`` and ``k`` keep
-their values: the start-up needs no rope to build up, so there is no dip towards
-``r_i`` while a long rope gathers curvature.  The direction state moves towards the
-chosen direction at most ``omega_max`` per second, and always the way round that
-does not pass the user's body (the PPU never swings through the user).
+walked distance, low-passed over ``l_curv``.  Two more constraints look ahead:
+
+* the box for the hand predicted ``T_box`` ahead on the walked curvature, the whole set-up
+  turned by ``rot = v k T_box`` (the arcs are turned back by ``rot``)                     (C5)
+* on a steady turn (radius ``1/|k|`` below ``R_circ_max``) the PPU's circle about the turn
+  centre ``C = E + n / k`` must fit the box: ``|D + r u - C| <= rho_c`` (distance of C from
+  the box's edges), i.e. ``cos(angle(u, D - C)) <= (rho_c^2 - |D - C|^2 - r^2) / (2 |D - C| r)``  (C8)
+
+Among the allowed directions the chosen one minimises (when the preference itself is excluded)
+
+    |phi - phi_pref| + w_travel |travel(phi_now -> phi)| - w_body |phi - angle(E - D)|    (C6)
+
+(``travel`` goes round the hand the way that does not pass the body).  The direction state
+follows the choice with time constant ``T_phi``, at most ``omega_max`` (lifted to 1.15 times
+the walk's turn rate ``v k`` on steady turns, up to ``omega_cap``) and ``alpha_max``, braking in
+time (C7): ``r_opt omega_max`` is the speed relative to the hand that turning adds, which the
+arm's own 0.98 m/s limit must absorb (Sec. IV.A).  Standing still, ``psi`` and ``k`` keep
+their values; the heading is set from the walk-off direction once the head has moved
+``s_start``: the start-up needs no rope to build up, so there is no dip towards ``r_i``
+while a long rope gathers curvature.  The choice (C2-C6, C8) is made every 5 ms, the
+direction (C7) and the reference (C1) every step.
 """
 from __future__ import annotations
 
