@@ -161,7 +161,7 @@ def test_reachability_bound_finds_an_impossible_configuration_and_a_possible_one
 def test_start_up_keeps_every_margin_at_a_short_horizon(ssp_dir, walk, step, horizon):
     # the start-up of the walks (standing starts, walk-off into a turn, a fast start, a bad
     # tracker): no stop, never within 2 cm of one, the body 5 cm clear, the user not held back
-    from cosim import battery
+    from cosim.battery import run as battery
 
     task = dict(walk=walk, method="constrained", code=4, step_size=step, seed=1, stop_time=horizon)
     res = battery.run_task(task, ssp_dir, keep_data=True)

@@ -2,7 +2,7 @@
 
 Marker ``battery``: deselected by ``make test``, run by ``make battery`` (about 2 minutes on
 2 cores).  Every walk runs whole, start-up included, at 1 ms and 10 ms and over all its seeds
-(:func:`cosim.battery.run_battery`).  A walk on which no prepositioner can meet the criteria is
+(:func:`cosim.battery.run.run_battery`).  A walk on which no prepositioner can meet the criteria is
 shown so by the geometric bound of :mod:`controller.reachability` instead; walks the method does
 not pass yet are strict expected failures (an unexpected pass fails the test, so the list
 cannot go stale), with the reason in :data:`NOT_YET`.
@@ -12,8 +12,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from cosim import battery
-from cosim.walks import STEP_SIZES, WALKS
+from cosim.battery import run as battery
+from cosim.model.walks import STEP_SIZES, WALKS
 from interface import geometry as g
 
 pytestmark = pytest.mark.battery
@@ -59,7 +59,7 @@ def test_constrained_meets_every_criterion_on_the_whole_walk(rows, walk, step_ms
 
 @pytest.mark.parametrize("walk", list(INFEASIBLE))
 def test_infeasible_walks_are_geometrically_so(walk):
-    from cosim.scenarios import SCENARIOS, scenario_parameters
+    from cosim.model.scenarios import SCENARIOS, scenario_parameters
     from controller.reachability import infeasible_time
     from user_model.user import UserModel
 

@@ -2,8 +2,8 @@
 
 Each walk is a user motion (path, speed, hand, tracker) and its target environment; it becomes the
 scenario ``walk_<name>`` (``ssp/params/walk_<name>.ssv``, ``build/ssp/walk_<name>.ssp``) whose start
-values are derived consistently by :mod:`cosim.scenarios`.  The battery (:mod:`cosim.battery`) runs
-every walk with every method of :data:`cosim.scenarios.METHODS`, at 1 ms and 10 ms steps, over the
+values are derived consistently by :mod:`cosim.model.scenarios`.  The battery (:mod:`cosim.battery.run`) runs
+every walk with every method of :data:`cosim.model.scenarios.METHODS`, at 1 ms and 10 ms steps, over the
 walk's seeds.
 
 The walks cover what a user does that the paper's two experiments do not: other circles (radius

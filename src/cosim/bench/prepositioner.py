@@ -16,10 +16,10 @@ _INPUTS = ("x_E_x", "x_E_y", "v_E_x", "v_E_y", "x_head_meas_x", "x_head_meas_y",
 
 def _record(horizon: float, dt: float):
     from controller.prepositioner import Prepositioner
-    from .scenarios import consistent_parameters
-    from . import system
-    from .master import Master
-    from .units import DirectUnit
+    from ..model.scenarios import consistent_parameters
+    from ..model import system
+    from ..engine.master import Master
+    from ..engine.units import DirectUnit
     from collections import namedtuple
 
     p = consistent_parameters("s1_rope")
@@ -46,7 +46,7 @@ def _record(horizon: float, dt: float):
 
 def per_method(horizon: float = 5.0, dt: float = 1e-3, repeat: int = 3) -> List[dict]:
     """Prepositioner cost per step for every method of :data:`cosim.scenarios.METHODS`."""
-    from .scenarios import METHODS
+    from ..model.scenarios import METHODS
 
     params, rows, cls = _record(horizon, dt)
     out = []

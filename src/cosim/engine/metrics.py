@@ -31,7 +31,7 @@ class Run:
     Parameters
     ----------
     data : dict of arrays
-        Columns as read by :func:`cosim.record.read_csv` (``time``, ``Component.variable``).
+        Columns as read by :func:`cosim.engine.record.read_csv` (``time``, ``Component.variable``).
     r_i, r_e : float
         Workspace annulus of the manipulator, m.
     floor : (float, float)
@@ -149,8 +149,16 @@ def time_user_contact_s(run, m):
 
 
 def min_user_clearance_m(run, m):
-    """Smallest distance (m) between the user's body disc and the device's links and carriage (``Plant.clearance_user``)."""
-    return float(run.d["Plant.clearance_user"][m].min()) if run.has("Plant.clearance_user") else None
+    """Smallest distance (m) between the user's body disc and the device's links and carriage (``Plant.clearance_user``).
+
+    The sample at the start time is left out: the plant computes it from the start value of its
+    ``x_head`` input, before the master has passed it the user's head for the first time.
+    """
+    if not run.has("Plant.clearance_user"):
+        return None
+    m = m.copy()
+    m[0] = m[0] and len(m) == 1
+    return float(run.d["Plant.clearance_user"][m].min()) if m.any() else None
 
 
 def min_user_to_floor_edge_m(run, m):
@@ -201,7 +209,7 @@ def compute(data: Dict[str, np.ndarray], r_i: float = g.R_I, r_e: float = g.R_E,
     Parameters
     ----------
     data : dict of arrays
-        Columns as read by :func:`cosim.record.read_csv`.
+        Columns as read by :func:`cosim.engine.record.read_csv`.
     r_i, r_e : float
         Workspace annulus of the manipulator, m.
     floor : (float, float)

@@ -32,9 +32,9 @@ import time
 from pathlib import Path
 from typing import Callable, Dict, List
 
-from . import master
-from .record import CSVRecorder
-from .ssp_read import open_ssp
+from ..engine import master
+from ..engine.record import CSVRecorder
+from ..ssp.read import open_ssp
 
 SCENARIOS = ("s1_rope", "s2_virtual")
 
@@ -92,7 +92,7 @@ def _fmpy_simulate_ssp(ssp: Path, horizon: float) -> Callable[[], None]:
 def _peers(ssp: Path, horizon: float) -> Dict[str, Callable[[], None]]:
     peers = {"fmpy simulate_ssp": _fmpy_simulate_ssp(ssp, horizon)}
     try:
-        from . import thirdparty
+        from .. import thirdparty
     except ImportError:
         return peers
     for label, fn in (("libcosim", getattr(thirdparty, "run_libcosim", None)),
@@ -214,7 +214,7 @@ def _goals(rows: List[dict]) -> str:
 
 def per_fmu(ssp_dir: Path, n: int = 2000) -> List[dict]:
     """Cost of instantiation, doStep, one getReal of all outputs and one setReal of all inputs, per FMU."""
-    from .units import FMUUnit
+    from ..engine.units import FMUUnit
 
     rows = []
     with tempfile.TemporaryDirectory() as tmp:
@@ -310,7 +310,7 @@ def run_all(ssp_dir: Path, out: Path, horizon: float = 5.0, repeat: int = 3) -> 
     result["per_fmu"] = per_fmu(ssp_dir)
     result["memory"] = peak_memory(ssp_dir, horizon)
     result["profile"] = profile(ssp_dir, min(horizon, 2.0))
-    from .bench_prepositioner import per_method
+    from .prepositioner import per_method
     result["prepositioner"] = per_method(horizon, repeat=repeat)
     extra = _study_rows(ssp_dir, horizon)
     if extra:

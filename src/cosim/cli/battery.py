@@ -1,0 +1,43 @@
+"""``python -m cosim battery``: parse and dispatch to :mod:`cosim.battery.run`."""
+from __future__ import annotations
+
+import os
+
+
+def add_parser(sub) -> None:
+    """The ``battery`` sub-command."""
+    p = sub.add_parser("battery", help="run the walk battery: every walk x method x step size x seed",
+                       description="Run every walk of the battery with every method; write a table "
+                       "(walk x method x metrics), one figure per walk, and print which walks each method passes.")
+    p.add_argument("--ssp-dir", default="build/ssp")
+    p.add_argument("--out", default="results/battery")
+    p.add_argument("--walks", nargs="+", help="only these walks (default: all)")
+    p.add_argument("--methods", nargs="+", help="only these methods (default: all of cosim.model.scenarios.METHODS)")
+    p.add_argument("--step-ms", nargs="+", type=float, help="step sizes in ms (default: 1 10)")
+    p.add_argument("--horizon", type=float, help="stop every run at this time, s (default: the walk's)")
+    p.add_argument("--seeds", type=int, help="at most this many seeds per walk")
+    p.add_argument("--workers", type=int, default=min(2, os.cpu_count() or 1), help="processes (default 2)")
+    p.add_argument("--backend", choices=("direct", "fmu"), default="direct",
+                   help="the components in-process (default, fast) or the FMUs through fmpy")
+    p.add_argument("--param", action="append", default=[], metavar="Component.name=value",
+                   help="override a parameter in every run (repeatable; a walk parameter re-derives the start values)")
+    p.add_argument("--no-figures", dest="figures", action="store_false", help="skip the figures")
+    p.set_defaults(func=cmd_battery)
+
+
+def cmd_battery(args) -> int:
+    """``cosim battery``: run, write, print the table and the pass summary."""
+    from ..battery.report import format_table, pass_summary
+    from ..battery.run import run_battery
+
+    step_sizes = [s * 1e-3 for s in args.step_ms] if args.step_ms else None
+    rows = run_battery(args.ssp_dir, args.out, walks=args.walks, method_names=args.methods, step_sizes=step_sizes,
+                       horizon=args.horizon, seeds=args.seeds, workers=args.workers, backend=args.backend,
+                       figures=args.figures, overrides=args.param)
+    print()
+    print(format_table(rows))
+    print()
+    print(pass_summary(rows))
+    return 0
+
+
