@@ -46,7 +46,7 @@ time (C7): ``r_opt omega_max`` is the speed relative to the hand that turning ad
 arm's own 0.98 m/s limit must absorb (Sec. IV.A).  Standing still, ``psi`` and ``k`` keep
 their values; the heading is set from the walk-off direction once the head has moved
 ``s_start``: the start-up needs no rope to build up, so there is no dip towards ``r_i``
-while a long rope gathers curvature.  The choice (C2-C6, C8) is made every 5 ms, the
+while a long rope gathers curvature.  The choice (C2-C6, C8) is made every ``T_plan``, the
 direction (C7) and the reference (C1) every step.
 """
 from __future__ import annotations
@@ -173,7 +173,7 @@ class ConstrainedPlanner:
     p : object
         The prepositioner's parameters (attributes ``r_opt, l1, l2, margin_box,
         clear_body, r_body, r_ppu_body, r_link, T_pred, tau_v_pred, L_heading,
-        l_curv, L_turn, theta_max, omega_max, margin_r, T_box, w_travel, w_body, s_start, T_phi, alpha_max, R_circ_max, omega_cap``).
+        l_curv, L_turn, theta_max, omega_max, margin_r, T_box, w_travel, w_body, s_start, T_phi, alpha_max, R_circ_max, omega_cap, T_plan``).
 
     Notes
     -----
@@ -224,6 +224,7 @@ class ConstrainedPlanner:
         self.k_steady2 = 1.0 / (0.8 * 0.8)
         self.w = 0.0                                 # rate of phi, rad/s
         self._count, self._every, self._every_dt = 0, 1, None
+        self.T_plan = float(p.T_plan)
         self._k_dt = None
         self._plan_out = None
         self.w_body = float(p.w_body)
@@ -366,9 +367,9 @@ class ConstrainedPlanner:
         return target, r_t, body_c, om
 
     def _set_every(self, dt):
-        """Steps between two choices of the direction at step ``dt`` (about 5 ms apart)."""
+        """Steps between two choices of the direction at step ``dt`` (``T_plan`` apart)."""
         self._every_dt = dt
-        self._every = max(1, int(round(0.005 / dt)))
+        self._every = max(1, int(round(self.T_plan / dt)))
         return self._every
 
     # ------------------------------------------------------------------
@@ -434,8 +435,8 @@ class ConstrainedPlanner:
             ex, ey = hx + T * self.vx, hy + T * self.vy
         else:
             px, py, ex, ey = dx, dy, hx, hy
-        # the choice of direction (C2-C6, C8) is made every plan_every steps (about 5 ms): the
-        # direction follows it with a 0.15 s time constant, so a faster choice buys nothing
+        # the choice of direction (C2-C6, C8) is made every T_plan: the direction follows it with
+        # a 0.15 s time constant, so a faster choice buys nothing
         self._count -= 1
         if self._count <= 0:
             self._count = self._every if dt == self._every_dt else self._set_every(dt)

@@ -166,6 +166,9 @@ SIGNALS = flatten(
     P("alpha_max", "Real", "rad/s2", 3.0,
       "Method 4: largest angular acceleration of the direction hand -> PPU reference (eq. C7).",
       0.01, 1000.0),
+    P("T_plan", "Real", "s", 0.01,
+      "Method 4: interval of the choice of direction (eqs. C2-C6, C8); the direction (C7) and "
+      "the reference (C1) are updated every step.", 1.0e-4, 1.0),
     P("T_phi", "Real", "s", 0.15,
       "Method 4: time constant with which the direction follows the chosen one (eq. C7).",
       1.0e-3, 10.0),

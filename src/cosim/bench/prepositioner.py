@@ -2,7 +2,8 @@
 
 The inputs of the Prepositioner are recorded once from a closed-loop run of S1 with the rope
 method (direct backend), then replayed into a fresh component per method; the time of the
-replay loop (inputs set + ``step``) per step is reported with its ratio to the rope method.
+replay loop (inputs set + ``step``) per step, in CPU time of this process (robust to other
+load on the machine), best of ``repeat``, is reported with its ratio to the rope method.
 Issue #15 asks the constrained method to cost at most twice the rope method.
 """
 from __future__ import annotations
@@ -56,11 +57,11 @@ def per_method(horizon: float = 5.0, dt: float = 1e-3, repeat: int = 3) -> List[
             c = cls(**dict(params, method=code))
             c.initialize()
             d = c.__dict__
-            t0 = time.perf_counter()
+            t0 = time.process_time()
             for k, vals in enumerate(rows):
                 d.update(zip(_INPUTS, vals))
                 c.step(k * dt, dt)
-            best = min(best, (time.perf_counter() - t0) / len(rows))
+            best = min(best, (time.process_time() - t0) / len(rows))
         out.append({"method": name, "us_per_step": best * 1e6})
     rope = next((r["us_per_step"] for r in out if r["method"] == "rope"), None)
     for r in out:
