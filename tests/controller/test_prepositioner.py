@@ -245,7 +245,7 @@ def test_no_direct_feedthrough_and_t0_from_parameters():
     (dict(method=2, r_safety=0.5, L_head=0.5), "r_safety, L_head"),
     (dict(kappa_min=3.2), "kappa_min, kappa_max"),
     (dict(kappa_max=3.0), "kappa_min, kappa_max"),
-    (dict(method=4), "method"),
+    (dict(method=5), "method"),
     (dict(method=-1), "method"),
     (dict(x_L0_x=3.5), "x_L0_x, x_L0_y"),
     (dict(x_L0_x=1.195), "x_L0, x_E0"),
