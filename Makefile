@@ -1,6 +1,8 @@
 # Semi-mobile haptic interface co-simulation: build, run, test.
 #   make run    - set up everything, run scenario S1 (baseline vs proposed), print metrics, write plots
 #   make test   - set up everything, run the test suite
+#   make slow   - the 1-hour run at 1 ms whose metrics must stay under 500 MiB
+#   make generate - rewrite the generated ssp/ (SSD, parameter sets) and docs/signals.md from the code
 # Everything lands in .venv/ (pinned environment), build/ (FMUs, SSPs) and results/.
 
 SHELL        := /bin/bash
@@ -8,17 +10,22 @@ PYTHON       ?= $(shell command -v python3.11 || command -v python3)
 VENV         := .venv
 PY           := $(VENV)/bin/python
 STAMP        := $(VENV)/.installed
-FMU_NAMES    := HmiPlant HmiAdmittance HmiPrepositioner HmiUser HmiTarget HmiUserReplay
+FMU_NAMES    := $(shell $(PYTHON) fmus/build.py --list-names)   # src/cosim/model/catalog.py
 FMUS         := $(FMU_NAMES:%=build/fmus/%.fmu)
 SSP_STAMP    := build/ssp/.packed
+GEN_STAMP    := build/.generated
+# What the generated files are made from: the signal tables, the component classes, the scenarios and
+# walks (and the user model that places their starts), the SSP writer.
+GEN_SOURCES  := $(shell find src/interface src/plant src/controller src/user_model src/environment \
+                  src/cosim/model src/cosim/ssp -name "*.py" -not -path "*/__pycache__/*")
 export PYTHONPATH := $(CURDIR)/src:$(CURDIR)/fmus
 export MPLBACKEND := Agg
 
-.PHONY: all venv fmus ssp run test bench battery docs clean help
+.PHONY: all venv fmus ssp generate run test slow bench battery docs clean help examples containers
 all: fmus ssp
 
 help:
-	@sed -n '1,4p' Makefile
+	@sed -n '1,5p' Makefile
 
 venv: $(STAMP)
 
@@ -29,7 +36,7 @@ $(STAMP): pyproject.toml constraints.txt
 	@$(PYTHON) -m venv $(VENV) 2>/dev/null || { \
 	  echo "python3 -m venv failed; installing Debian's python3-venv"; \
 	  rm -rf $(VENV); apt-get update -qq && apt-get install -y -qq python3-venv && $(PYTHON) -m venv $(VENV); }
-	@command -v gcc >/dev/null || { echo "gcc not found; installing Debian's gcc (the FMU build compiles a small C helper)"; \
+	@command -v gcc >/dev/null || { echo "gcc not found; installing Debian's gcc (the FMU build compiles the FMI layer, fmus/native)"; \
 	  apt-get update -qq && apt-get install -y -qq gcc; }
 	$(PY) -m pip install -q --upgrade "pip==26.3"
 	$(PY) -m pip install -q -c constraints.txt -e '.[test,study]'
@@ -44,14 +51,28 @@ build/fmus/%.fmu: $$(shell $(PYTHON) fmus/build.py --list-sources $$*) | $(STAMP
 
 ssp: $(SSP_STAMP)
 
-$(SSP_STAMP): $(FMUS) $(wildcard ssp/*.ssd ssp/*.ssv) $(shell find src/cosim -name "*.py")
+# The archives are packed from the FMUs and the generated sources (ssp/*.ssd, ssp/params/*.ssv).
+$(SSP_STAMP): $(FMUS) $(GEN_STAMP) $(wildcard ssp/*.ssd ssp/params/*.ssv) $(shell find src/cosim -name "*.py")
 	$(PY) -m cosim pack --fmus build/fmus --out build/ssp
 	@touch $@
+
+# Generated files are rewritten whenever what they are made from changes (same bytes when in sync).
+$(GEN_STAMP): $(GEN_SOURCES) | $(STAMP)
+	$(PY) -m cosim generate --ssp-dir ssp
+	$(PY) -m cosim docs --out docs/signals.md
+	@mkdir -p build && touch $@
+
+generate: | $(STAMP)
+	$(PY) -m cosim generate --ssp-dir ssp
+	$(PY) -m cosim docs --out docs/signals.md
+	@mkdir -p build && touch $(GEN_STAMP)
 
 run: $(SSP_STAMP)
 	$(PY) -m cosim main --ssp-dir build/ssp --out results
 
-test: $(SSP_STAMP)
+# The linter first (ruff, pinned; configuration in pyproject.toml), then the suite.
+test: $(SSP_STAMP) examples
+	$(PY) -m ruff check src fmus tests
 	$(PY) -m pytest -q -m "not battery"
 
 # The walk battery: every walk x method at 1 ms and 10 ms (direct backend, 2 processes).
@@ -59,11 +80,35 @@ battery: $(SSP_STAMP)
 	$(PY) -m cosim battery --ssp-dir build/ssp --out results/battery
 	$(PY) -m pytest -q -m battery
 
+# the 1-hour run at 1 ms whose metrics must stay under 500 MiB (tests/cosim/test_memory_hour.py)
+slow: $(SSP_STAMP)
+	HMI_HOUR=1 $(PY) -m pytest -q tests/cosim/test_memory_hour.py
+
 bench: $(SSP_STAMP)
 	$(PY) -m cosim bench --ssp-dir build/ssp --out results/bench
 
-docs: $(STAMP)
-	$(PY) -m cosim docs --out docs/signals.md
+docs: generate
+
+# examples/: a vendor's C FMU of the walking user, compiled with the machine's gcc against the FMI 2.0
+# headers fmpy ships (docs/vendor-contract.md, "A worked example").
+EXAMPLE_FMUS := build/examples/VendorWalkingUser.fmu
+examples: $(EXAMPLE_FMUS)
+
+build/examples/VendorWalkingUser.fmu: examples/vendor_user/walking_user.c examples/vendor_user/modelDescription.xml | $(STAMP)
+	@rm -rf build/examples/VendorWalkingUser && mkdir -p build/examples/VendorWalkingUser/binaries/linux64
+	gcc -std=c99 -O2 -Wall -Wextra -shared -fPIC \
+	  -I"$$($(PY) -c 'import fmpy, os; print(os.path.join(os.path.dirname(fmpy.__file__), "c-code"))')" \
+	  -o build/examples/VendorWalkingUser/binaries/linux64/VendorWalkingUser.so examples/vendor_user/walking_user.c -lm
+	cp examples/vendor_user/modelDescription.xml build/examples/VendorWalkingUser/
+	rm -f $@ && cd build/examples/VendorWalkingUser && $(CURDIR)/$(PY) -m zipfile -c ../VendorWalkingUser.fmu modelDescription.xml binaries
+
+# The whole closed loop as one FMU per scenario (fmu-manipulation-toolbox's fmucontainer), with an
+# FMI 2.0 and an FMI 3.0 interface: build/containers/fmi2/<scenario>.fmu, build/containers/fmi3/<scenario>.fmu.
+containers: build/containers/.built
+
+build/containers/.built: $(SSP_STAMP)
+	$(PY) -m cosim.thirdparty.container build/ssp build/containers
+	@touch $@
 
 clean:
 	rm -rf build results .pytest_cache

@@ -173,7 +173,8 @@ class ConstrainedPlanner:
     p : object
         The prepositioner's parameters (attributes ``r_opt, l1, l2, margin_box,
         clear_body, r_body, r_ppu_body, r_link, T_pred, tau_v_pred, L_heading,
-        l_curv, L_turn, theta_max, omega_max, margin_r, T_box, w_travel, w_body, s_start, T_phi, alpha_max, R_circ_max, omega_cap, T_plan``).
+        l_curv, L_turn, theta_max, omega_max, margin_r, T_box, w_travel, w_body, s_start, T_phi,
+        alpha_max, R_circ_max, omega_cap, T_plan``).
 
     Notes
     -----

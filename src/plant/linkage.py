@@ -39,7 +39,8 @@ import pymunk
 from pymunk._chipmunk_cffi import lib as _cp
 
 from . import kinematics as kin
-from .mechanics import IMPACT_MAX_PIECES, IMPACT_TRAVEL, gantry, impact_pieces, new_space, set_error_bias
+from .mechanics import (IMPACT_MAX_PIECES, IMPACT_TRAVEL, RawHandles, gantry, impact_pieces, new_space,
+                        set_error_bias)
 
 _get_pos = _cp.cpBodyGetPosition
 _get_vel = _cp.cpBodyGetVelocity
@@ -70,7 +71,7 @@ def stop_angles(l1: float, l2: float, margin: float):
             2.0 * kin.delta_of_radius(l2 - l1 + margin, l1, l2))
 
 
-class GantryLinkage:
+class GantryLinkage(RawHandles):
     """Rigid-body model of the PPU and the five-bar arm.
 
     Parameters
@@ -151,12 +152,15 @@ class GantryLinkage:
         self.space = space
         self.tau_lag = [0.0, 0.0]       # lag states (clipped command through the lag)
         self.tau = [0.0, 0.0]           # torques applied during the last sub-step
+        #: the last sub-step's (cos phi, sin phi, r, r', limited): limited when a motor limit or the
+        #: lag made tau differ from J^T F_E_cmd (before the first step: no force, "limited")
+        self.last_substep = (1.0, 0.0, 1.0, 1.0, True)
         self._h = None
         self._settle = 0                # pieces of the next sub-step after an impact (0: none)
         self._alpha = 1.0
         self._bind_raw()
 
-    _RAW = ("_cp_space", "_cp_bridge", "_cp_carriage", "_cp_handle", "_cp_p1", "_cp_p2")
+    _RAW = ("_cp_space", "_cp_bridge", "_cp_carriage", "_cp_handle", "_cp_p1", "_cp_p2", "_cp_d1", "_cp_d2")
 
     def _bind_raw(self) -> None:
         """Raw Chipmunk handles of the space and the bodies for the hot path."""
@@ -164,16 +168,7 @@ class GantryLinkage:
         self._cp_bridge, self._cp_carriage, self._cp_handle = \
             self.bridge._body, self.carriage._body, self.handle._body
         self._cp_p1, self._cp_p2 = self.prox[0]._body, self.prox[1]._body
-
-    def __getstate__(self):
-        state = self.__dict__.copy()
-        for k in self._RAW:
-            state.pop(k, None)
-        return state
-
-    def __setstate__(self, state):
-        self.__dict__.update(state)
-        self._bind_raw()
+        self._cp_d1, self._cp_d2 = self.dist[0]._body, self.dist[1]._body
 
     def _set_substep(self, h: float) -> None:
         set_error_bias((self.rail_x, self.rail_y, self.stops), self.stop_correction, h)
@@ -241,6 +236,7 @@ class GantryLinkage:
         lo, hi = self.stop_lo, self.stop_hi
         y1, y2 = self.tau_lag
         t1, t2 = self.tau
+        geom = None
         for _ in range(n):
             a1, a2 = get_angle(p1), get_angle(p2)
             w1, w2 = get_angvel(p1), get_angvel(p2)
@@ -279,27 +275,32 @@ class GantryLinkage:
             u1 = u1 if u1 < tm else tm
             u2 = u2 if u2 > -tm else -tm
             u2 = u2 if u2 < tm else tm
-            y1 += alpha * (u1 - y1)
-            y2 += alpha * (u2 - y2)
+            if alpha < 1.0:
+                y1 += alpha * (u1 - y1)
+                y2 += alpha * (u2 - y2)
+            else:
+                y1, y2 = u1, u2
             # the drive's voltage limit: tau in [-tm (wm + w) / (knee wm), tm (wm - w) / (knee wm)]
-            hi = tk * (wm - w1)
-            hi = hi if hi < tm else tm
-            hi = hi if hi > -tm else -tm
-            lo = -tk * (wm + w1)
-            lo = lo if lo > -tm else -tm
-            lo = lo if lo < tm else tm
-            t1 = y1 if y1 < hi else hi
-            t1 = t1 if t1 > lo else lo
-            hi = tk * (wm - w2)
-            hi = hi if hi < tm else tm
-            hi = hi if hi > -tm else -tm
-            lo = -tk * (wm + w2)
-            lo = lo if lo > -tm else -tm
-            lo = lo if lo < tm else tm
-            t2 = y2 if y2 < hi else hi
-            t2 = t2 if t2 > lo else lo
+            # (tlo, thi: not lo, hi, the opening's stops the next sub-step's impact check reads)
+            thi = tk * (wm - w1)
+            thi = thi if thi < tm else tm
+            thi = thi if thi > -tm else -tm
+            tlo = -tk * (wm + w1)
+            tlo = tlo if tlo > -tm else -tm
+            tlo = tlo if tlo < tm else tm
+            t1 = y1 if y1 < thi else thi
+            t1 = t1 if t1 > tlo else tlo
+            thi = tk * (wm - w2)
+            thi = thi if thi < tm else tm
+            thi = thi if thi > -tm else -tm
+            tlo = -tk * (wm + w2)
+            tlo = tlo if tlo > -tm else -tm
+            tlo = tlo if tlo < tm else tm
+            t2 = y2 if y2 < thi else thi
+            t2 = t2 if t2 > tlo else tlo
             set_torque(p1, t1)
             set_torque(p2, t2)
+            geom = (cp, spp, r, rp, t1 != 0.5 * (ft + fr) or t2 != 0.5 * (ft - fr))
             vE = get_vel(ha)
             set_force(br, (fLx - cLx * vL.x, 0.0))
             set_force(ca, (0.0, fLy - cLy * vL.y))
@@ -307,6 +308,8 @@ class GantryLinkage:
             step(sp, h)
         self.tau_lag[0], self.tau_lag[1] = y1, y2
         self.tau[0], self.tau[1] = t1, t2
+        if n and geom is not None:
+            self.last_substep = geom
 
     def state(self):
         """Positions and velocities of the carriage (PPU axis) and the handle.
@@ -326,7 +329,7 @@ class GantryLinkage:
 
     def elbows(self):
         """``(e1x, e1y, e2x, e2y)``: the distal links' elbow ends, m."""
-        e1, e2 = self.dist[0].position, self.dist[1].position
+        e1, e2 = _get_pos(self._cp_d1), _get_pos(self._cp_d2)
         return e1.x, e1.y, e2.x, e2.y
 
     def momentum(self):

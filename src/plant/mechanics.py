@@ -31,6 +31,8 @@ import math
 import pymunk
 from pymunk._chipmunk_cffi import lib as _cp
 
+from . import warm_start
+
 _get_pos = _cp.cpBodyGetPosition
 _get_vel = _cp.cpBodyGetVelocity
 _set_force = _cp.cpBodySetForce
@@ -123,7 +125,35 @@ def set_error_bias(constraints, correction: float, h: float) -> None:
         j.error_bias = bias
 
 
-class GantryScara:
+class RawHandles:
+    """Base of the pymunk worlds: raw Chipmunk handles (``_RAW``, set by ``_bind_raw``) survive copies.
+
+    pymunk pickles the space and the bodies; the raw handles are dropped and rebound to the copies.
+    The solver's warm-start state, which pymunk leaves out, is carried beside them
+    (:mod:`plant.warm_start`), so that a copy continues bit for bit.
+    """
+
+    _RAW: tuple = ()
+
+    def _bind_raw(self) -> None:
+        raise NotImplementedError
+
+    def __getstate__(self):
+        state = self.__dict__.copy()
+        for k in self._RAW:
+            state.pop(k, None)
+        state["_warm_start"] = warm_start.capture(self.space)
+        return state
+
+    def __setstate__(self, state):
+        warm = state.pop("_warm_start", None)
+        self.__dict__.update(state)
+        self._bind_raw()
+        if warm is not None:
+            warm_start.restore(self.space, warm)
+
+
+class GantryScara(RawHandles):
     """Rigid-body model of the PPU and the manipulator's end-effector.
 
     Parameters
@@ -172,17 +202,6 @@ class GantryScara:
         self._cp_space = self.space._space
         self._cp_bridge, self._cp_carriage, self._cp_ee = \
             self.bridge._body, self.carriage._body, self.ee._body
-
-    def __getstate__(self):
-        # pymunk pickles the space and the bodies; the raw handles are rebound to the copies
-        state = self.__dict__.copy()
-        for k in self._RAW:
-            state.pop(k, None)
-        return state
-
-    def __setstate__(self, state):
-        self.__dict__.update(state)
-        self._bind_raw()
 
     def _set_substep(self, h: float) -> None:
         """Make every constraint remove ``stop_correction`` of its error per sub-step ``h``."""

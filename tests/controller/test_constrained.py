@@ -93,7 +93,8 @@ def test_the_direction_never_travels_through_the_body():
     for _ in range(1000):
         a, b, body = (rng.uniform(-math.pi, math.pi) for _ in range(3))
         step = pl._travel(a, b, body)
-        assert C.wrap(a + step - b) == pytest.approx(0.0, abs=1e-9) or abs(abs(C.wrap(a + step - b)) - 2 * math.pi) < 1e-9
+        miss = C.wrap(a + step - b)
+        assert miss == pytest.approx(0.0, abs=1e-9) or abs(abs(miss) - 2 * math.pi) < 1e-9
         # the body direction is not strictly between a and a + step
         e = C.wrap(body - a)
         assert not (0.0 < e * math.copysign(1.0, step) < abs(step) - 1e-12) or step == 0.0

@@ -13,7 +13,25 @@ import operator
 from pathlib import Path
 from typing import Dict, List, Sequence, Tuple
 
-from ..errors import SimulationError
+from ..errors import CosimError, SimulationError
+
+
+def _one_line(err: Exception) -> str:
+    text = " ".join(str(err).split())
+    return text[:300] or type(err).__name__
+
+
+def _one(k: int):
+    """Like ``operator.itemgetter(k)``, but a 1-tuple (one value of a type is still a sequence)."""
+    def pick(values):
+        return (values[k],)
+    return pick
+
+
+def _bad_input(err: SimulationError) -> SimulationError:
+    """A refusal before the first step is a problem of the input (exit code 2), not of the run (3)."""
+    err.exit_code = 2
+    return err
 
 TYPES = ("Real", "Integer", "Boolean")
 # What a value looks like after a round trip through FMI (a C double, int or fmi2Boolean).
@@ -44,7 +62,7 @@ class DirectUnit:
         try:
             self.model = cls(**parameters)
         except ComponentError as err:
-            raise SimulationError(f"{name}: initialisation refused: {err}") from None
+            raise _bad_input(SimulationError(f"{name}: initialisation refused: {err}")) from None
         self._out_conv = [(n, _CONVERT[t]) for n, t in self.output_names]
         self._in = [n for n, _ in self.input_names]
         # one attrgetter call reads every output; operator.call applies the converters in C
@@ -60,6 +78,7 @@ class DirectUnit:
 
     def bind_inputs(self, positions: Sequence[int]) -> None:
         """Fix which inputs :meth:`set_inputs` receives (positions in ``input_names``), once."""
+        self._positions = list(positions)
         self._bound = [self._in[p] for p in positions]
         cls = type(self.model)
         # plain instance attributes (no property or other data descriptor on the class):
@@ -127,13 +146,15 @@ class FMUUnit:
     """
 
     def __init__(self, name: str, fmu_path, parameters: Dict[str, object], unzip_dir, start_time: float,
-                 stop_time: float):
+                 stop_time: float, on_log=None):
         from fmpy import extract, read_model_description
-        from fmpy.fmi2 import FMU2Slave, fmi2CallbackFunctions, fmi2CallbackLoggerTYPE, \
-            fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE, calloc, free
+        from fmpy.fmi2 import FMU2Slave
+
+        from . import fmu_log
 
         self.name = name
-        self.messages: List[str] = []
+        self.messages: List[str] = []          # the texts, formatted with their arguments
+        self.log: List[fmu_log.LogMessage] = []  # with instance, category and status
         md = read_model_description(str(fmu_path), validate=False)
         self.md = md
         variables = {v.name: v for v in md.modelVariables}
@@ -143,18 +164,23 @@ class FMUUnit:
                              if v.causality == "output" and v.type in TYPES]
         self.input_names = [(v.name, v.type) for v in md.modelVariables
                             if v.causality == "input" and v.type in TYPES]
-        directory = extract(str(fmu_path), unzipdir=str(Path(unzip_dir) / name))
-        self.fmu = FMU2Slave(guid=md.guid, unzipDirectory=directory,
-                             modelIdentifier=md.coSimulation.modelIdentifier, instanceName=name)
+        if md.coSimulation is None:
+            raise CosimError(f"{name}: {Path(fmu_path).name} is not a co-simulation FMU")
+        try:
+            directory = extract(str(fmu_path), unzipdir=str(Path(unzip_dir) / name))
+            self.fmu = FMU2Slave(guid=md.guid, unzipDirectory=directory,
+                                 modelIdentifier=md.coSimulation.modelIdentifier, instanceName=name)
+        except Exception as err:  # no binary for this platform, a corrupt one, a broken zip
+            raise CosimError(f"{name}: cannot load {Path(fmu_path).name}: {_one_line(err)}") from None
 
-        def log(env, instance, status, category, message):
-            text = message.decode("utf-8", "replace") if isinstance(message, bytes) else str(message)
-            self.messages.append(text)
+        def log(msg):
+            self.messages.append(msg.text)
+            self.log.append(msg)
+            if on_log is not None:
+                on_log(msg)
 
-        callbacks = fmi2CallbackFunctions()
-        callbacks.logger = fmi2CallbackLoggerTYPE(log)
-        callbacks.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
-        callbacks.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
+        # the FMI logger is variadic: fmpy's native proxy formats each message with its arguments
+        callbacks, self._log_key = fmu_log.callbacks(log, fmu_log.formats_messages(md.generationTool))
         self._callbacks = callbacks  # keep alive
         self._call("instantiate", lambda: self.fmu.instantiate(callbacks=callbacks, loggingOn=True))
         self._call("setupExperiment", lambda: self.fmu.setupExperiment(startTime=start_time, stopTime=stop_time))
@@ -195,11 +221,12 @@ class FMUUnit:
         return groups
 
     def _call(self, what: str, fn):
+        """An FMI call of the set-up (instantiate to exitInitializationMode); a refusal is bad input."""
         try:
             return fn()
         except Exception as err:
-            detail = "; ".join(m for m in self.messages[-3:]) or str(err)
-            raise SimulationError(f"{self.name}: {what} failed: {detail}") from None
+            detail = "; ".join(m for m in self.messages[-3:]) or _one_line(err)
+            raise _bad_input(SimulationError(f"{self.name}: {what} failed: {detail}")) from None
 
     def outputs(self) -> List:
         values = []
@@ -220,7 +247,12 @@ class FMUUnit:
         raise SimulationError(f"{self.name}: {what} failed: {detail}")
 
     def bind_inputs(self, positions: Sequence[int]) -> None:
-        """Fix which inputs :meth:`set_inputs` receives (positions in ``input_names``), once."""
+        """Fix which inputs :meth:`set_inputs` receives (positions in ``input_names``), once.
+
+        Per FMI type: the value references as one ctypes array, a reused value buffer, and
+        the picking of that type's values out of the list the master passes (nothing when
+        every bound input has that type, else one ``itemgetter`` call in C).
+        """
         self._in_groups = []
         self._discrete_set = False
         for t, ctype in (("Real", ctypes.c_double), ("Integer", ctypes.c_int), ("Boolean", ctypes.c_int)):
@@ -228,7 +260,13 @@ class FMUUnit:
             if idx:
                 setter = self._raw["fmi2Set" + t]
                 vr = (ctypes.c_uint * len(idx))(*[self._in_vr[positions[k]] for k in idx])
-                self._in_groups.append((t, setter, idx, vr, (ctype * len(idx))(), len(idx)))
+                if idx == list(range(len(positions))):
+                    pick = None
+                elif len(idx) == 1:
+                    pick = _one(idx[0])
+                else:
+                    pick = operator.itemgetter(*idx)
+                self._in_groups.append((t, setter, pick, vr, (ctype * len(idx))(), len(idx)))
 
     def set_inputs(self, values: Sequence) -> None:
         """Set the bound inputs, one FMI call per type.
@@ -238,16 +276,15 @@ class FMUUnit:
         holds (FMI 2.0: an input keeps its value until set again).
         """
         comp = self.fmu.component
-        for t, setter, idx, vr, buf, n in self._in_groups:
+        for t, setter, pick, vr, buf, n in self._in_groups:
+            vals = values if pick is None else pick(values)
             if t == "Real":
-                for j, k in enumerate(idx):
-                    buf[j] = values[k]
+                buf[:] = vals
             else:
-                new = [int(values[k]) for k in idx]
+                new = [int(v) for v in vals]
                 if new == buf[:] and self._discrete_set:
                     continue
-                for j, v in enumerate(new):
-                    buf[j] = v
+                buf[:] = new
             if setter(comp, vr, n, buf) > 1:
                 self._fail_call("fmi2Set" + t)
         self._discrete_set = True
@@ -262,7 +299,10 @@ class FMUUnit:
             raise SimulationError(f"{self.name}: step at t={t!r} refused (status {status}): {detail}")
 
     def terminate(self) -> None:
+        from . import fmu_log
+
         try:
             self.fmu.terminate()
         finally:
             self.fmu.freeInstance()
+            fmu_log.release(self._log_key)
