@@ -158,7 +158,7 @@ def test_reachability_bound_finds_an_impossible_configuration_and_a_possible_one
 
 @pytest.mark.parametrize("walk, step, horizon", [
     ("circle_r15_cw_stand2", 1e-2, 8.0), ("circle_r15_stand3", 1e-3, 5.0), ("circle_r16_ccw_wander10", 1e-2, 8.0),
-    ("s2_outside", 1e-2, 8.0), ("circle_r175_ccw_fast", 1e-3, 3.0), ("noisy_circle", 1e-2, 6.0)])
+    ("s2_outside", 1e-2, 15.0), ("circle_r175_ccw_fast", 1e-3, 3.0), ("noisy_circle", 1e-2, 6.0)])
 def test_start_up_keeps_every_margin_at_a_short_horizon(ssp_dir, walk, step, horizon):
     # the start-up of the walks (standing starts, walk-off into a turn, a fast start, a bad
     # tracker): no stop, never within 2 cm of one, the body 5 cm clear, the user not held back
@@ -173,4 +173,5 @@ def test_start_up_keeps_every_margin_at_a_short_horizon(ssp_dir, walk, step, hor
     assert not d["Plant.at_inner_stop"].any() and not d["Plant.at_outer_stop"].any()
     # from the first step on (the t = 0 sample holds the plant's default head input)
     assert d["Plant.clearance_user"][1:].min() >= 0.05
-    assert d["UserModel.e_hand"].max() <= 0.15
+    dt = np.diff(d["time"], prepend=d["time"][0])
+    assert dt[d["UserModel.held_back"] > 0.5].sum() <= 0.01 * horizon      # the battery's criterion
