@@ -30,10 +30,9 @@ _CORNER = ("90-degree corners / inside corners: the hand sweeps faster than the 
            "within the arm's 0.98 m/s (AD8); the user is held back and meets the links")
 _SPOT = "a turn on the spot sweeps the hand round the body at 0.7 m/s; the PPU must go round it faster"
 NOT_YET = {
-    ("circle_r175_ccw_fast", 1.0): _FAST, ("circle_r175_ccw_fast", 10.0): _FAST,
+    ("circle_r175_ccw_fast", 1.0): _FAST,
     ("s2_outside_reverse", 1.0): "held back 0.23 s (1.5 %) at the right turn with the hand to the right",
     ("s2_inside_reverse", 1.0): _CORNER, ("s2_inside_reverse", 10.0): _CORNER,
-    ("square_ccw", 10.0): _CORNER,
     ("rectangle_cw_fast", 1.0): _CORNER, ("rectangle_cw_fast", 10.0): _CORNER,
     ("figure_eight", 1.0): "0.8 m lobes: curvature reverses every lobe faster than the direction follows",
     ("figure_eight", 10.0): "0.8 m lobes: curvature reverses every lobe faster than the direction follows",
