@@ -73,11 +73,12 @@ run: $(SSP_STAMP)
 # The linter first (ruff, pinned; configuration in pyproject.toml), then the suite.
 test: $(SSP_STAMP) examples
 	$(PY) -m ruff check src fmus tests
-	$(PY) -m pytest -q
+	$(PY) -m pytest -q -m "not battery"
 
 # The walk battery: every walk x method at 1 ms and 10 ms (direct backend, 2 processes).
 battery: $(SSP_STAMP)
 	$(PY) -m cosim battery --ssp-dir build/ssp --out results/battery
+	$(PY) -m pytest -q -m battery
 
 # the 1-hour run at 1 ms whose metrics must stay under 500 MiB (tests/cosim/test_memory_hour.py)
 slow: $(SSP_STAMP)

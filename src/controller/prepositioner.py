@@ -9,7 +9,10 @@ from the end-effector (eqs. 2-3); its direction comes from the head angle
 2. virtual head on a 0.5 m rope from the hand, with a 0.3 m safety region,
    and the tail rope on the virtual head (no head measurement at all);
 3. measured and virtual head fused by a gated complementary filter
-   (:class:`controller.head_fusion.HeadFusion`).
+   (:class:`controller.head_fusion.HeadFusion`);
+4. constrained predictive (not in the paper): the fused head of method 3 and
+   the PPU direction with margins to the box, the body and the annulus around
+   the predicted hand (:class:`controller.constrained.ConstrainedPlanner`).
 
 The reference is clipped to the PPU box, rate limited, and a high-gain PD
 turns it into the PPU force command.  See ``docs/prepositioner.md``.
@@ -21,6 +24,7 @@ import math
 from interface import Component, ParameterError
 
 from . import rope
+from .constrained import ConstrainedPlanner
 from .head_fusion import HeadFusion
 from .prepositioner_signals import SIGNALS, Method, Startup
 
@@ -61,7 +65,7 @@ class Prepositioner(Component):
         if self.method in (Method.ROPE, Method.VIRTUAL, Method.FUSED) and not self.L_tail > 0.0:
             raise ParameterError("L_tail", self.L_tail,
                                  f"the tail rope must be longer than 0 for method {self.method}")
-        if self.method in (Method.VIRTUAL, Method.FUSED):
+        if self.method in (Method.VIRTUAL, Method.FUSED, Method.CONSTRAINED):
             if not self.L_head > 0.0:
                 raise ParameterError("L_head", self.L_head,
                                      f"the head rope must be longer than 0 for method {self.method}")
@@ -107,7 +111,7 @@ class Prepositioner(Component):
             hx, hy = self.x_head0_x, self.x_head0_y
         self._hx, self._hy = hx, hy
         self._fusion = None
-        if self.method == Method.FUSED:
+        if self.method in (Method.FUSED, Method.CONSTRAINED):
             self._fusion = HeadFusion(hx, hy, dx, dy, self.gate, self.tau_fusion, self.t_hold,
                                       self.t_reacq, self.L_head, self.r_safety)
         # tail: at the head (slack start) or taut straight behind the head
@@ -126,13 +130,23 @@ class Prepositioner(Component):
         self._psi = None                               # direction-rate-limit state
         self._rx, self._ry = self.x_L0_x, self.x_L0_y  # reference state (rate limited)
         self._vx = self._vy = 0.0
-        self._lo_x, self._hi_x = self.x_L_min + self.box_margin, self.x_L_max - self.box_margin
-        self._lo_y, self._hi_y = self.y_L_min + self.box_margin, self.y_L_max - self.box_margin
+        # method 4 never commands the PPU onto its end stops: clip at least clip_margin inside
+        bm = max(self.box_margin, self.clip_margin) if self.method == Method.CONSTRAINED else self.box_margin
+        self._lo_x, self._hi_x = self.x_L_min + bm, self.x_L_max - bm
+        self._lo_y, self._hi_y = self.y_L_min + bm, self.y_L_max - bm
         self._slack_length = self.L_tail * (1.0 - 1e-9)
         self._track_psi = self.omega_ref_max > 0.0     # only the rate limit needs psi_target
         self._k_dt = None                              # low-pass gain of the last dt
         self._k_v = 0.0
         self.head_accepted = False
+        self._planner = None
+        if self.method == Method.CONSTRAINED:
+            # facing: from the head to the hand (the hand is held in front of the body)
+            m = math.hypot(dx - hx, dy - hy)
+            ffx, ffy = ((dx - hx) / m, (dy - hy) / m) if m > 1e-6 else (fwd_x, fwd_y)
+            self._planner = ConstrainedPlanner(
+                hx, hy, dx, dy, ffx, ffy, math.atan2(fy, fx),
+                (self.x_L_min, self.x_L_max, self.y_L_min, self.y_L_max), self)
         self._update_geometry()
         self._sx0 = None                               # t = 0 used the initial guess only
         if self.omega_ref_max > 0.0:
@@ -155,7 +169,7 @@ class Prepositioner(Component):
             self._hx, self._hy, sx, sy = _virtual_head_step(
                 self._hx, self._hy, self._dx, self._dy, dx, dy, self.L_head, self.r_safety)
             self.head_accepted = False
-        elif method == Method.FUSED:
+        elif method >= Method.FUSED:
             f = self._fusion
             sx, sy = f.update(dx, dy, self.x_head_meas_x, self.x_head_meas_y,
                               bool(self.head_valid), dt)
@@ -179,6 +193,9 @@ class Prepositioner(Component):
         self._tx += sx
         self._ty += sy
         self._dx, self._dy = dx, dy
+        if method == Method.CONSTRAINED:
+            self._step_constrained(t, dt)
+            return
         ux, uy = self._update_geometry()
 
         # direction rate limit (optional)
@@ -190,7 +207,10 @@ class Prepositioner(Component):
             self._psi += dpsi
             ux, uy = _cos(self._psi), _sin(self._psi)
         r_opt = self.r_opt
-        tx, ty = dx + r_opt * ux, dy + r_opt * uy
+        self._track(dx + r_opt * ux, dy + r_opt * uy, dt)
+
+    def _track(self, tx, ty, dt):
+        """Box clip, rate limit, velocity low-pass and PD of the target ``(tx, ty)``; sets the outputs."""
         lo, hi = self._lo_x, self._hi_x
         cx = lo if tx < lo else (hi if tx > hi else tx)
         lo, hi = self._lo_y, self._hi_y
@@ -224,6 +244,20 @@ class Prepositioner(Component):
         self.F_L_cmd_y = fmax if fy > fmax else (-fmax if fy < -fmax else fy)
         self.x_tail_x, self.x_tail_y = self._tx, self._ty
         self.x_head_est_x, self.x_head_est_y = self._hx, self._hy
+
+    def _step_constrained(self, t, dt):
+        """Method 4: the planner's target, then the common clip, rate limit and PD."""
+        pl = self._planner
+        dx, dy, hx, hy = self._dx, self._dy, self._hx, self._hy
+        tx, ty = pl.step(dx, dy, self.v_E_x, self.v_E_y, hx, hy, dt)
+        # outputs of the rope state: the heading rope's end as tail, lambda as kappa
+        bx, by = hx - dx, hy - dy
+        lam = (pl.phi - _atan2(by, bx)) % rope.TWO_PI
+        self.kappa = self.lambda_hand = lam
+        self._tx, self._ty = pl.fx, pl.fy
+        self.rope_slack = False
+        self.kappa_bounded = not pl.feasible
+        self._track(tx, ty, dt)
 
     # ------------------------------------------------------------------ helpers
     def _update_geometry(self):

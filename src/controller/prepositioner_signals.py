@@ -20,6 +20,8 @@ class Method(Code):
     ROPE = 1, "5 m tail rope on the measured head (Sec. III.C)", "rope, measured head"
     VIRTUAL = 2, "virtual head on the hand (no head measurement, Sec. III.D)", "virtual head, no head measurement"
     FUSED = 3, "measured and virtual head fused (gated filter)", "measured + virtual head, noisy tracking"
+    CONSTRAINED = 4, ("constrained predictive: fused head, PPU direction with margins to the box, the body and "
+                      "the annulus (not in the paper)"), "constrained predictive (margins to box, body, annulus)"
 
 
 class Startup(Code):
@@ -118,6 +120,72 @@ SIGNALS = flatten(
     P("t_reacq", "Real", "s", 0.3,
       "Time of consistent out-of-gate measurements after which the fused head re-acquires "
       "them (method 3).", 1.0e-3, 60.0),
+    # ------------------------------------------------------------ constrained (method 4)
+    P("T_pred", "Real", "s", 0.0,
+      "Method 4: horizon over which the hand is predicted with its low-passed velocity (eq. C1).",
+      0.0, 2.0),
+    P("T_box", "Real", "s", 1.0,
+      "Method 4: horizon over which the hand is predicted on the walked curvature to keep the "
+      "chosen direction allowed by the box then too (eq. C5).", 0.0, 5.0),
+    P("tau_v_pred", "Real", "s", 0.05,
+      "Method 4: time constant of the low-pass on the hand velocity used for the prediction.",
+      1.0e-4, 10.0),
+    P("margin_box", "Real", "m", 0.08,
+      "Method 4: margin the reference keeps inside the PPU box (eq. C2).", 0.0, 0.5),
+    P("clip_margin", "Real", "m", 0.02,
+      "Method 4: the reference is clipped at least this far inside the PPU box (never onto the "
+      "end stops); must stay below margin_box to matter.", 0.0, 0.5),
+    P("clear_body", "Real", "m", 0.08,
+      "Method 4: clearance between the user's body and the PPU and links that the chosen "
+      "direction keeps (eq. C3).", 0.0, 1.0),
+    P("r_body", "Real", "m", 0.25,
+      "Method 4: radius of the user's body disc about the head (as the plant's r_body).", 0.0, 1.0),
+    P("r_ppu_body", "Real", "m", 0.15,
+      "Method 4: radius of the PPU carriage disc (as the plant's r_ppu_body).", 0.0, 1.0),
+    P("r_link", "Real", "m", 0.02,
+      "Method 4: half width of the links (as the plant's r_link).", 0.0, 0.2),
+    P("margin_r", "Real", "m", 0.1,
+      "Method 4: the radii tried when r_opt leaves no allowed direction keep this margin to "
+      "r_i and r_e.", 0.0, 0.3),
+    P("s_start", "Real", "m", 0.15,
+      "Method 4: once the head has moved this far from where it stood at the start, the "
+      "heading is set to the direction of that displacement (start-up).", 0.01, 5.0),
+    P("L_heading", "Real", "m", 0.3,
+      "Method 4: length of the heading rope dragged by the head; its direction is the walking "
+      "heading psi (eq. C4).", 0.01, 5.0),
+    P("l_curv", "Real", "m", 0.5,
+      "Method 4: walked distance over which the curvature estimate is low-passed (eq. C4).",
+      0.01, 10.0),
+    P("L_turn", "Real", "m", 2.0,
+      "Method 4: the preferred PPU direction is the heading the user will have after walking "
+      "L_turn further on the current curvature (eq. C4: psi + L_turn k).", 0.0, 10.0),
+    P("theta_max", "Real", "rad", 1.3,
+      "Method 4: largest inward turn of the preferred PPU direction (eq. C4).", 0.0, math.pi),
+    P("w_travel", "Real", "1", 1.0,
+      "Method 4: weight of the angle the PPU direction must travel (around the hand, not through "
+      "the body) against the distance from the preferred direction, when the preferred direction "
+      "is not allowed (eq. C6).", 0.0, 100.0),
+    P("w_body", "Real", "1", 1.5,
+      "Method 4: weight of the angle from the body direction (counted negative) in the cost of "
+      "a direction (the side away from the body is preferred, eq. C6).", 0.0, 100.0),
+    P("R_circ_max", "Real", "m", 4.0,
+      "Method 4: on a walked curve of radius below this, the direction must also keep the PPU's "
+      "circle about the turn centre inside the box (steady-turn constraint, eq. C8).", 0.1, 100.0),
+    P("omega_max", "Real", "rad/s", 0.7,
+      "Method 4: largest rate of the direction hand -> PPU reference (eq. C7; r_opt omega_max "
+      "is the largest speed of the PPU relative to the hand that turning adds).", 0.01, 100.0),
+    P("omega_cap", "Real", "rad/s", 1.0,
+      "Method 4: on a steady turn the rate limit grows to 1.15 times the walk's turn rate, up "
+      "to omega_cap (eq. C7).", 0.01, 100.0),
+    P("alpha_max", "Real", "rad/s2", 3.0,
+      "Method 4: largest angular acceleration of the direction hand -> PPU reference (eq. C7).",
+      0.01, 1000.0),
+    P("T_plan", "Real", "s", 0.01,
+      "Method 4: interval of the choice of direction (eqs. C2-C6, C8); the direction (C7) and "
+      "the reference (C1) are updated every step.", 1.0e-4, 1.0),
+    P("T_phi", "Real", "s", 0.15,
+      "Method 4: time constant with which the direction follows the chosen one (eq. C7).",
+      1.0e-3, 10.0),
     # ------------------------------------------------------------ initial state
     vec(P, "x_E0", "m", _XE0,
         "Initial end-effector position, floor frame (must match the plant's)", 0.0, _FMAX),

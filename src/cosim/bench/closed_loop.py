@@ -319,6 +319,9 @@ def run_all(ssp_dir: Path, out: Path, horizon: float = 5.0, repeat: int = 3) -> 
     result["fmi_calls"] = per_fmu_calls(ssp_dir / "s1_rope.ssp")
     result["memory"] = peak_memory(ssp_dir, horizon)
     result["profile"] = profile(ssp_dir, min(horizon, 2.0))
+    from .prepositioner import per_method
+    result["prepositioner"] = per_method(horizon, repeat=repeat)
+
     from . import runner_targets
 
     result["recording"] = runner_targets.recording_cost(ssp_dir, rows=max(2000, int(horizon * 4000)))
@@ -357,7 +360,10 @@ def run_all(ssp_dir: Path, out: Path, horizon: float = 5.0, repeat: int = 3) -> 
           "\n## Memory\n", _table([result["memory"]], ["run", "max_rss_MiB", "exit_code"]),
           "\n## Where our runner's time goes (cProfile self time, s1_rope)\n",
           _table([{"category": k, "share": v["share"], "seconds": v["seconds"]}
-                  for k, v in result["profile"].items()], ["category", "share", "seconds"])]
+                  for k, v in result["profile"].items()], ["category", "share", "seconds"]),
+          "\n## Prepositioner step per method (replayed S1 inputs, component only; issue #15: constrained "
+          "<= 2x rope)\n",
+          _table(result["prepositioner"], ["method", "us_per_step", "ratio_to_rope"])]
     if extra:
         md += ["\n## Studies (runs per minute, 1 vs 2 workers)\n", _table(extra, list(extra[0].keys())),
                "\n" + runner_targets.study_targets(extra)]

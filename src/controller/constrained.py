@@ -1,0 +1,479 @@
+"""Constrained predictive prepositioning (method 4): the PPU direction with margins to all constraints.
+
+Not in the paper; it goes beyond Secs. III.C-D where the battery of walks shows
+them falling short (see ``docs/prepositioner.md``).  The PPU reference is
+
+    x_L,ref = D_p + r * (cos phi, sin phi),    D_p = D + T_pred * v_D        (C1)
+
+a point at the radius ``r`` (``r_opt`` when it fits) around the hand ``D``
+predicted ``T_pred`` ahead with its low-passed velocity ``v_D``.  The direction
+``phi`` is chosen on the circle (C1) as the allowed direction closest to a
+preferred one, where *allowed* means a margin to every constraint:
+
+* the PPU box shrunk by ``margin_box``: each edge excludes an arc of directions,
+  e.g. ``D_p,x + r cos phi <= x_max - m``  <=>  ``|phi| >= arccos((x_max - m - D_p,x) / r)``  (C2)
+* the user's body: the PPU disc and the links must keep ``clear_body`` from the body
+  disc about the (fused) head ``E``; for a head at distance ``d`` from the hand this
+  excludes the arc ``|phi - angle(E - D)| < Delta_min(d, r)``                       (C3)
+  (``Delta_min`` tabulated at start from the arm's geometry, :func:`body_half_angle`);
+* the annulus ``[r_i, r_e]``: ``r`` stays at ``r_opt`` (or the nearest radius of
+  ``radii`` for which the allowed set is not empty), the prediction (C1) keeps the
+  lagging PPU at that radius from the moving hand.
+
+The preferred direction turns the walking heading ``psi`` towards the inside of
+the curve in proportion to the walked curvature ``k`` (eq. 6: ``1/rho``),
+
+    phi_pref = psi + clip(L_turn * k, -theta_max, theta_max)                         (C4)
+
+with ``psi`` the direction of a short heading rope (length ``L_heading``) dragged by
+the head (the tractrix rule of eq. 7) and ``k`` the rate of change of ``psi`` per
+walked distance, low-passed over ``l_curv``.  Two more constraints look ahead:
+
+* the box for the hand predicted ``T_box`` ahead on the walked curvature, the whole set-up
+  turned by ``rot = v k T_box`` (the arcs are turned back by ``rot``)                     (C5)
+* on a steady turn (radius ``1/|k|`` below ``R_circ_max``) the PPU's circle about the turn
+  centre ``C = E + n / k`` must fit the box: ``|D + r u - C| <= rho_c`` (distance of C from
+  the box's edges), i.e. ``cos(angle(u, D - C)) <= (rho_c^2 - |D - C|^2 - r^2) / (2 |D - C| r)``  (C8)
+
+Among the allowed directions the chosen one minimises (when the preference itself is excluded)
+
+    |phi - phi_pref| + w_travel |travel(phi_now -> phi)| - w_body |phi - angle(E - D)|    (C6)
+
+(``travel`` goes round the hand the way that does not pass the body).  The direction state
+follows the choice with time constant ``T_phi``, at most ``omega_max`` (lifted to 1.15 times
+the walk's turn rate ``v k`` on steady turns, up to ``omega_cap``) and ``alpha_max``, braking in
+time (C7): ``r_opt omega_max`` is the speed relative to the hand that turning adds, which the
+arm's own 0.98 m/s limit must absorb (Sec. IV.A).  Standing still, ``psi`` and ``k`` keep
+their values; the heading is set from the walk-off direction once the head has moved
+``s_start``: the start-up needs no rope to build up, so there is no dip towards ``r_i``
+while a long rope gathers curvature.  The choice (C2-C6, C8) is made every ``T_plan``, the
+direction (C7) and the reference (C1) every step.
+"""
+from __future__ import annotations
+
+import math
+
+from .rope import EPS_DIST, pull
+
+_PI = math.pi
+_TWO_PI = 2.0 * math.pi
+_acos, _atan2, _cos, _sin, _sqrt = math.acos, math.atan2, math.cos, math.sin, math.sqrt
+
+
+def wrap(a: float) -> float:
+    """Angle wrapped to ``[-pi, pi)``, rad."""
+    return (a + _PI) % _TWO_PI - _PI
+
+
+def _seg_dist(px, py, ax, ay, bx, by):
+    """Distance from point p to the segment a-b, m."""
+    dx, dy = bx - ax, by - ay
+    L2 = dx * dx + dy * dy
+    qx, qy = px - ax, py - ay
+    t = 0.0 if L2 <= 0.0 else max(0.0, min(1.0, (qx * dx + qy * dy) / L2))
+    return math.hypot(qx - t * dx, qy - t * dy)
+
+
+def arm_body_clearance(d: float, delta: float, r: float, l1: float, l2: float,
+                       r_body: float, r_ppu: float, r_link: float) -> float:
+    """The controller's model of the clearance between the user's body and the arm.
+
+    Parameters
+    ----------
+    d : float
+        Distance hand D -> body centre E, m (E at angle 0 seen from D).
+    delta : float
+        Angle of the PPU seen from the hand, measured from D->E, rad.
+    r : float
+        Hand-PPU distance, m (clamped into ``[l2 - l1, l1 + l2]``).
+    l1, l2 : float
+        Link lengths, m.
+    r_body, r_ppu, r_link : float
+        Body radius, PPU carriage radius, link half width, m.
+
+    Returns
+    -------
+    float
+        Surface distance of the body disc to the PPU disc and the four links
+        (PPU -> elbow -> hand, elbows at +-gamma from the PPU->hand line with
+        ``cos gamma = (l1^2 + r^2 - l2^2) / (2 l1 r)``), m; negative = overlap.
+
+    Notes
+    -----
+    A planar top view like the plant's (docs/plant.md), evaluated here only to
+    tabulate :func:`body_half_angle` when the controller starts.
+    """
+    r = min(max(r, l2 - l1 + 1e-9), l1 + l2 - 1e-9)
+    px, py = r * _cos(delta), r * _sin(delta)        # PPU, hand at the origin
+    ex, ey = d, 0.0                                  # body centre
+    ux, uy = -px / r, -py / r                        # PPU -> hand
+    cg = max(-1.0, min(1.0, (l1 * l1 + r * r - l2 * l2) / (2.0 * l1 * r)))
+    g = _acos(cg)
+    c, s = _cos(g), _sin(g)
+    e1x, e1y = px + l1 * (ux * c - uy * s), py + l1 * (ux * s + uy * c)
+    e2x, e2y = px + l1 * (ux * c + uy * s), py + l1 * (-ux * s + uy * c)
+    c_ppu = math.hypot(ex - px, ey - py) - r_body - r_ppu
+    c_links = min(_seg_dist(ex, ey, px, py, e1x, e1y), _seg_dist(ex, ey, e1x, e1y, 0.0, 0.0),
+                  _seg_dist(ex, ey, px, py, e2x, e2y), _seg_dist(ex, ey, e2x, e2y, 0.0, 0.0))
+    return min(c_ppu, c_links - r_body - r_link)
+
+
+def body_half_angle(d: float, r: float, clear: float, l1: float, l2: float,
+                    r_body: float, r_ppu: float, r_link: float) -> float:
+    """Half width ``Delta_min`` of the arc of PPU directions the body excludes (C3).
+
+    Parameters
+    ----------
+    d, r, l1, l2, r_body, r_ppu, r_link : float
+        As :func:`arm_body_clearance`.
+    clear : float
+        Clearance to keep, m.
+
+    Returns
+    -------
+    float
+        Smallest ``Delta`` in ``[0, pi]`` with clearance >= ``clear`` at ``Delta``
+        (bisection; the clearance grows as the PPU turns away from the body), rad.
+        When the hand itself is too close to the body for ``clear`` (``d < r_body +
+        r_link + clear``), the clearance aimed at is the one of the direction straight
+        away from the body less 2 cm, so that an allowed arc always remains.
+    """
+    c_max = arm_body_clearance(d, _PI, r, l1, l2, r_body, r_ppu, r_link)
+    clear = min(clear, c_max - 0.02)
+
+    def ok(a):
+        return arm_body_clearance(d, a, r, l1, l2, r_body, r_ppu, r_link) >= clear
+    if ok(0.0):
+        return 0.0
+    lo, hi = 0.0, _PI
+    for _ in range(30):
+        mid = 0.5 * (lo + hi)
+        if ok(mid):
+            hi = mid
+        else:
+            lo = mid
+    return hi
+
+
+class ConstrainedPlanner:
+    """State and step of the constrained predictive prepositioner (method 4).
+
+    Parameters
+    ----------
+    hx0, hy0 : float
+        Initial head estimate E, m.
+    dx0, dy0 : float
+        Initial hand position D, m.
+    fwd_x, fwd_y : float
+        Initial facing (unit vector), taken as the heading until the user walks.
+    phi0 : float
+        Initial direction hand -> PPU, rad.
+    box : tuple of float
+        ``(x_min, x_max, y_min, y_max)`` of the PPU box, m.
+    p : object
+        The prepositioner's parameters (attributes ``r_opt, l1, l2, margin_box,
+        clear_body, r_body, r_ppu_body, r_link, T_pred, tau_v_pred, L_heading,
+        l_curv, L_turn, theta_max, omega_max, margin_r, T_box, w_travel, w_body, s_start, T_phi,
+        alpha_max, R_circ_max, omega_cap, T_plan``).
+
+    Notes
+    -----
+    Plain floats; one :meth:`step` per simulation step, about as costly as the
+    rope method's step (``make bench``).
+    """
+
+    def __init__(self, hx0, hy0, dx0, dy0, fwd_x, fwd_y, phi0, box, p):
+        self.r_opt = float(p.r_opt)
+        r_i, r_e = abs(p.l2 - p.l1), p.l1 + p.l2
+        lo_r, hi_r = r_i + p.margin_r, r_e - p.margin_r
+        radii = [self.r_opt]
+        for dr in (-0.08, 0.08, -0.16, 0.16, -0.24):
+            rr = self.r_opt + dr
+            if lo_r <= rr <= hi_r:
+                radii.append(rr)
+        self.radii = radii
+        m = p.margin_box
+        self.box = (box[0] + m, box[1] - m, box[2] + m, box[3] - m)
+        # Delta_min(d, r) on a grid of d (linear interpolation), one row per radius
+        self._d_step = 0.02
+        n = 101                                      # d in [0, 2] m
+        self._tables = [[body_half_angle(i * self._d_step, rr, p.clear_body, p.l1, p.l2, p.r_body,
+                                         p.r_ppu_body, p.r_link) for i in range(n)] for rr in radii]
+        self._n = n
+        self.T_pred, self.tau_v = float(p.T_pred), float(p.tau_v_pred)
+        self.L_heading, self.l_curv = float(p.L_heading), float(p.l_curv)
+        self.L_turn, self.theta_max, self.omega_max = float(p.L_turn), float(p.theta_max), float(p.omega_max)
+        # heading rope: point F dragged by the head on a rope of length L_heading
+        self.fx, self.fy = hx0 - self.L_heading * fwd_x, hy0 - self.L_heading * fwd_y
+        self.psi = _atan2(fwd_y, fwd_x)
+        self.k = 0.0
+        self.vx = self.vy = 0.0
+        self.v_walk = 0.0
+        self.started = False
+        self.hx0, self.hy0 = hx0, hy0
+        self.ex_last, self.ey_last = hx0, hy0
+        self.L_pull2 = (self.L_heading + 0.02) ** 2
+        self.jump2 = 0.03 * 0.03                      # a head step longer than 3 cm is a jump
+        self.s_start = float(p.s_start)
+        self.tau_walk = 0.3                          # s, low-pass of the walking speed
+        self.T_box = float(p.T_box)
+        self.level = 0
+        self.w_travel = float(p.w_travel)
+        self.T_phi, self.alpha_max = float(p.T_phi), float(p.alpha_max)
+        self.k_circ2 = 1.0 / (float(p.R_circ_max) ** 2)
+        self.omega_cap = max(float(p.omega_cap), self.omega_max)
+        self.k_steady2 = 1.0 / (0.8 * 0.8)
+        self.w = 0.0                                 # rate of phi, rad/s
+        self._count, self._every, self._every_dt = 0, 1, None
+        self.T_plan = float(p.T_plan)
+        self._k_dt = None
+        self._plan_out = None
+        self.w_body = float(p.w_body)
+        self.phi = phi0
+        self.r = self.r_opt
+        self.feasible = True
+        self.phi_pref = phi0
+
+    # ------------------------------------------------------------------
+    def _half_angle(self, j, d):
+        tab = self._tables[j]
+        x = d / self._d_step
+        i = int(x)
+        if i >= self._n - 1:
+            return tab[-1]
+        f = x - i
+        return tab[i] + f * (tab[i + 1] - tab[i])
+
+    def _box_arcs(self, r, px, py, shift, arcs):
+        """Append the arcs the box excludes for a hand at ``(px, py)``, turned back by ``shift``.
+
+        Returns False when the box excludes every direction at radius ``r`` (C2).
+        """
+        x0, x1, y0, y1 = self.box
+        for a, c in (((x1 - px) / r, 0.0), ((px - x0) / r, _PI), ((y1 - py) / r, 0.5 * _PI),
+                     ((py - y0) / r, -0.5 * _PI)):
+            if a < 1.0:
+                if a <= -1.0:
+                    return False
+                arcs.append((c - shift, _acos(a)))
+        return True
+
+    def _travel(self, a, b, body_c):
+        """Angle the direction state travels from ``a`` to ``b`` the way round that avoids the body, rad."""
+        step = wrap(b - a)
+        e = wrap(body_c - a)
+        if step != 0.0 and (e > 0.0) == (step > 0.0) and abs(e) < abs(step):
+            step -= math.copysign(_TWO_PI, step)
+        return step
+
+    def _choose(self, pref, arcs, body_c):
+        """The allowed direction with the least cost (C6), or None if the arcs cover the circle.
+
+        The cost of a direction is its distance from the preferred one, plus ``w_travel`` times
+        the angle the direction state must travel to reach it without passing the body, minus
+        ``w_body`` times its angle from the body direction (the side away from the body is
+        preferred, which decides between the two sides of an arc the box excludes).
+        """
+        for c, h in arcs:
+            if abs(wrap(pref - c)) < h:
+                break
+        else:
+            return pref
+        phi, w, wb = self.phi, self.w_travel, self.w_body
+        best, best_e = None, 1e9
+        for c, h in arcs:
+            for cand in (c + h + 1e-6, c - h - 1e-6):
+                e = (abs(wrap(cand - pref)) + w * abs(self._travel(phi, cand, body_c))
+                     - wb * abs(wrap(cand - body_c)))
+                if e >= best_e:
+                    continue
+                for c2, h2 in arcs:
+                    if abs(wrap(cand - c2)) < h2:
+                        break
+                else:
+                    best, best_e = cand, e
+        return best
+
+    def _plan(self, px, py, ex, ey):
+        """The chosen direction: ``(target, r_t, body_c, om)`` (C2-C6, C8); sets ``level, feasible``."""
+        bx, by = ex - px, ey - py
+        d = _sqrt(bx * bx + by * by)
+        body_c = _atan2(by, bx) if d > EPS_DIST else self.phi + _PI
+        # preferred direction (C4)
+        th = self.L_turn * self.k
+        th = self.theta_max if th > self.theta_max else (-self.theta_max if th < -self.theta_max else th)
+        pref = self.psi + th
+        self.phi_pref = pref
+        # hand predicted T_box ahead on the current curvature (C5); the whole set-up turns by rot
+        v = self.v_walk
+        om = v * self.k
+        Tb = self.T_box
+        rot = om * Tb
+        if rot * rot > 1e-12:
+            fa, fb = _sin(rot) / om, (1.0 - _cos(rot)) / om
+        else:
+            fa, fb = Tb, 0.5 * om * Tb * Tb
+        cp, sp = _cos(self.psi), _sin(self.psi)
+        cr, sr = _cos(rot), _sin(rot)
+        ox, oy = px - ex, py - ey
+        qx = ex + v * (fa * cp - fb * sp) + cr * ox - sr * oy
+        qy = ey + v * (fa * sp + fb * cp) + sr * ox + cr * oy
+        # steady turn about C = E + n / k (C8): a PPU at angle beta from D->C lies at
+        # R_L^2 = rho_d^2 + r^2 - 2 rho_d r cos(beta) from C, which must not exceed the distance
+        # rho_c of C from the box's edges for the whole turn to fit the box
+        circ = False
+        kk = self.k
+        if kk * kk > self.k_circ2:
+            cxx, cyy = ex - sp / kk, ey + cp / kk
+            x0, x1, y0, y1 = self.box
+            rho_c = min(cxx - x0, x1 - cxx, cyy - y0, y1 - cyy)
+            if rho_c > 0.0:
+                ax, ay = px - cxx, py - cyy
+                rho_d2 = ax * ax + ay * ay
+                rho_d = _sqrt(rho_d2)
+                if rho_d > EPS_DIST:
+                    circ = True
+                    rho_c2 = rho_c * rho_c
+                    away = _atan2(ay, ax)
+        # allowed direction closest to the preference (C2, C3, C5): radius r_opt first, then the
+        # other radii; if none, without the predicted box, then with the body only
+        target, r_t, level = None, self.r_opt, 0
+        for level in (0, 1):
+            for j in range(len(self.radii)):
+                rr = self.radii[j]
+                arcs = [(body_c, self._half_angle(j, d))]
+                if not self._box_arcs(rr, px, py, 0.0, arcs):
+                    continue
+                if level == 0:
+                    if not self._box_arcs(rr, qx, qy, rot, arcs):
+                        continue
+                    if circ:
+                        # steady turn (C8): the PPU's circle about the turn centre fits the box
+                        c0 = (rho_c2 - rho_d2 - rr * rr) / (2.0 * rho_d * rr)
+                        if c0 < 1.0 and c0 > -1.0:
+                            arcs.append((away, _acos(c0)))
+                target = self._choose(pref, arcs, body_c)
+                if target is not None:
+                    r_t = rr
+                    break
+            if target is not None:
+                break
+        if target is None:
+            level = 2
+            target = self._choose(pref, [(body_c, self._half_angle(0, d))], body_c)
+            if target is None:
+                target = body_c + _PI
+        self.level = level
+        self.feasible = level == 0
+        return target, r_t, body_c, om
+
+    def _set_every(self, dt):
+        """Steps between two choices of the direction at step ``dt`` (``T_plan`` apart)."""
+        self._every_dt = dt
+        self._every = max(1, int(round(self.T_plan / dt)))
+        return self._every
+
+    # ------------------------------------------------------------------
+    def step(self, dx, dy, vdx, vdy, hx, hy, dt):
+        """Advance the planner by one step; returns the reference ``(x, y)`` before box clip and rate limit.
+
+        Parameters
+        ----------
+        dx, dy : float
+            Hand (end-effector) position D, m.
+        vdx, vdy : float
+            Hand velocity, m/s.
+        hx, hy : float
+            Head estimate E (fused), m.
+        dt : float
+            Step, s.
+        """
+        # start-up: the heading is the direction the head actually walks off in, once it has
+        # moved s_start from where it stood (the initial facing is only a guess)
+        if not self.started:
+            ux, uy = hx - self.hx0, hy - self.hy0
+            m = _sqrt(ux * ux + uy * uy)
+            if m >= self.s_start:
+                self.started = True
+                self.psi = _atan2(uy, ux)
+                self.fx, self.fy = hx - self.L_heading * ux / m, hy - self.L_heading * uy / m
+                self.k = 0.0
+        # a jump of the head estimate (re-acquired after a tracker loss) moves the heading rope
+        # with it: a jump is no walking and must not turn the heading
+        jx, jy = hx - self.ex_last, hy - self.ey_last
+        if jx * jx + jy * jy > self.jump2:
+            self.fx += jx
+            self.fy += jy
+        self.ex_last, self.ey_last = hx, hy
+        # heading rope (eq. 7 rule) and walked curvature (eq. 6); before the walk-off and within
+        # a 2 cm dead band of the rope length (tracker jitter of a standing user) it stays put
+        fx, fy, taut = self.fx, self.fy, False
+        if self.started:
+            vx, vy = self.fx - hx, self.fy - hy
+            if vx * vx + vy * vy > self.L_pull2:
+                fx, fy, taut = pull(hx, hy, self.fx, self.fy, self.L_heading)
+        ds = 0.0
+        if taut:
+            ds = math.hypot(fx - self.fx, fy - self.fy)
+            psi_new = _atan2(hy - fy, hx - fx)
+            dpsi = wrap(psi_new - self.psi)
+            self.psi += dpsi
+            if ds > 0.0 and self.started:
+                w = ds / (self.l_curv + ds)
+                self.k += w * (dpsi / ds - self.k)
+        self.fx, self.fy = fx, fy
+        if dt != self._k_dt:
+            self._k_dt = dt
+            self._k_walk, self._k_v, self._k_r = dt / (self.tau_walk + dt), dt / (self.tau_v + dt), dt / (0.3 + dt)
+        self.v_walk += self._k_walk * (ds / dt - self.v_walk)
+        # low-passed hand velocity and prediction (C1)
+        T = self.T_pred
+        if T != 0.0:
+            a = self._k_v
+            self.vx += a * (vdx - self.vx)
+            self.vy += a * (vdy - self.vy)
+            px, py = dx + T * self.vx, dy + T * self.vy
+            ex, ey = hx + T * self.vx, hy + T * self.vy
+        else:
+            px, py, ex, ey = dx, dy, hx, hy
+        # the choice of direction (C2-C6, C8) is made every T_plan: the direction follows it with
+        # a 0.15 s time constant, so a faster choice buys nothing
+        self._count -= 1
+        if self._count <= 0:
+            self._count = self._every if dt == self._every_dt else self._set_every(dt)
+            self._plan_out = self._plan(px, py, ex, ey)
+        target, r_t, body_c, om = self._plan_out
+        # move phi towards the target the way round that does not pass the body, with a rate
+        # and an acceleration limit and braking in time (C7): the PPU's motion relative to the
+        # hand, r phi', stays small and smooth, as the arm's own limits ask (Sec. IV.A)
+        # (on a steady turn, radius above 0.8 m, the whole set-up turns at the walk's rate
+        # om = v k, so the rate limit is at least 1.15 |om|, up to omega_cap; a tight corner is
+        # a transient, the PPU there keeps omega_max)
+        phi = self.phi
+        # self._travel(phi, target, body_c), written out (same operations)
+        err = (target - phi + _PI) % _TWO_PI - _PI
+        e = (body_c - phi + _PI) % _TWO_PI - _PI
+        if err != 0.0 and (e > 0.0) == (err > 0.0) and abs(e) < abs(err):
+            err -= math.copysign(_TWO_PI, err)
+        w_des = err / self.T_phi
+        kk = self.k
+        lim = 1.15 * abs(om) if kk * kk < self.k_steady2 else 0.0
+        if lim > self.omega_cap:
+            lim = self.omega_cap
+        if lim < self.omega_max:
+            lim = self.omega_max
+        b2 = 2.0 * self.alpha_max * abs(err)
+        if b2 < lim * lim:
+            lim = _sqrt(b2)
+        w_des = lim if w_des > lim else (-lim if w_des < -lim else w_des)
+        dw = w_des - self.w
+        lim = self.alpha_max * dt
+        dw = lim if dw > lim else (-lim if dw < -lim else dw)
+        self.w += dw
+        phi += self.w * dt
+        self.phi = phi
+        r = self.r
+        if r != r_t:
+            r += self._k_r * (r_t - r)                  # radius changes over about 0.3 s
+            self.r = r
+        return px + r * _cos(phi), py + r * _sin(phi)
