@@ -160,5 +160,6 @@ def test_build_refuses_a_script_that_wraps_another_class_than_the_catalogue(monk
 
     build.check_script("HmiPlant")
     monkeypatch.setitem(build.CATALOG, "HmiPlant", FMU("user_model.user:UserModel", ("interface",), ()))
-    with pytest.raises(SystemExit, match="fmus/HmiPlant.py must define class HmiPlant wrapping user_model.user"):
+    with pytest.raises(SystemExit,
+                       match="fmus/HmiPlant.py must import user_model.user.UserModel and name it COMPONENT"):
         build.check_script("HmiPlant")
