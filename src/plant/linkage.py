@@ -71,6 +71,25 @@ def stop_angles(l1: float, l2: float, margin: float):
             2.0 * kin.delta_of_radius(l2 - l1 + margin, l1, l2))
 
 
+def drive_limit(tau: float, w: float, tk: float, wm: float, tm: float) -> float:
+    """The torque a voltage-limited drive delivers for the demand ``tau`` at joint speed ``w``.
+
+    .. math:: \\tau \\in [\\max(-t_m, -t_k (\\omega_m + \\omega)),\\; \\min(t_m, t_k (\\omega_m - \\omega))],
+              \\quad t_k = t_m / (k\\,\\omega_m)
+
+    with ``tm`` the torque limit, ``wm`` the speed limit and ``k`` the knee (``SPEED_KNEE``): the
+    full torque range up to ``(1 - k) wm``, shrinking to zero at ``wm``, braking only above it.
+    """
+    hi = tk * (wm - w)
+    hi = hi if hi < tm else tm
+    hi = hi if hi > -tm else -tm
+    lo = -tk * (wm + w)
+    lo = lo if lo > -tm else -tm
+    lo = lo if lo < tm else tm
+    tau = tau if tau < hi else hi
+    return tau if tau > lo else lo
+
+
 class GantryLinkage(RawHandles):
     """Rigid-body model of the PPU and the five-bar arm.
 
@@ -280,24 +299,8 @@ class GantryLinkage(RawHandles):
                 y2 += alpha * (u2 - y2)
             else:
                 y1, y2 = u1, u2
-            # the drive's voltage limit: tau in [-tm (wm + w) / (knee wm), tm (wm - w) / (knee wm)]
-            # (tlo, thi: not lo, hi, the opening's stops the next sub-step's impact check reads)
-            thi = tk * (wm - w1)
-            thi = thi if thi < tm else tm
-            thi = thi if thi > -tm else -tm
-            tlo = -tk * (wm + w1)
-            tlo = tlo if tlo > -tm else -tm
-            tlo = tlo if tlo < tm else tm
-            t1 = y1 if y1 < thi else thi
-            t1 = t1 if t1 > tlo else tlo
-            thi = tk * (wm - w2)
-            thi = thi if thi < tm else tm
-            thi = thi if thi > -tm else -tm
-            tlo = -tk * (wm + w2)
-            tlo = tlo if tlo > -tm else -tm
-            tlo = tlo if tlo < tm else tm
-            t2 = y2 if y2 < thi else thi
-            t2 = t2 if t2 > tlo else tlo
+            t1 = drive_limit(y1, w1, tk, wm, tm)
+            t2 = drive_limit(y2, w2, tk, wm, tm)
             set_torque(p1, t1)
             set_torque(p2, t2)
             geom = (cp, spp, r, rp, t1 != 0.5 * (ft + fr) or t2 != 0.5 * (ft - fr))

@@ -330,3 +330,19 @@ def test_1ms_and_10ms_communication_steps_agree():
             assert a[key] == pytest.approx(b[key], abs=1e-12), key
         moved = max(moved, math.dist(a["x_E"], out[1e-3][0]["x_E"]))
     assert moved > 0.05
+
+
+def test_drive_limit_is_a_voltage_limited_drive():
+    """Full torque up to the knee, none forward at the speed limit, braking above it, symmetric in sign."""
+    from plant.linkage import SPEED_KNEE, drive_limit
+
+    tm, wm = 64.5, 3.49
+    tk = tm / (SPEED_KNEE * wm)
+    assert drive_limit(100.0, 0.0, tk, wm, tm) == tm and drive_limit(-100.0, 0.0, tk, wm, tm) == -tm
+    assert drive_limit(100.0, (1.0 - SPEED_KNEE) * wm, tk, wm, tm) == pytest.approx(tm)
+    assert drive_limit(100.0, wm, tk, wm, tm) == pytest.approx(0.0, abs=1e-12)
+    assert drive_limit(100.0, 1.1 * wm, tk, wm, tm) < 0.0            # above the speed limit it only brakes
+    assert drive_limit(-100.0, 1.1 * wm, tk, wm, tm) == -tm
+    for w in (-4.0, -1.0, 0.5, 3.0, 3.6):
+        for u in (-80.0, -10.0, 0.0, 10.0, 80.0):
+            assert drive_limit(u, w, tk, wm, tm) == -drive_limit(-u, -w, tk, wm, tm)
