@@ -53,6 +53,8 @@ from __future__ import annotations
 
 import math
 
+from interface.clearance import clearances
+
 from .rope import EPS_DIST, pull
 
 _PI = math.pi
@@ -63,15 +65,6 @@ _acos, _atan2, _cos, _sin, _sqrt = math.acos, math.atan2, math.cos, math.sin, ma
 def wrap(a: float) -> float:
     """Angle wrapped to ``[-pi, pi)``, rad."""
     return (a + _PI) % _TWO_PI - _PI
-
-
-def _seg_dist(px, py, ax, ay, bx, by):
-    """Distance from point p to the segment a-b, m."""
-    dx, dy = bx - ax, by - ay
-    L2 = dx * dx + dy * dy
-    qx, qy = px - ax, py - ay
-    t = 0.0 if L2 <= 0.0 else max(0.0, min(1.0, (qx * dx + qy * dy) / L2))
-    return math.hypot(qx - t * dx, qy - t * dy)
 
 
 def arm_body_clearance(d: float, delta: float, r: float, l1: float, l2: float,
@@ -100,7 +93,7 @@ def arm_body_clearance(d: float, delta: float, r: float, l1: float, l2: float,
 
     Notes
     -----
-    A planar top view like the plant's (docs/plant.md), evaluated here only to
+    The plant's own top view (:func:`interface.clearance.clearances`, docs/plant.md), evaluated here only to
     tabulate :func:`body_half_angle` when the controller starts.
     """
     r = min(max(r, l2 - l1 + 1e-9), l1 + l2 - 1e-9)
@@ -112,10 +105,8 @@ def arm_body_clearance(d: float, delta: float, r: float, l1: float, l2: float,
     c, s = _cos(g), _sin(g)
     e1x, e1y = px + l1 * (ux * c - uy * s), py + l1 * (ux * s + uy * c)
     e2x, e2y = px + l1 * (ux * c + uy * s), py + l1 * (-ux * s + uy * c)
-    c_ppu = math.hypot(ex - px, ey - py) - r_body - r_ppu
-    c_links = min(_seg_dist(ex, ey, px, py, e1x, e1y), _seg_dist(ex, ey, e1x, e1y, 0.0, 0.0),
-                  _seg_dist(ex, ey, px, py, e2x, e2y), _seg_dist(ex, ey, e2x, e2y, 0.0, 0.0))
-    return min(c_ppu, c_links - r_body - r_link)
+    c_ppu, c_links = clearances(ex, ey, r_body, px, py, r_ppu, e1x, e1y, e2x, e2y, 0.0, 0.0, r_link)
+    return min(c_ppu, c_links)
 
 
 def body_half_angle(d: float, r: float, clear: float, l1: float, l2: float,

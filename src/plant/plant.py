@@ -14,7 +14,7 @@ from interface import geometry as g
 
 from . import kinematics as kin
 from .capability import arm_masses_at
-from .clearance import clearances
+from interface.clearance import clearances
 from .linkage import SPEED_KNEE, GantryLinkage
 from .mechanics import GantryScara
 from .sensors import ForceSensor
@@ -196,7 +196,7 @@ class Plant(Component):
         Notes
         -----
         The hot path: :func:`plant.sensors.quantize`, :func:`plant.kinematics.manipulability`,
-        :func:`plant.kinematics.elbows` and :func:`plant.clearance.clearances` written out
+        :func:`plant.kinematics.elbows` and :func:`interface.clearance.clearances` written out
         with the same floating-point operations in the same order (one
         ``delta_of_radius`` and one ``cos``/``sin`` pair serve both the
         manipulability and the elbows).

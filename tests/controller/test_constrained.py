@@ -40,7 +40,7 @@ def test_body_half_angle_is_where_the_clearance_reaches_the_wanted_value():
 
 def test_arm_clearance_matches_the_plants_top_view():
     # the controller's arm model (PPU disc, four links) is the plant's geometry
-    from plant.clearance import clearances
+    from interface.clearance import clearances
     from plant.kinematics import elbows
 
     rng = random.Random(3)

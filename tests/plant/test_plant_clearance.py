@@ -4,7 +4,7 @@ import math
 import numpy as np
 import pytest
 
-from plant.clearance import clearances, point_segment_distance
+from interface.clearance import clearances, point_segment_distance
 from plant import kinematics as kin
 
 

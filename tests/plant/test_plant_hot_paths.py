@@ -13,7 +13,7 @@ from controller import rope
 from environment.motion_compression import CircleMap, MotionCompression, PathFrame
 from plant import Plant
 from plant import kinematics as kin
-from plant.clearance import clearances, point_segment_distance
+from interface.clearance import clearances, point_segment_distance
 from plant.sensors import quantize
 from user_model import UserModel, arm_force
 from user_model.scenarios import S1, S2_OUTSIDE
