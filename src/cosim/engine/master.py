@@ -181,6 +181,13 @@ class Master:
                 recorder.write(t0, row)
             if observer:
                 observer.write(t0, row)
+        from . import cloop
+
+        self.loop_fallback = cloop.unsupported(self, recorder, observer, clock)
+        self.loop_used = "python" if self.loop_fallback else "c"
+        if not self.loop_fallback:
+            return self._run_c(cloop.CLoop(self), outs, t0, step_size, n_steps, first_step, recorder, observer,
+                               progress, should_stop, max(1, int(record_every)), checkpoint, checkpoint_every)
         gs = self.algorithm == "gauss-seidel"
         order = [index[n] for n in self.order]
         every = max(1, int(record_every))
@@ -216,6 +223,51 @@ class Master:
                 checkpoint(k + 1, outs)
             if should_stop is not None and should_stop():
                 raise Interrupted(k + 1)
+        return n_steps
+
+    def _run_c(self, loop, outs, t0: float, h: float, n_steps: int, k: int, recorder, observer, progress,
+               should_stop, every: int, checkpoint, checkpoint_every: int) -> int:
+        """:meth:`run` through the C loop (:mod:`.cloop`): the same steps, a block of steps per call.
+
+        A block ends at :data:`cosim.engine.cloop.BLOCK` steps, at a checkpoint and at the last step;
+        its rows go to the observer (all) and the recorder (every ``every``-th and the last) in one
+        piece each; then, as after every step in :meth:`run`, progress, checkpoint and the stop flag.
+        """
+        import numpy as np
+
+        from .cloop import BLOCK
+
+        loop.load(outs)
+        rows = np.empty((BLOCK, loop.ncols + 1)) if (recorder or observer) else None
+        while k < n_steps:
+            n = min(BLOCK, n_steps - k)
+            if checkpoint_every and checkpoint:
+                n = min(n, checkpoint_every - k % checkpoint_every)
+            done = loop.run(t0, h, k, n, rows)
+            if rows is not None and done:
+                block = rows[:done]
+                if observer:
+                    observer.write_rows(block)
+                if recorder:
+                    if every == 1:
+                        recorder.write_rows(block)
+                    else:
+                        ks = np.arange(k + 1, k + done + 1)
+                        pick = (ks % every == 0) | (ks == n_steps)
+                        if pick.any():
+                            recorder.write_rows(block[pick])
+            if loop.failure is not None:
+                raise loop.failure
+            if progress:
+                for _ in range((k + done) // 1000 - k // 1000):
+                    progress(1000)
+            k += done
+            if checkpoint_every and k % checkpoint_every == 0 and k < n_steps and checkpoint:
+                self._outs = loop.outs()
+                checkpoint(k, self._outs)
+            if should_stop is not None and should_stop():
+                raise Interrupted(k)
+        self._outs = loop.outs()
         return n_steps
 
     def terminate(self) -> None:

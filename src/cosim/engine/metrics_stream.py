@@ -100,6 +100,17 @@ class StreamingMetrics:
         if len(buf) >= self.chunk_rows * self.ncols:
             self._flush()
 
+    def write_rows(self, rows: np.ndarray) -> None:
+        """A block of rows (``(rows, columns)`` float64, time first): the same chunks as :meth:`write`."""
+        rows = np.ascontiguousarray(rows, dtype=np.float64)
+        i, n, width = 0, len(rows), self.chunk_rows * self.ncols
+        while i < n:
+            take = min(n - i, (width - len(self._buf)) // self.ncols)
+            self._buf.frombytes(rows[i:i + take].tobytes())
+            i += take
+            if len(self._buf) >= width:
+                self._flush()
+
     def _flush(self) -> None:
         if not self._buf:
             return

@@ -39,10 +39,15 @@ class Selected:
         self.inner = inner
         self.path = inner.path
         get = operator.itemgetter(*positions)
+        self._cols = [0] + [p + 1 for p in positions]  # in a block of rows, time first
         self._get = get if len(positions) > 1 else (lambda v, _g=get: (_g(v),))
 
     def write(self, t: float, values) -> None:
         self.inner.write(t, list(self._get(values)))
+
+    def write_rows(self, rows) -> None:
+        """A block of rows (time first, every column): the chosen columns, in one piece."""
+        self.inner.write_rows(rows[:, self._cols])
 
     def close(self) -> None:
         self.inner.close()

@@ -104,6 +104,24 @@ class RowBuffer:
         if self._n % self._every == 0:
             self._hand_over()
 
+    def write_rows(self, rows) -> None:
+        """A block of rows at once: a float64 array ``(rows, 1 + columns)``, time first (Booleans 0/1).
+
+        The same bytes, handed over at the same rows, as :meth:`write` row by row: the files are equal
+        byte for byte (a Parquet row group per hand-over).
+        """
+        import numpy as np
+
+        rows = np.ascontiguousarray(rows, dtype=np.float64)
+        i, n = 0, len(rows)
+        while i < n:
+            take = min(n - i, self._every - self._n % self._every)
+            self._buf.frombytes(rows[i:i + take].tobytes())
+            self._n += take
+            i += take
+            if self._n % self._every == 0:
+                self._hand_over()
+
     def flush(self) -> None:
         """Hand the buffered rows over to the writer now (before a checkpoint)."""
         self._hand_over()
