@@ -7,6 +7,7 @@ import sys
 import time
 from pathlib import Path
 
+from ..engine.stop_flag import StopFlag
 from ..errors import CosimError
 
 
@@ -19,12 +20,12 @@ def _progress_bar(total_steps: int, enabled: bool):
     return bar.update, bar.close
 
 
-_STOP = {"requested": False}
+_STOP = StopFlag()  # read by the master's C loop after every step
 
 
 def _request_stop(*_):
     """SIGINT/SIGTERM: ask the master to stop between steps (an FMU call is never interrupted)."""
-    _STOP["requested"] = True
+    _STOP.set()
 
 
 def _stop_between_steps() -> None:
@@ -62,7 +63,7 @@ def _run_locked(ssp, out_dir: Path, args, label=None) -> dict:
         res = master.simulate(ssp, csv, backend=args.backend, algorithm=args.algorithm, stop_time=args.stop_time,
                               step_size=args.step_size, overrides=args.param, parameter_set=args.param_set,
                               workdir=out_dir, progress=lambda n: info["update"] and info["update"](n),
-                              on_description=on_desc, should_stop=lambda: _STOP["requested"],
+                              on_description=on_desc, should_stop=_STOP,
                               record=getattr(args, "record", None), record_every=getattr(args, "record_every", 1),
                               fmt=fmt, metrics={}, checkpoint_every=getattr(args, "checkpoint_every", None),
                               resume=getattr(args, "resume", False),

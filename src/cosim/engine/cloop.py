@@ -55,6 +55,7 @@ class _Unit(ctypes.Structure):
                 ("in_scaled", _T3), ("in_cache", _T3), ("rbuf", _P), ("ibuf", _P), ("discrete_set", ctypes.c_int)]
 
 
+_STOP_CB = ctypes.CFUNCTYPE(ctypes.c_int)
 _lib = None
 _lib_error: Optional[str] = None
 
@@ -76,7 +77,7 @@ def library():
         lib = ctypes.CDLL(str(LIBRARY))  # CDLL: the GIL is released; our FMUs' doStep takes it back
         lib.cm_run.restype = ctypes.c_int64
         lib.cm_run.argtypes = [_P, ctypes.c_int, _P, ctypes.c_int, ctypes.c_double, ctypes.c_double,
-                               ctypes.c_int64, ctypes.c_int64, _P, ctypes.c_int, _P, _P]
+                               ctypes.c_int64, ctypes.c_int64, _P, ctypes.c_int, _P, _P, _P, _P]
         lib.cm_unit_size.restype = ctypes.c_size_t
         if lib.cm_unit_size() != ctypes.sizeof(_Unit):
             raise OSError("cm_unit and its ctypes mirror differ in size")
@@ -183,19 +184,35 @@ class CLoop:
             c += n
         return out
 
-    def run(self, t0: float, h: float, k0: int, n: int, rows: Optional[np.ndarray]) -> int:
-        """Steps ``k0 .. k0 + n - 1``; rows into ``rows`` (``n x (1 + ncols)``, or None); raises on a failure.
+    def poll(self, should_stop) -> None:
+        """Poll ``should_stop`` after every step: a :class:`~.stop_flag.StopFlag` is read in C, any
+        other callable is called back (once a step, as the Python loop calls it)."""
+        from .stop_flag import StopFlag
 
-        Returns the number of complete steps (``n``); on a failure the complete steps are in
-        ``rows[:done]`` and :attr:`failure` holds the error to raise after recording them.
+        self._flag, self._cb = None, None
+        if isinstance(should_stop, StopFlag):
+            self._flag = should_stop.address
+        elif should_stop is not None:
+            self._cb = _STOP_CB(lambda: int(bool(should_stop())))
+
+    _flag = _cb = None
+
+    def run(self, t0: float, h: float, k0: int, n: int, rows: Optional[np.ndarray]) -> int:
+        """Steps ``k0 .. k0 + n - 1``; rows into ``rows`` (``n x (1 + ncols)``, or None).
+
+        Returns the number of complete steps: ``n``, fewer when a stop was asked (:attr:`stopped`)
+        or a call failed (the complete steps are in ``rows[:done]`` and :attr:`failure` holds the
+        error to raise after recording them).
         """
         self.failure = None
         done = self.lib.cm_run(ctypes.addressof(self._c), len(self.units), self._order.ctypes.data, int(self.gs),
                                t0, h, k0, n, self.vals.ctypes.data, self.ncols,
-                               None if rows is None else rows.ctypes.data, self._err.ctypes.data)
+                               None if rows is None else rows.ctypes.data, self._err.ctypes.data,
+                               self._flag, None if self._cb is None else _addr(self._cb))
+        self.stopped = int(self._err[0]) == -2
         for u, cu in zip(self.units, self._c):
             u._discrete_set = bool(cu.discrete_set)
-        if done < n:
+        if int(self._err[0]) >= 0:
             d, what, status, k = (int(x) for x in self._err)
             self.failure = self._error(self.units[d], what, status, t0 + k * h)
         return int(done)

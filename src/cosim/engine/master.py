@@ -231,13 +231,15 @@ class Master:
 
         A block ends at :data:`cosim.engine.cloop.BLOCK` steps, at a checkpoint and at the last step;
         its rows go to the observer (all) and the recorder (every ``every``-th and the last) in one
-        piece each; then, as after every step in :meth:`run`, progress, checkpoint and the stop flag.
+        piece each; then, as after every step in :meth:`run`, progress, checkpoint and the stop.
+        ``should_stop`` is polled after every step inside the C loop (a block ends there).
         """
         import numpy as np
 
         from .cloop import BLOCK
 
         loop.load(outs)
+        loop.poll(should_stop)
         rows = np.empty((BLOCK, loop.ncols + 1)) if (recorder or observer) else None
         while k < n_steps:
             n = min(BLOCK, n_steps - k)
@@ -265,7 +267,7 @@ class Master:
             if checkpoint_every and k % checkpoint_every == 0 and k < n_steps and checkpoint:
                 self._outs = loop.outs()
                 checkpoint(k, self._outs)
-            if should_stop is not None and should_stop():
+            if loop.stopped:
                 raise Interrupted(k)
         self._outs = loop.outs()
         return n_steps

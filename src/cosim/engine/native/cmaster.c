@@ -110,11 +110,17 @@ static int get_outputs(cm_unit *u, double *vals, int *what)
 
 /* Steps k0 .. k0 + n - 1 of t_k = t0 + k h.  vals (ncols doubles) holds the outputs of step k0 on entry
  * and of the last complete step on return; row j of rows (1 + ncols doubles, may be NULL) is the time
- * t0 + (k0 + j + 1) h and vals after step k0 + j.  Returns the number of complete steps; on a failure
+ * t0 + (k0 + j + 1) h and vals after step k0 + j.  After every step the stop request is polled: the
+ * flag *stop_flag (when not NULL) and stop_cb() (when not NULL, the caller's should_stop); a request
+ * ends the block after that step with err[0] = -2.  Returns the number of complete steps; on a failure
  * err = {unit, call, status, step k}. */
+typedef int (*stop_cb_t)(void);
+
 EXPORT int64_t cm_run(cm_unit *units, int n_units, const int *order, int gauss_seidel, double t0, double h,
-                      int64_t k0, int64_t n, double *vals, int ncols, double *rows, int64_t *err)
+                      int64_t k0, int64_t n, double *vals, int ncols, double *rows, int64_t *err,
+                      const volatile int *stop_flag, stop_cb_t stop_cb)
 {
+    err[0] = -1;
     int what = 0, s = 0;
     for (int64_t j = 0; j < n; j++) {
         int64_t k = k0 + j;
@@ -141,6 +147,10 @@ EXPORT int64_t cm_run(cm_unit *units, int n_units, const int *order, int gauss_s
             double *row = rows + j * (int64_t)(ncols + 1);
             row[0] = t0 + (double)(k + 1) * h;
             memcpy(row + 1, vals, (size_t)ncols * sizeof(double));
+        }
+        if ((stop_flag && *stop_flag) || (stop_cb && stop_cb())) {
+            err[0] = -2;
+            return j + 1;
         }
         continue;
     fail:
