@@ -57,6 +57,9 @@ class RunResult:
     stop_time: float
     step_size: float
     metrics: Optional[dict] = None
+    #: which loop stepped the run: "c" (:mod:`.cloop`) or "python"; why Python, when it did
+    loop: str = ""
+    loop_note: Optional[str] = None
 
 
 def parse_overrides(items) -> Dict[str, Dict[str, object]]:
@@ -455,7 +458,7 @@ def simulate(ssp, out_csv, backend: str = "fmu", algorithm: str = "jacobi", stop
                         u.terminate()
             if every_steps and ck_path.exists():
                 ck_path.unlink()  # the run is complete
-            result = RunResult(out_csv, steps, t_end, h)
+            result = RunResult(out_csv, steps, t_end, h, loop=master.loop_used, loop_note=master.loop_fallback)
             if observer is not None:
                 result.metrics = observer.result()
             failed = False
