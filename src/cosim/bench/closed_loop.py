@@ -21,8 +21,10 @@ runs on a short horizon and writes every row.
 """
 from __future__ import annotations
 
+import contextlib
 import cProfile
 import json
+import os
 import platform
 import pstats
 import resource
@@ -54,12 +56,16 @@ def _time(fn: Callable[[], object], repeat: int):
 
 
 def _ours(ssp: Path, backend: str, algorithm: str, horizon: float, record: bool = True,
-          fmt: str = "csv") -> Callable[[], float]:
-    """A whole run of our master; returns the time spent stepping (without opening and instantiating)."""
+          fmt: str = "csv", loop: str = "c") -> Callable[[], float]:
+    """A whole run of our master; returns the time spent stepping (without opening and instantiating).
+
+    ``loop="python"`` forces the master's Python loop (the reference) instead of its C loop
+    (:mod:`cosim.engine.cloop`; the direct runner always runs the Python loop).
+    """
     from ..engine.recording import recorder
 
     def run():
-        with tempfile.TemporaryDirectory() as tmp:
+        with tempfile.TemporaryDirectory() as tmp, _master_loop(loop):
             desc = open_ssp(ssp, tmp)
             units = master.build_units(desc, backend, Path(tmp))
             m = master.Master(units, desc.connections, algorithm)
@@ -74,6 +80,20 @@ def _ours(ssp: Path, backend: str, algorithm: str, horizon: float, record: bool 
                     rec.close()
                 m.terminate()
     return run
+
+
+@contextlib.contextmanager
+def _master_loop(loop: str):
+    """``COSIM_MASTER=python`` inside the block when ``loop == "python"``."""
+    old = os.environ.get("COSIM_MASTER")
+    os.environ["COSIM_MASTER"] = "python" if loop == "python" else ""
+    try:
+        yield
+    finally:
+        if old is None:
+            del os.environ["COSIM_MASTER"]
+        else:
+            os.environ["COSIM_MASTER"] = old
 
 
 def _fmpy_simulate_ssp(ssp: Path, horizon: float) -> Callable[[], None]:
@@ -122,6 +142,8 @@ def closed_loop(ssp_dir: Path, horizon: float, repeat: int) -> List[dict]:
             "ours, Jacobi (FMUs), Parquet": _ours(ssp, "fmu", "jacobi", horizon, fmt="parquet"),
             "ours, Gauss-Seidel (FMUs)": _ours(ssp, "fmu", "gauss-seidel", horizon),
             "ours, Jacobi, no recording": _ours(ssp, "fmu", "jacobi", horizon, record=False),
+            "ours, Python loop, Parquet": _ours(ssp, "fmu", "jacobi", horizon, fmt="parquet", loop="python"),
+            "ours, Python loop, no recording": _ours(ssp, "fmu", "jacobi", horizon, record=False, loop="python"),
             "direct (no FMI)": _ours(ssp, "direct", "jacobi", horizon),
             "direct, no recording": _ours(ssp, "direct", "jacobi", horizon, record=False),
         }
@@ -211,9 +233,9 @@ def _goals(rows: List[dict]) -> str:
         dnorec = r.get("direct, no recording")
         if norec and dnorec:
             lines.append(f"  where a step's {ours['stepping_us_per_step_min']:.0f} us go: components "
-                         f"{dnorec['stepping_us_per_step_min']:.0f} us (direct, no recording), FMI transport "
-                         f"{norec['stepping_us_per_step_min'] - dnorec['stepping_us_per_step_min']:.0f} us "
-                         "(about 21 ctypes calls a step into the C layer, fmus/native), CSV "
+                         f"{dnorec['stepping_us_per_step_min']:.0f} us (direct, no recording; the Python "
+                         "master's loop included), through the FMUs with the C master loop "
+                         f"{norec['stepping_us_per_step_min']:.0f} us (no recording), CSV "
                          f"recording {ours['stepping_us_per_step_min'] - norec['stepping_us_per_step_min']:.0f} us.")
     return "\n".join(lines) + "\n"
 
@@ -340,10 +362,11 @@ def run_all(ssp_dir: Path, out: Path, horizon: float = 5.0, repeat: int = 3) -> 
                                          "real_time_factor_best", "ratio_to_ours_jacobi",
                                          "stepping_us_per_step_min", "stepping_real_time_factor", "error"]),
           _goals(result["closed_loop"]),
-          runner_targets.targets(result["closed_loop"], result["recording"], result["memory_growth"], SCENARIOS),
+          runner_targets.targets(result["closed_loop"], result["recording"], result["memory_growth"], SCENARIOS,
+                                 result["fmi_calls"]),
           "\n## Recording alone (every output of S1)\n",
-          _table(result["recording"], ["format", "columns", "rows", "us_per_step", "us_per_step_with_writer",
-                                        "bytes_per_row"]),
+          _table(result["recording"], ["format", "columns", "rows", "us_per_step", "us_per_step_rows",
+                                        "us_per_step_with_writer", "bytes_per_row"]),
           "\n## Memory against run length (S1, direct, Parquet, metrics as the run goes)\n",
           _table([result["memory_growth"]], ["backend", "short_s", "short_MiB", "long_s", "long_MiB", "growth"]),
           "\n## Plant: lumped arm vs linkage (S1 closed loop, direct runner, Plant.do_step alone)\n",

@@ -31,10 +31,17 @@ STUDY_RATIO_TARGET = 1.8      # runs per minute with 2 workers / with 1
 def recording_cost(ssp_dir: Path, rows: int = 20000) -> List[dict]:
     """Cost a step of recording every output of S1 alone, per format.
 
-    ``us_per_step`` is what the master pays (buffering and handing over; the formatting and writing
-    run in a writer process on the other core); ``us_per_step_with_writer`` is until the writer has
-    finished, which must stay below a step of the run for the writer to keep up.
+    ``us_per_step`` is what the master pays with its C loop (blocks of
+    :data:`cosim.engine.cloop.BLOCK` rows handed to ``write_rows``: buffering and handing over;
+    the formatting and writing run in a writer process on the other core);
+    ``us_per_step_rows`` is the same row by row (``write``, the Python loop's way);
+    ``us_per_step_with_writer`` is until the writer has finished (blocks), which must stay below a
+    step of the run for the writer to keep up.
     """
+    import numpy as np
+
+    from ..engine.cloop import BLOCK
+
     from ..engine import master
     from ..engine.recording import recorder
     from ..ssp.read import open_ssp
@@ -52,19 +59,27 @@ def recording_cost(ssp_dir: Path, rows: int = 20000) -> List[dict]:
             for i in reals:
                 r[i] = rng.uniform(-3.0, 3.0)
             samples.append(r)
+        block = np.array([[k * 1e-3] + [float(v) for v in samples[k & 63]] for k in range(BLOCK)])
         out = []
         for fmt in ("csv", "parquet"):
-            rec = recorder(Path(tmp) / f"r.{fmt}", fmt, m.columns, m.column_units, m.boolean_columns,
-                           m.integer_columns)
-            t = time.perf_counter()
-            for k in range(rows):
-                rec.write(k * 1e-3, samples[k & 63])
-            t_master = time.perf_counter() - t
-            rec.close()
-            dt = time.perf_counter() - t
+            spent = {}
+            for how in ("rows", "blocks"):
+                rec = recorder(Path(tmp) / f"{how}.{fmt}", fmt, m.columns, m.column_units, m.boolean_columns,
+                               m.integer_columns)
+                t = time.perf_counter()
+                if how == "rows":
+                    for k in range(rows):
+                        rec.write(k * 1e-3, samples[k & 63])
+                else:
+                    for k in range(0, rows, BLOCK):
+                        rec.write_rows(block[:min(BLOCK, rows - k)])
+                spent[how] = time.perf_counter() - t
+                rec.close()
+                spent[how + "_writer"] = time.perf_counter() - t
             out.append({"format": fmt, "columns": len(row) + 1, "rows": rows,
-                        "us_per_step": t_master / rows * 1e6, "us_per_step_with_writer": dt / rows * 1e6,
-                        "bytes_per_row": (Path(tmp) / f"r.{fmt}").stat().st_size / rows})
+                        "us_per_step": spent["blocks"] / rows * 1e6, "us_per_step_rows": spent["rows"] / rows * 1e6,
+                        "us_per_step_with_writer": spent["blocks_writer"] / rows * 1e6,
+                        "bytes_per_row": (Path(tmp) / f"blocks.{fmt}").stat().st_size / rows})
     return out
 
 
@@ -96,14 +111,28 @@ def _mark(ok: bool) -> str:
     return "met" if ok else "MISSED"
 
 
-def targets(closed: List[dict], recording: List[dict], memory: dict, scenarios) -> str:
+def _fmu_costs(fmi_calls) -> str:
+    """The FMUs' share of a step from :func:`cosim.bench.fmi_calls.per_fmu_calls` (timed in C)."""
+    rows = [c for c in fmi_calls or [] if c.get("doStep_us", -1) > 0]
+    if not rows:
+        return ""
+    step = sum(c["doStep_us"] for c in rows)
+    own = sum(c["component_step_us"] for c in rows)
+    return (f" (of which the five fmi2DoStep calls, timed in C: {step:.0f} us, the components' own do_step "
+            f"{own:.0f} us of it, entering Python and the faces {step - own:.0f} us)")
+
+
+def targets(closed: List[dict], recording: List[dict], memory: dict, scenarios, fmi_calls=None) -> str:
     """Markdown lines: each runner target of issue 17, the measured value, met or missed, and why."""
-    lines = ["\n### Runner targets (issue 17)\n"]
+    lines = ["\n### Runner targets (issue 17)\n",
+             "Ours runs the master's C loop (cosim.engine.cloop: one ctypes call per block of steps); "
+             "\"Python loop\" rows run the reference loop it replaces, in the same run.\n"]
     rec = {r["format"]: r for r in recording}
     for name in scenarios:
         r: Dict[str, dict] = {x["runner"]: x for x in closed if x["scenario"] == name and "error" not in x}
         pq, csv = r.get("ours, Jacobi (FMUs), Parquet"), r.get("ours, Jacobi (FMUs)")
         norec, dnorec = r.get("ours, Jacobi, no recording"), r.get("direct, no recording")
+        pypq, pynorec = r.get("ours, Python loop, Parquet"), r.get("ours, Python loop, no recording")
         if pq:
             rtf = pq["real_time_factor_best"]
             with_csv = f"; with CSV {csv['real_time_factor_best']:.1f}x" if csv else ""
@@ -114,19 +143,28 @@ def targets(closed: List[dict], recording: List[dict], memory: dict, scenarios) 
             ratio = norec["stepping_us_per_step_min"] / dnorec["stepping_us_per_step_min"]
             lines.append(f"- {name}: cost per step, ours through the FMUs / direct, no recording: {ratio:.2f} "
                          f"(target <= {COST_RATIO_TARGET}: {_mark(ratio <= COST_RATIO_TARGET)})")
-            if pq and (pq["real_time_factor_best"] < RTF_TARGET or ratio > COST_RATIO_TARGET):
-                whole = pq["us_per_step_min"]
-                comp = dnorec["stepping_us_per_step_min"]
-                fmi = norec["stepping_us_per_step_min"] - comp
-                lines.append(f"  where a step's {whole:.0f} us go (whole run, Parquet): components {comp:.0f} us "
-                             f"(the direct runner's stepping), FMI calls and the FMUs' faces {fmi:.0f} us, "
-                             f"recording {pq['stepping_us_per_step_min'] - norec['stepping_us_per_step_min']:.0f} us, "
-                             f"opening, extracting and instantiating {whole - pq['stepping_us_per_step_min']:.0f} us "
-                             "(spread over the steps of this horizon)")
+        if pq and pypq:
+            lines.append(f"- {name}: C master loop against the Python loop, same FMUs, whole run with Parquet: "
+                         f"{pq['real_time_factor_best']:.1f}x against {pypq['real_time_factor_best']:.1f}x real time "
+                         f"({pypq['us_per_step_min'] / pq['us_per_step_min']:.2f}x faster)"
+                         + (f"; stepping alone, no recording: {norec['stepping_us_per_step_min']:.0f} against "
+                            f"{pynorec['stepping_us_per_step_min']:.0f} us a step" if norec and pynorec else ""))
+        if pq and norec:
+            whole = pq["us_per_step_min"]
+            stepping = norec["stepping_us_per_step_min"]
+            lines.append(f"  where a step's {whole:.0f} us go (whole run, Parquet): stepping through the FMUs "
+                         f"{stepping:.0f} us{_fmu_costs(fmi_calls)}, the rest of it the C loop's get/set calls; "
+                         f"recording {pq['stepping_us_per_step_min'] - stepping:.0f} us (master and writer process "
+                         "share the 2 cores); opening, extracting and instantiating "
+                         f"{whole - pq['stepping_us_per_step_min']:.0f} us (spread over the steps of this horizon)"
+                         + (f"; the direct runner steps the same components in {dnorec['stepping_us_per_step_min']:.0f}"
+                            " us (its loop is the Python one)" if dnorec else ""))
     if "parquet" in rec:
         us = rec["parquet"]["us_per_step"]
         lines.append(f"- recording every output ({rec['parquet']['columns']} columns) in Parquet: {us:.2f} us a step "
-                     f"in the master (target < {RECORD_US_TARGET:.0f} us: {_mark(us < RECORD_US_TARGET)}), "
+                     f"in the master (target < {RECORD_US_TARGET:.0f} us: {_mark(us < RECORD_US_TARGET)}; blocks of "
+                     f"rows from the C loop, {rec['parquet'].get('us_per_step_rows', float('nan')):.2f} us row by "
+                     "row as the Python loop hands them), "
                      f"{rec['parquet']['us_per_step_with_writer']:.2f} us until the writer process is done; CSV "
                      f"{rec['csv']['us_per_step']:.2f} us in the master, "
                      f"{rec['csv']['us_per_step_with_writer']:.2f} us with its writer "

@@ -77,7 +77,7 @@ def library():
         lib = ctypes.CDLL(str(LIBRARY))  # CDLL: the GIL is released; our FMUs' doStep takes it back
         lib.cm_run.restype = ctypes.c_int64
         lib.cm_run.argtypes = [_P, ctypes.c_int, _P, ctypes.c_int, ctypes.c_double, ctypes.c_double,
-                               ctypes.c_int64, ctypes.c_int64, _P, ctypes.c_int, _P, _P, _P, _P]
+                               ctypes.c_int64, ctypes.c_int64, _P, ctypes.c_int, _P, _P, _P, _P, _P]
         lib.cm_unit_size.restype = ctypes.c_size_t
         if lib.cm_unit_size() != ctypes.sizeof(_Unit):
             raise OSError("cm_unit and its ctypes mirror differ in size")
@@ -135,6 +135,15 @@ class CLoop:
         self.gs = master.algorithm == "gauss-seidel"
         self.vals = np.zeros(self.ncols)
         self._err = np.zeros(4, dtype=np.int64)
+        #: when an array of ``3 x units`` zeros (:meth:`profile`), the seconds spent per unit in
+        #: setting inputs, fmi2DoStep and getting outputs, accumulated by the C loop
+        self.prof: Optional[np.ndarray] = None
+        if os.environ.get("COSIM_MASTER_PROFILE"):
+            self.profile()
+
+    def profile(self) -> None:
+        """Time every call from now on (about 0.1 us a call more; for the bench)."""
+        self.prof = np.zeros(3 * len(self.units))
 
     def _arr(self, values, dtype) -> int:
         a = np.ascontiguousarray(np.array(values, dtype=dtype))
@@ -208,7 +217,8 @@ class CLoop:
         done = self.lib.cm_run(ctypes.addressof(self._c), len(self.units), self._order.ctypes.data, int(self.gs),
                                t0, h, k0, n, self.vals.ctypes.data, self.ncols,
                                None if rows is None else rows.ctypes.data, self._err.ctypes.data,
-                               self._flag, None if self._cb is None else _addr(self._cb))
+                               self._flag, None if self._cb is None else _addr(self._cb),
+                               None if self.prof is None else self.prof.ctypes.data)
         self.stopped = int(self._err[0]) == -2
         for u, cu in zip(self.units, self._c):
             u._discrete_set = bool(cu.discrete_set)

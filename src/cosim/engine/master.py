@@ -241,6 +241,7 @@ class Master:
 
         from .cloop import BLOCK
 
+        self.cloop = loop  # (its profile, when asked: COSIM_MASTER_PROFILE)
         loop.load(outs)
         loop.poll(should_stop)
         rows = np.empty((BLOCK, loop.ncols + 1)) if (recorder or observer) else None

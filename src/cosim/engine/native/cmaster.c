@@ -24,6 +24,7 @@
 #include <stddef.h>
 #include <stdint.h>
 #include <string.h>
+#include <time.h>
 
 #define EXPORT __attribute__((visibility("default")))
 
@@ -116,9 +117,20 @@ static int get_outputs(cm_unit *u, double *vals, int *what)
  * err = {unit, call, status, step k}. */
 typedef int (*stop_cb_t)(void);
 
+static inline double now(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
+}
+
+/* With prof (3 doubles a unit: set inputs, doStep, get outputs; seconds, accumulated), every call is timed. */
+#define TIMED(slot, call) \
+    do { if (prof) { double t_ = now(); call; prof[3 * d + (slot)] += now() - t_; } else { call; } } while (0)
+
 EXPORT int64_t cm_run(cm_unit *units, int n_units, const int *order, int gauss_seidel, double t0, double h,
                       int64_t k0, int64_t n, double *vals, int ncols, double *rows, int64_t *err,
-                      const volatile int *stop_flag, stop_cb_t stop_cb)
+                      const volatile int *stop_flag, stop_cb_t stop_cb, double *prof)
 {
     err[0] = -1;
     int what = 0, s = 0;
@@ -129,19 +141,28 @@ EXPORT int64_t cm_run(cm_unit *units, int n_units, const int *order, int gauss_s
         if (gauss_seidel) {
             for (int i = 0; i < n_units; i++) {
                 cm_unit *u = &units[d = order[i]];
-                if ((s = set_inputs(u, vals, &what))) goto fail;
-                if ((s = ((do_step_t)u->do_step)(u->comp, t, h, 1)) != 0) { what = CM_STEP; goto fail; }
-                if ((s = get_outputs(u, vals, &what))) goto fail;
+                TIMED(0, s = set_inputs(u, vals, &what));
+                if (s) goto fail;
+                TIMED(1, s = ((do_step_t)u->do_step)(u->comp, t, h, 1));
+                if (s) { what = CM_STEP; goto fail; }
+                TIMED(2, s = get_outputs(u, vals, &what));
+                if (s) goto fail;
             }
         } else {
-            for (int i = 0; i < n_units; i++)
-                if ((s = set_inputs(&units[d = order[i]], vals, &what))) goto fail;
+            for (int i = 0; i < n_units; i++) {
+                d = order[i];
+                TIMED(0, s = set_inputs(&units[d], vals, &what));
+                if (s) goto fail;
+            }
             for (int i = 0; i < n_units; i++) {
                 cm_unit *u = &units[d = order[i]];
-                if ((s = ((do_step_t)u->do_step)(u->comp, t, h, 1)) != 0) { what = CM_STEP; goto fail; }
+                TIMED(1, s = ((do_step_t)u->do_step)(u->comp, t, h, 1));
+                if (s) { what = CM_STEP; goto fail; }
             }
-            for (d = 0; d < n_units; d++)
-                if ((s = get_outputs(&units[d], vals, &what))) goto fail;
+            for (d = 0; d < n_units; d++) {
+                TIMED(2, s = get_outputs(&units[d], vals, &what));
+                if (s) goto fail;
+            }
         }
         if (rows) {
             double *row = rows + j * (int64_t)(ncols + 1);
