@@ -37,10 +37,14 @@ def test_bench_writes_every_row(ssp_dir, tmp_path):
     assert {r["format"] for r in data["recording"]} == {"csv", "parquet"}
     assert all(r["us_per_step"] > 0 for r in data["recording"])
     assert data["memory_growth"]["short_MiB"] > 10 and data["memory_growth"]["long_MiB"] > 10
+    prof = data["c_loop_profile"]
+    assert {r["unit"] for r in prof} == {"UserModel", "Plant", "Admittance", "Prepositioner", "Target", "(master)"}
+    assert all(r["doStep_us"] > 0 for r in prof if r["unit"] != "(master)")
+    assert "ours, Python loop, Parquet" in {r["runner"] for r in data["closed_loop"]}
     md = (tmp_path / "bench.md").read_text()
     for target in ("whole run, every output in Parquet", "ours through the FMUs / direct",
                    "recording every output", "memory flat in run length"):
         assert target in md, target
     assert md.count("(target") >= 2 * len(bench.SCENARIOS) + 2
     assert "## Closed loop" in md and "## Per FMU" in md and "## Where our runner's time goes" in md
-    assert "FMI calls timed in C" in md
+    assert "FMI calls timed in C" in md and "C master loop against the Python loop" in md

@@ -348,6 +348,7 @@ def run_all(ssp_dir: Path, out: Path, horizon: float = 5.0, repeat: int = 3) -> 
 
     result["recording"] = runner_targets.recording_cost(ssp_dir, rows=max(2000, int(horizon * 4000)))
     result["memory_growth"] = runner_targets.memory_growth(ssp_dir, max(0.5, horizon / 2))
+    result["c_loop_profile"] = runner_targets.c_loop_profile(ssp_dir, horizon, SCENARIOS, repeat)
     extra = _study_rows(ssp_dir, horizon)
     if extra:
         result["study"] = extra
@@ -367,6 +368,9 @@ def run_all(ssp_dir: Path, out: Path, horizon: float = 5.0, repeat: int = 3) -> 
           "\n## Recording alone (every output of S1)\n",
           _table(result["recording"], ["format", "columns", "rows", "us_per_step", "us_per_step_rows",
                                         "us_per_step_with_writer", "bytes_per_row"]),
+          "\n## The C master loop's step, per unit (Jacobi, 1 ms, no recording; calls timed in C)\n",
+          _table(result["c_loop_profile"], ["scenario", "unit", "set_inputs_us", "doStep_us", "get_outputs_us",
+                                            "outside_calls_us", "step_total_us"]),
           "\n## Memory against run length (S1, direct, Parquet, metrics as the run goes)\n",
           _table([result["memory_growth"]], ["backend", "short_s", "short_MiB", "long_s", "long_MiB", "growth"]),
           "\n## Plant: lumped arm vs linkage (S1 closed loop, direct runner, Plant.do_step alone)\n",

@@ -83,6 +83,47 @@ def recording_cost(ssp_dir: Path, rows: int = 20000) -> List[dict]:
     return out
 
 
+def c_loop_profile(ssp_dir: Path, horizon: float, scenarios, repeat: int = 3) -> List[dict]:
+    """Where a step of the C master loop goes, per unit: set inputs, fmi2DoStep, get outputs (timed in C).
+
+    Jacobi, 1 ms, no recording; the best of ``repeat`` runs by total.  The row ``(master)`` is the
+    stepping time outside those calls: the loop itself, its timing, and the Python between blocks.
+    """
+    import os
+
+    from ..engine import master
+    from ..ssp.read import open_ssp
+
+    out = []
+    for name in scenarios:
+        best = None
+        for _ in range(repeat):
+            with tempfile.TemporaryDirectory() as tmp:
+                desc = open_ssp(ssp_dir / f"{name}.ssp", tmp)
+                units = master.build_units(desc, "fmu", Path(tmp))
+                m = master.Master(units, desc.connections, "jacobi")
+                os.environ["COSIM_MASTER_PROFILE"] = "1"
+                try:
+                    t = time.perf_counter()
+                    n = m.run(0.0, horizon, 1e-3, None)
+                    total = time.perf_counter() - t
+                finally:
+                    del os.environ["COSIM_MASTER_PROFILE"]
+                    m.terminate()
+                if getattr(m, "cloop", None) is None or m.cloop.prof is None:
+                    return [{"scenario": name, "unit": "(the C loop did not run)", "note": m.loop_fallback}]
+                if best is None or total < best[0]:
+                    best = (total, n, m.names, m.cloop.prof.reshape(-1, 3).copy())
+        total, n, names, prof = best
+        us = prof / n * 1e6
+        for unit, (s_, st, g) in zip(names, us):
+            out.append({"scenario": name, "unit": unit, "set_inputs_us": s_, "doStep_us": st, "get_outputs_us": g})
+        out.append({"scenario": name, "unit": "(master)", "set_inputs_us": 0.0, "doStep_us": 0.0,
+                    "get_outputs_us": 0.0, "outside_calls_us": total / n * 1e6 - us.sum(),
+                    "step_total_us": total / n * 1e6})
+    return out
+
+
 def _peak_rss(ssp: Path, stop: float, backend: str, fmt: str) -> float:
     """Max RSS (MiB) of one ``cosim run`` child process (its own rusage, from ``wait4``)."""
     import os
