@@ -14,6 +14,7 @@ FMU_NAMES    := $(shell $(PYTHON) fmus/build.py --list-names)   # src/cosim/mode
 FMUS         := $(FMU_NAMES:%=build/fmus/%.fmu)
 SSP_STAMP    := build/ssp/.packed
 GEN_STAMP    := build/.generated
+CMASTER      := build/native/cmaster.so
 # What the generated files are made from: the signal tables, the component classes, the scenarios and
 # walks (and the user model that places their starts), the SSP writer.
 GEN_SOURCES  := $(shell find src/interface src/plant src/controller src/user_model src/environment \
@@ -42,7 +43,11 @@ $(STAMP): pyproject.toml constraints.txt
 	$(PY) -m pip install -q -c constraints.txt -e '.[test,study]'
 	@touch $@
 
-fmus: $(FMUS)
+fmus: $(FMUS) $(CMASTER)
+
+# The master's C loop (src/cosim/engine/native, docs/master-loop.md), loaded by cosim.engine.cloop.
+$(CMASTER): src/cosim/engine/native/cmaster.c src/cosim/engine/native/Makefile
+	$(MAKE) -s -C src/cosim/engine/native OUT=$(CURDIR)/build/native
 
 # An FMU is rebuilt only when a file it bundles changes (fmus/build.py --list-sources NAME).
 .SECONDEXPANSION:
