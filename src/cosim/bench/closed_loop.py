@@ -365,7 +365,7 @@ def run_all(ssp_dir: Path, out: Path, horizon: float = 5.0, repeat: int = 3) -> 
           _goals(result["closed_loop"]),
           runner_targets.targets(result["closed_loop"], result["recording"], result["memory_growth"], SCENARIOS,
                                  result["fmi_calls"]),
-          "\n## Recording alone (every output of S1)\n",
+          "\n## Recording every output of S1, in a run through the FMUs (the recorder's calls timed alone)\n",
           _table(result["recording"], ["format", "columns", "rows", "us_per_step", "us_per_step_rows",
                                         "us_per_step_with_writer", "bytes_per_row"]),
           "\n## The C master loop's step, per unit (Jacobi, 1 ms, no recording; calls timed in C)\n",

@@ -12,7 +12,6 @@ The closed-loop rows come from :func:`cosim.bench.closed_loop.closed_loop`; this
 """
 from __future__ import annotations
 
-import random
 import subprocess
 import sys
 import tempfile
@@ -29,57 +28,57 @@ STUDY_RATIO_TARGET = 1.8      # runs per minute with 2 workers / with 1
 
 
 def recording_cost(ssp_dir: Path, rows: int = 20000) -> List[dict]:
-    """Cost a step of recording every output of S1 alone, per format.
+    """Cost a step of recording every output, in a run: S1 through the FMUs for ``rows`` steps, per format.
 
-    ``us_per_step`` is what the master pays with its C loop (blocks of
-    :data:`cosim.engine.cloop.BLOCK` rows handed to ``write_rows``: buffering and handing over;
-    the formatting and writing run in a writer process on the other core);
-    ``us_per_step_rows`` is the same row by row (``write``, the Python loop's way);
-    ``us_per_step_with_writer`` is until the writer has finished (blocks), which must stay below a
-    step of the run for the writer to keep up.
+    Only the recorder's calls are timed, inside the run, so the rows and their pace are a run's:
+    ``us_per_step`` with the master's C loop (a block of rows per ``write_rows`` call: copied into the
+    hand-over buffer, handed to the writer process every row group / flush), ``us_per_step_rows``
+    with the Python loop (one ``write`` a step); ``us_per_step_with_writer`` adds the C-loop run's
+    ``close`` (the writer's remaining work: its last row group and the footer), which shows whether
+    the writer keeps up.  The formatting (CSV) and column building (Parquet) run in the writer
+    process on the other core.
     """
-    import numpy as np
-
-    from ..engine.cloop import BLOCK
+    import os
 
     from ..engine import master
     from ..engine.recording import recorder
     from ..ssp.read import open_ssp
 
-    with tempfile.TemporaryDirectory() as tmp:
-        desc = open_ssp(ssp_dir / "s1_rope.ssp", tmp)
-        units = master.build_units(desc, "direct", Path(tmp))
-        m = master.Master(units, desc.connections)
-        row = [v for u in units.values() for v in u.outputs()]
-        rng = random.Random(1)
-        reals = [i for i in range(len(row)) if i not in set(m.boolean_columns) | set(m.integer_columns)]
-        samples = []
-        for _ in range(64):
-            r = list(row)
-            for i in reals:
-                r[i] = rng.uniform(-3.0, 3.0)
-            samples.append(r)
-        block = np.array([[k * 1e-3] + [float(v) for v in samples[k & 63]] for k in range(BLOCK)])
-        out = []
-        for fmt in ("csv", "parquet"):
-            spent = {}
-            for how in ("rows", "blocks"):
-                rec = recorder(Path(tmp) / f"{how}.{fmt}", fmt, m.columns, m.column_units, m.boolean_columns,
+    out = []
+    for fmt in ("csv", "parquet"):
+        spent = {}
+        for loop, method in (("c", "write_rows"), ("python", "write")):
+            with tempfile.TemporaryDirectory() as tmp:
+                desc = open_ssp(ssp_dir / "s1_rope.ssp", tmp)
+                units = master.build_units(desc, "fmu", Path(tmp))
+                m = master.Master(units, desc.connections)
+                rec = recorder(Path(tmp) / f"r.{fmt}", fmt, m.columns, m.column_units, m.boolean_columns,
                                m.integer_columns)
-                t = time.perf_counter()
-                if how == "rows":
-                    for k in range(rows):
-                        rec.write(k * 1e-3, samples[k & 63])
-                else:
-                    for k in range(0, rows, BLOCK):
-                        rec.write_rows(block[:min(BLOCK, rows - k)])
-                spent[how] = time.perf_counter() - t
-                rec.close()
-                spent[how + "_writer"] = time.perf_counter() - t
-            out.append({"format": fmt, "columns": len(row) + 1, "rows": rows,
-                        "us_per_step": spent["blocks"] / rows * 1e6, "us_per_step_rows": spent["rows"] / rows * 1e6,
-                        "us_per_step_with_writer": spent["blocks_writer"] / rows * 1e6,
-                        "bytes_per_row": (Path(tmp) / f"blocks.{fmt}").stat().st_size / rows})
+                acc = [0.0]
+                call = getattr(rec, method)
+
+                def timed(*args, _call=call, _acc=acc, _clock=time.perf_counter):
+                    t = _clock()
+                    _call(*args)
+                    _acc[0] += _clock() - t
+                setattr(rec, method, timed)
+                os.environ["COSIM_MASTER"] = "python" if loop == "python" else ""
+                try:
+                    m.run(0.0, rows * 1e-3, 1e-3, rec)
+                    t = time.perf_counter()
+                    rec.close()
+                    closing = time.perf_counter() - t
+                finally:
+                    del os.environ["COSIM_MASTER"]
+                    m.terminate()
+                spent[loop] = acc[0]
+                if loop == "c":
+                    spent["close"] = closing
+                    size = (Path(tmp) / f"r.{fmt}").stat().st_size
+        out.append({"format": fmt, "columns": len(m.columns) + 1, "rows": rows,
+                    "us_per_step": spent["c"] / rows * 1e6, "us_per_step_rows": spent["python"] / rows * 1e6,
+                    "us_per_step_with_writer": (spent["c"] + spent["close"]) / rows * 1e6,
+                    "bytes_per_row": size / rows})
     return out
 
 

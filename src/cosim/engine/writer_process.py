@@ -37,25 +37,52 @@ class WriterProcess:
         Appended to the message of a failed write.
     """
 
+    #: chunks waiting for the sending thread at most (then :meth:`send` waits: the writer sets the pace)
+    QUEUE = 2
+
     def __init__(self, module: str, args: Sequence[str], path, ncols: int, note: str = ""):
+        import queue
+        import threading
+
         self.path, self.ncols, self.note = path, ncols, note
         self.proc = subprocess.Popen([sys.executable, "-m", module, *args], stdin=subprocess.PIPE, bufsize=0,
                                      env={**os.environ, "PYTHONPATH": os.pathsep.join(p for p in sys.path if p)})
+        # The pipe is written by a thread: a hand-over (megabytes through a 64 KiB pipe, as fast as the
+        # writer reads) then overlaps the stepping (the C loop runs without the GIL) instead of stopping it.
+        self._queue: "queue.Queue" = queue.Queue(self.QUEUE)
+        self._broken = False
+        self._thread = threading.Thread(target=self._pump, name="writer-pipe", daemon=True)
+        self._thread.start()
 
     @property
     def closed(self) -> bool:
         return self.proc.stdin.closed
 
+    def _pump(self) -> None:
+        """The sending thread: chunks from the queue into the pipe, until ``None``."""
+        while True:
+            buf = self._queue.get()
+            if buf is None:
+                return
+            if self._broken:
+                continue
+            try:
+                _write_all(self.proc.stdin, struct.pack("<Q", len(buf) // self.ncols))
+                _write_all(self.proc.stdin, buf)
+            except (BrokenPipeError, ValueError):  # the writer stopped (full disk): finish() says why
+                self._broken = True
+
     def send(self, buf: array) -> None:
-        """Hand over the rows in ``buf`` (a flat array of doubles)."""
-        try:
-            self.proc.stdin.write(struct.pack("<Q", len(buf) // self.ncols) + buf.tobytes())
-        except BrokenPipeError:  # the writer stopped (full disk): say why
-            self.proc.stdin.close()
-            self._failed(self.proc.wait())
+        """Hand over the rows in ``buf`` (a flat array of doubles; not to be changed afterwards)."""
+        if self._broken:
+            self.finish()
+        self._queue.put(buf)
 
     def finish(self) -> None:
-        """Close the pipe and wait for the writer; raise if it failed."""
+        """Send what is queued, close the pipe and wait for the writer; raise if it failed."""
+        if self._thread.is_alive():
+            self._queue.put(None)
+            self._thread.join()
         if not self.proc.stdin.closed:
             try:
                 self.proc.stdin.close()
@@ -63,10 +90,19 @@ class WriterProcess:
                 pass
         if self.proc.wait() != 0:
             self._failed(self.proc.returncode)
+        if self._broken:  # the writer ended well but did not read everything: should not happen
+            self._failed(self.proc.returncode)
 
     def _failed(self, code: int):
         why = os.strerror(code - ERRNO_BASE) if code > ERRNO_BASE else f"exit code {code}"
         raise CosimError(f"writing {self.path} failed: {why}{self.note}")
+
+
+def _write_all(f, data) -> None:
+    """Write every byte (an unbuffered pipe may take part of a write, e.g. when a signal arrives)."""
+    view = memoryview(data).cast("B")
+    while view:
+        view = view[f.write(view):]
 
 
 def chunks(ncols: int) -> Iterator[array]:
