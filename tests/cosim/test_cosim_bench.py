@@ -41,8 +41,12 @@ def test_bench_writes_every_row(ssp_dir, tmp_path):
     assert {r["unit"] for r in prof} == {"UserModel", "Plant", "Admittance", "Prepositioner", "Target", "(master)"}
     assert all(r["doStep_us"] > 0 for r in prof if r["unit"] != "(master)")
     assert "ours, Python loop, Parquet" in {r["runner"] for r in data["closed_loop"]}
+    whole = {(r["scenario"], r["loop"], r["format"]) for r in data["whole_runs"]}
+    assert whole == {(s, loop, f) for s in bench.SCENARIOS for loop, f in
+                     (("c", "parquet"), ("python", "parquet"), ("c", "csv"))}
     md = (tmp_path / "bench.md").read_text()
-    for target in ("whole run, every output in Parquet", "ours through the FMUs / direct",
+    for target in ("whole run over the bench's horizon", "every output in Parquet, metrics as it goes",
+                   "ours through the FMUs / direct",
                    "recording every output", "memory flat in run length"):
         assert target in md, target
     assert md.count("(target") >= 2 * len(bench.SCENARIOS) + 2

@@ -349,6 +349,8 @@ def run_all(ssp_dir: Path, out: Path, horizon: float = 5.0, repeat: int = 3) -> 
     result["recording"] = runner_targets.recording_cost(ssp_dir, rows=max(2000, int(horizon * 4000)))
     result["memory_growth"] = runner_targets.memory_growth(ssp_dir, max(0.5, horizon / 2))
     result["c_loop_profile"] = runner_targets.c_loop_profile(ssp_dir, horizon, SCENARIOS, repeat)
+    # whole runs to the scenarios' own stop times (32 s, 16 s); a short bench (the tests) runs its horizon
+    result["whole_runs"] = runner_targets.whole_runs(ssp_dir, SCENARIOS, repeat, None if horizon >= 1.0 else horizon)
     extra = _study_rows(ssp_dir, horizon)
     if extra:
         result["study"] = extra
@@ -364,7 +366,10 @@ def run_all(ssp_dir: Path, out: Path, horizon: float = 5.0, repeat: int = 3) -> 
                                          "stepping_us_per_step_min", "stepping_real_time_factor", "error"]),
           _goals(result["closed_loop"]),
           runner_targets.targets(result["closed_loop"], result["recording"], result["memory_growth"], SCENARIOS,
-                                 result["fmi_calls"]),
+                                 result["fmi_calls"], result["whole_runs"]),
+          "\n## Whole runs to the scenario's stop time (`cosim run`: open, instantiate, step, record, metrics)\n",
+          _table(result["whole_runs"], ["scenario", "loop", "format", "stop_s", "steps", "wall_s_min", "us_per_step",
+                                        "real_time_factor_best"]),
           "\n## Recording every output of S1, in a run through the FMUs (the recorder's calls timed alone)\n",
           _table(result["recording"], ["format", "columns", "rows", "us_per_step", "us_per_step_rows",
                                         "us_per_step_with_writer", "bytes_per_row"]),

@@ -82,6 +82,42 @@ def recording_cost(ssp_dir: Path, rows: int = 20000) -> List[dict]:
     return out
 
 
+def whole_runs(ssp_dir: Path, scenarios, repeat: int = 3, stop=None) -> List[dict]:
+    """Whole runs as ``cosim run`` makes them (:func:`cosim.engine.master.simulate`: open, instantiate,
+    step, record every output, metrics as the run goes) to the scenario's stop time (or ``stop``).
+
+    Per scenario: the C loop with Parquet and with CSV, and the Python loop with Parquet, interleaved
+    ``repeat`` times; the best wall time of each.
+    """
+    import os
+
+    from ..engine import master
+
+    cases = [("c", "parquet"), ("python", "parquet"), ("c", "csv")]
+    out = []
+    for name in scenarios:
+        best: Dict[tuple, float] = {}
+        steps = {}
+        for _ in range(repeat):
+            for loop, fmt in cases:
+                with tempfile.TemporaryDirectory() as tmp:
+                    os.environ["COSIM_MASTER"] = "python" if loop == "python" else ""
+                    try:
+                        t = time.perf_counter()
+                        res = master.simulate(ssp_dir / f"{name}.ssp", Path(tmp) / f"r.{fmt}", fmt=fmt,
+                                              stop_time=stop, metrics={}, workdir=tmp)
+                        wall = time.perf_counter() - t
+                    finally:
+                        del os.environ["COSIM_MASTER"]
+                best[loop, fmt] = min(best.get((loop, fmt), wall), wall)
+                steps[loop, fmt] = (res.steps, res.stop_time, res.loop)
+        for (loop, fmt), wall in best.items():
+            n, t_end, ran = steps[loop, fmt]
+            out.append({"scenario": name, "loop": ran, "format": fmt, "stop_s": t_end, "steps": n,
+                        "wall_s_min": wall, "us_per_step": wall / n * 1e6, "real_time_factor_best": t_end / wall})
+    return out
+
+
 def c_loop_profile(ssp_dir: Path, horizon: float, scenarios, repeat: int = 3) -> List[dict]:
     """Where a step of the C master loop goes, per unit: set inputs, fmi2DoStep, get outputs (timed in C).
 
@@ -162,12 +198,23 @@ def _fmu_costs(fmi_calls) -> str:
             f"{own:.0f} us of it, entering Python and the faces {step - own:.0f} us)")
 
 
-def targets(closed: List[dict], recording: List[dict], memory: dict, scenarios, fmi_calls=None) -> str:
+def targets(closed: List[dict], recording: List[dict], memory: dict, scenarios, fmi_calls=None,
+            whole: List[dict] = ()) -> str:
     """Markdown lines: each runner target of issue 17, the measured value, met or missed, and why."""
     lines = ["\n### Runner targets (issue 17)\n",
              "Ours runs the master's C loop (cosim.engine.cloop: one ctypes call per block of steps); "
              "\"Python loop\" rows run the reference loop it replaces, in the same run.\n"]
     rec = {r["format"]: r for r in recording}
+    for w in [w for w in whole or [] if w["loop"] == "c" and w["format"] == "parquet"]:
+        rtf = w["real_time_factor_best"]
+        same = {(x["loop"], x["format"]): x for x in whole if x["scenario"] == w["scenario"]}
+        csv, py = same.get(("c", "csv")), same.get(("python", "parquet"))
+        lines.append(f"- {w['scenario']}: whole run to {w['stop_s']:g} s (as `cosim run --format parquet`: open, "
+                     f"instantiate, step, every output in Parquet, metrics as it goes): {rtf:.1f}x real time "
+                     f"(target >= {RTF_TARGET:.0f}x: {_mark(rtf >= RTF_TARGET)}; stretch {RTF_STRETCH:.0f}x: "
+                     f"{_mark(rtf >= RTF_STRETCH)})"
+                     + (f"; with CSV {csv['real_time_factor_best']:.1f}x" if csv else "")
+                     + (f"; the Python loop {py['real_time_factor_best']:.1f}x" if py else ""))
     for name in scenarios:
         r: Dict[str, dict] = {x["runner"]: x for x in closed if x["scenario"] == name and "error" not in x}
         pq, csv = r.get("ours, Jacobi (FMUs), Parquet"), r.get("ours, Jacobi (FMUs)")
@@ -176,7 +223,8 @@ def targets(closed: List[dict], recording: List[dict], memory: dict, scenarios, 
         if pq:
             rtf = pq["real_time_factor_best"]
             with_csv = f"; with CSV {csv['real_time_factor_best']:.1f}x" if csv else ""
-            lines.append(f"- {name}: our runner through the FMUs, whole run, every output in Parquet: "
+            lines.append(f"- {name}: our runner through the FMUs, whole run over the bench's horizon, every output in "
+                         "Parquet: "
                          f"{rtf:.1f}x real time (target >= {RTF_TARGET:.0f}x: {_mark(rtf >= RTF_TARGET)}; stretch "
                          f"{RTF_STRETCH:.0f}x: {_mark(rtf >= RTF_STRETCH)}){with_csv}")
         if norec and dnorec:
