@@ -152,8 +152,10 @@ def _typed(row):
 
 
 @pytest.mark.parametrize("fmt", ["csv", "parquet"])
-def test_write_rows_equals_write_row_by_row(tmp_path, fmt):
-    """Blocks of random sizes across the hand-over boundary (every 7 rows) give the same file."""
+@pytest.mark.parametrize("background", [False, True])
+def test_write_rows_equals_write_row_by_row(tmp_path, fmt, background):
+    """Blocks of random sizes across the hand-over boundary (every 7 rows) give the same file, written
+    here or by the writer process (its pipe fed by a thread)."""
     from cosim.engine.parquet_record import ParquetRecorder
     from cosim.engine.record import CSVRecorder
 
@@ -161,18 +163,22 @@ def test_write_rows_equals_write_row_by_row(tmp_path, fmt):
     cols, units = ["a", "flag", "count", "d", "e"], ["m", "", "", "N", "s"]
     files = []
     for how in ("rows", "blocks"):
-        kw = dict(boolean_columns=[1], integer_columns=[2], background=False)
+        kw = dict(boolean_columns=[1], integer_columns=[2], background=background)
         path = tmp_path / f"{how}.{fmt}"
         rec = CSVRecorder(path, cols, units, flush_every=7, **kw) if fmt == "csv" else \
             ParquetRecorder(path, cols, units, row_group=7, **kw)
         if how == "rows":
-            for r in rows:
+            for j, r in enumerate(rows):
                 rec.write(float(r[0]), _typed(r))
+                if j + 1 == 23:
+                    rec.flush()
         else:
             i = 0
             for size in [1, 6, 13, 0, 3, 40, 37]:
                 rec.write_rows(rows[i:i + size])
                 i += size
+                if size == 3:
+                    rec.flush()  # as before a checkpoint: a hand-over in the middle of a row group
         rec.close()
         files.append(path.read_bytes())
     assert files[0] == files[1]

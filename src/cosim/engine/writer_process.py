@@ -62,21 +62,28 @@ class WriterProcess:
         """The sending thread: chunks from the queue into the pipe, until ``None``."""
         while True:
             buf = self._queue.get()
-            if buf is None:
-                return
-            if self._broken:
-                continue
             try:
-                _write_all(self.proc.stdin, struct.pack("<Q", len(buf) // self.ncols))
-                _write_all(self.proc.stdin, buf)
+                if buf is None:
+                    return
+                if not self._broken:
+                    _write_all(self.proc.stdin, struct.pack("<Q", len(buf) // self.ncols))
+                    _write_all(self.proc.stdin, buf)
             except (BrokenPipeError, ValueError):  # the writer stopped (full disk): finish() says why
                 self._broken = True
+            finally:
+                self._queue.task_done()
 
     def send(self, buf: array) -> None:
         """Hand over the rows in ``buf`` (a flat array of doubles; not to be changed afterwards)."""
         if self._broken:
             self.finish()
         self._queue.put(buf)
+
+    def drain(self) -> None:
+        """Wait until every chunk handed over is in the pipe (the writer then writes it even if we die)."""
+        self._queue.join()
+        if self._broken:
+            self.finish()
 
     def finish(self) -> None:
         """Send what is queued, close the pipe and wait for the writer; raise if it failed."""
@@ -159,8 +166,10 @@ class RowBuffer:
                 self._hand_over()
 
     def flush(self) -> None:
-        """Hand the buffered rows over to the writer now (before a checkpoint)."""
+        """Hand the buffered rows over to the writer now, into its pipe (before a checkpoint)."""
         self._hand_over()
+        if self._proc is not None:
+            self._proc.drain()
 
     def _hand_over(self) -> None:
         """Send the buffered rows to the writer process (``_proc``), or write them here (``_write_here``)."""
