@@ -232,11 +232,12 @@ def _goals(rows: List[dict]) -> str:
         norec = r.get("ours, Jacobi, no recording")
         dnorec = r.get("direct, no recording")
         if norec and dnorec:
-            lines.append(f"  where a step's {ours['stepping_us_per_step_min']:.0f} us go: components "
-                         f"{dnorec['stepping_us_per_step_min']:.0f} us (direct, no recording; the Python "
-                         "master's loop included), through the FMUs with the C master loop "
-                         f"{norec['stepping_us_per_step_min']:.0f} us (no recording), CSV "
-                         f"recording {ours['stepping_us_per_step_min'] - norec['stepping_us_per_step_min']:.0f} us.")
+            lines.append(f"  where a step's {ours['stepping_us_per_step_min']:.0f} us go: stepping through the FMUs "
+                         f"with the C master loop {norec['stepping_us_per_step_min']:.0f} us (no recording; the "
+                         f"direct runner, the components under the Python loop, "
+                         f"{dnorec['stepping_us_per_step_min']:.0f} us), CSV recording "
+                         f"{ours['stepping_us_per_step_min'] - norec['stepping_us_per_step_min']:.0f} us (the "
+                         "writer process formatting on the shared cores).")
     return "\n".join(lines) + "\n"
 
 
