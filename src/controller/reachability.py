@@ -6,12 +6,14 @@ positions that meet the battery's geometric criteria at time ``t`` is
     F(t) = { P in box :  r_i + band <= |P - D(t)| <= r_e - band,
                          clearance(body at E(t), arm from P to D(t)) >= c_min }        (B1)
 
-(the box is the PPU's, the clearance that of :func:`controller.constrained.arm_body_clearance`,
-the arm's top view as the plant draws it).  Where ``F(t)`` is empty no prepositioner, however
+(the box is the PPU's, the clearance that of :func:`interface.clearance.clearances`, the arm's
+top view as the plant draws it).  Where ``F(t)`` is empty no prepositioner, however
 clever and however fast its PPU, can meet the criteria at ``t``: the walk is infeasible there.
 :func:`infeasible_time` evaluates (B1) on a grid of the box (numpy, vectorised).  The bound is
-static: it ignores the PPU's speed and the arm's speed limits, so a walk can still be
-infeasible where ``F`` is not empty.
+static and takes the hand exactly at its goal: it ignores the arm's speed limits and that the
+handle may lag the goal by up to ``held_back_dist`` without the user counting as held back, so it
+is a proof only for that idealised hand; the sound, speed-aware bound is
+:mod:`controller.feasibility`.
 """
 from __future__ import annotations
 
@@ -19,12 +21,7 @@ from typing import Dict
 
 import numpy as np
 
-
-def _seg_dist(px, py, ax, ay, bx, by):
-    dx, dy = bx - ax, by - ay
-    L2 = dx * dx + dy * dy
-    t = np.clip(((px - ax) * dx + (py - ay) * dy) / np.where(L2 > 0, L2, 1.0), 0.0, 1.0)
-    return np.hypot(px - ax - t * dx, py - ay - t * dy)
+from interface.clearance import clearances_array
 
 
 def feasible_mask(Px, Py, D, E, l1, l2, r_body, r_ppu, r_link, band=0.02, c_min=0.05):
@@ -57,11 +54,8 @@ def feasible_mask(Px, Py, D, E, l1, l2, r_body, r_ppu, r_link, band=0.02, c_min=
     c, s = np.cos(g), np.sin(g)
     e1x, e1y = Px + l1 * (ux * c - uy * s), Py + l1 * (ux * s + uy * c)
     e2x, e2y = Px + l1 * (ux * c + uy * s), Py + l1 * (-ux * s + uy * c)
-    ex, ey = E
-    c_ppu = np.hypot(ex - Px, ey - Py) - r_body - r_ppu
-    d = np.minimum.reduce([_seg_dist(ex, ey, Px, Py, e1x, e1y), _seg_dist(ex, ey, e1x, e1y, D[0], D[1]),
-                           _seg_dist(ex, ey, Px, Py, e2x, e2y), _seg_dist(ex, ey, e2x, e2y, D[0], D[1])])
-    return ok & (c_ppu >= c_min) & (d - r_body - r_link >= c_min)
+    c_ppu, c_links = clearances_array(E[0], E[1], r_body, Px, Py, r_ppu, e1x, e1y, e2x, e2y, D[0], D[1], r_link)
+    return ok & (c_ppu >= c_min) & (c_links >= c_min)
 
 
 def infeasible_time(t, hand, head, box, l1, l2, r_body=0.25, r_ppu=0.15, r_link=0.02,

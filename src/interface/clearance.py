@@ -88,3 +88,33 @@ def clearances(hx: float, hy: float, r_body: float,
             _distance(pLx, pLy, e2x - xLx, e2y - xLy),
             _distance(hx - e2x, hy - e2y, xEx - e2x, xEy - e2y))
     return c_ppu, d - r_body - r_link
+
+
+def segment_distances(pax, pay, dx, dy):
+    """:func:`_distance` over numpy arrays (broadcasting): distance from ``a + (pax, pay)`` to ``a-b``.
+
+    The same formula as the scalar :func:`_distance` (``t = clip((p - a) . d / |d|^2, 0, 1)``,
+    ``|p - a - t d|``; a zero-length segment gives ``|p - a|``), for the vectorised feasibility
+    bounds (:mod:`controller.feasibility`, :mod:`controller.reachability`); tested against it.
+    """
+    import numpy as np
+
+    L2 = dx * dx + dy * dy
+    t = np.clip((pax * dx + pay * dy) / np.where(L2 > 0.0, L2, 1.0), 0.0, 1.0)
+    return np.hypot(pax - t * dx, pay - t * dy)
+
+
+def clearances_array(hx, hy, r_body, xLx, xLy, r_ppu, e1x, e1y, e2x, e2y, xEx, xEy, r_link):
+    """:func:`clearances` over numpy arrays (broadcasting): ``(c_ppu, c_links)``, m.
+
+    Same geometry and order of operations as the scalar :func:`clearances` (tested against it).
+    """
+    import numpy as np
+
+    pLx, pLy = hx - xLx, hy - xLy
+    c_ppu = np.hypot(pLx, pLy) - r_body - r_ppu
+    d = np.minimum(np.minimum(segment_distances(pLx, pLy, e1x - xLx, e1y - xLy),
+                              segment_distances(hx - e1x, hy - e1y, xEx - e1x, xEy - e1y)),
+                   np.minimum(segment_distances(pLx, pLy, e2x - xLx, e2y - xLy),
+                              segment_distances(hx - e2x, hy - e2y, xEx - e2x, xEy - e2y)))
+    return c_ppu, d - r_body - r_link

@@ -20,8 +20,9 @@ def format_table(rows: List[dict], step_ms: Optional[float] = None) -> str:
     sel = [r for r in rows if step_ms is None or r["step_ms"] == step_ms]
     wl = max([len(r["walk"]) for r in sel] + [4])
     ml = max([len(r["method"]) for r in sel] + [6])
+    bound = any("bound" in r for r in sel)
     head = (f"{'walk':<{wl}} {'method':<{ml}} {'step':>4} {'dur_s':>5} " + " ".join(f"{c:>9}" for c in cols[4:-1])
-            + "  pass")
+            + "  pass" + ("  bound (bad s)" if bound else ""))
     lines.append(head)
     for r in sel:
         cells = []
@@ -31,7 +32,7 @@ def format_table(rows: List[dict], step_ms: Optional[float] = None) -> str:
         verdict = "yes" if r["passed"] else ("ERROR" if r["error"] else "no")
         dur = "-" if r["duration_s"] is None else f"{r['duration_s']:.0f}"
         lines.append(f"{r['walk']:<{wl}} {r['method']:<{ml}} {r['step_ms']:>4g} {dur:>5} " + " ".join(cells)
-                     + f"  {verdict}")
+                     + f"  {verdict:<4}" + (f"  {r.get('bound', '-')}" if bound else ""))
     return "\n".join(lines)
 
 
@@ -46,6 +47,11 @@ def pass_summary(rows: List[dict]) -> str:
             sel = [r for r in rows if r["method"] == m and r["step_ms"] == h]
             ok = [r["walk"] for r in sel if r["passed"]]
             out.append(f"{m} at {h:g} ms passes {len(ok)}/{len(sel)}: {', '.join(ok) or '-'}")
+    walks = {r["walk"]: r for r in rows if "bound" in r}
+    if walks:
+        inf = [w for w, r in walks.items() if r["bound_infeasible"]]
+        out.append(f"shown infeasible for any prepositioner (controller.feasibility): {', '.join(inf) or 'none'} "
+                   f"of {len(walks)} walks")
     return "\n".join(out)
 
 

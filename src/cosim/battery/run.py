@@ -152,10 +152,14 @@ def _run_star(args):
 
 def run_battery(ssp_dir, out_dir, walks=None, method_names=None, step_sizes=None, horizon=None, seeds=None,
                 workers: int = 2, backend: str = "direct", figures: bool = True, log=print,
-                overrides: Sequence[str] = ()) -> List[dict]:
+                overrides: Sequence[str] = (), bound_cache: Optional[str] = None) -> List[dict]:
     """Run the battery and write table and figures; returns the aggregated rows.
 
     ``overrides`` (``Component.name=value``) apply to every run, after the method and the seed.
+    With ``bound_cache`` (a folder), each row also gets the walk's feasibility bound
+    (:mod:`cosim.battery.feasibility`: ``bound``, ``bound_bad_s``, ``bound_allowance_s``,
+    ``bound_infeasible``, ``bound_ideal_bad_s``); not with ``overrides`` or ``horizon``, which
+    change the walk the bound is about.
     """
     out_dir = Path(out_dir)
     ts = tasks(walks, method_names, step_sizes, horizon, seeds)
@@ -186,6 +190,10 @@ def run_battery(ssp_dir, out_dir, walks=None, method_names=None, step_sizes=None
         if workers > 1:
             ex.shutdown(cancel_futures=True)
     rows = aggregate(results)
+    if bound_cache is not None and not overrides and horizon is None:
+        from .feasibility import attach, bounds
+
+        attach(rows, bounds(sorted({r["walk"] for r in rows}), bound_cache, log=log))
     for p in write_table(rows, out_dir):
         log(f"wrote {p}")
     if figures:

@@ -22,6 +22,10 @@ def add_parser(sub) -> None:
     p.add_argument("--param", action="append", default=[], metavar="Component.name=value",
                    help="override a parameter in every run (repeatable; a walk parameter re-derives the start values)")
     p.add_argument("--no-figures", dest="figures", action="store_false", help="skip the figures")
+    p.add_argument("--bound-cache", default="build/feasibility",
+                   help="folder caching each walk's feasibility bound (controller.feasibility)")
+    p.add_argument("--no-bound", dest="bound", action="store_false",
+                   help="skip the feasibility bound column")
     p.set_defaults(func=cmd_battery)
 
 
@@ -33,7 +37,8 @@ def cmd_battery(args) -> int:
     step_sizes = [s * 1e-3 for s in args.step_ms] if args.step_ms else None
     rows = run_battery(args.ssp_dir, args.out, walks=args.walks, method_names=args.methods, step_sizes=step_sizes,
                        horizon=args.horizon, seeds=args.seeds, workers=args.workers, backend=args.backend,
-                       figures=args.figures, overrides=args.param)
+                       figures=args.figures, overrides=args.param,
+                       bound_cache=args.bound_cache if args.bound else None)
     print()
     print(format_table(rows))
     print()

@@ -1,0 +1,439 @@
+"""A speed-aware feasibility bound for any prepositioner: a necessary condition, not a tuning result.
+
+A walk fixes, for every time ``t``, the user's hand goal ``g(t)`` and head (body centre) ``E(t)``
+(the battery's users walk on, ``yield_mode`` 0, so neither depends on the device).  Whatever the
+prepositioner does, the arm is a coaxial five-bar on the PPU: in the arm's joint coordinates
+
+    theta = (q1 + q2) / 2   (direction from the PPU axis to the handle),
+    delta = (q1 - q2) / 2   (half opening, ``r(delta) = l1 cos delta + sqrt(l2^2 - l1^2 sin^2 delta)``),
+
+the handle is ``h = p + r(delta) u(theta)`` and the elbows are ``p + l1 u(theta +- delta)``
+(:func:`plant.kinematics.elbows`).  The drives limit each joint rate, ``|q_i'| <= omega_b``, i.e.
+
+    |theta'| + |delta'| <= omega_b                                                    (F1)
+
+(``max(|q1'|, |q2'|) = |theta'| + |delta'|``); ``omega_b = k_omega omega_max`` with a margin
+``k_omega`` (default 1.5) over the drives' speed limit, since a force can back-drive a drive past
+``omega_max`` (the drive only brakes there).  Nothing else limits the PPU here: the gantry's own
+limits (terminal speed ``F_L_max / c_L`` = 5-10 m/s, ``F_L_max / m_L`` = 8-17 m/s^2) are far above
+what a walk asks for and are left out (a relaxation).
+
+**What a passing run must satisfy.**  At every time where the user is not held back, the handle
+is within ``e_tol = held_back_dist`` (0.15 m) of the goal, ``h = g + e``, ``|e| <= e_tol``; then the
+arm state ``(theta, delta)`` is *good* at ``t`` if, for some such ``e``,
+
+    r_i + band <= r(delta) <= r_e - band,                                               (F2)
+    p = g + e - r(delta) u(theta) in the PPU box,                                        (F3)
+    clearance(body at E, PPU at p, links to h) >= c_min                                  (F4)
+
+(``interface.clearance.clearances``: body disc, PPU disc, four capsules).  A time that is not good
+is one with the handle within ``band`` of a stop, or the user held back (or a broken hard
+criterion: 0 s on a stop, clearance >= 5 cm): the criteria allow at most ``1 % + 1 %`` of the run
+for those two, so a passing run has
+
+    T_bad = |{t : (theta(t), delta(t)) not good at t}| <= (0.01 + 0.01) T_run.             (F5)
+
+The box-limit allowance is not needed: (F3) admits the closed box.  Everything dropped
+(the hard criteria inside bad time, the gantry limits, the admittance) only enlarges the set of
+admissible motions, so the minimum of ``T_bad`` over all joint trajectories obeying (F1) is a lower
+bound of every prepositioner's bad time: **if it exceeds the allowance, the walk is infeasible.**
+
+**Discretisation (kept sound).**  The joint angles ``(q1, q2)`` live on a lattice of ``n`` cells
+per turn each (``w = 2 pi / n``, default 3 degrees); the walk is sampled every ``dt`` (10 ms).
+(F1) is a box in ``(q1, q2)``: a sample may change each index by at most ``m = ceil(omega_b dt / w)``.
+A lattice path can follow any admissible joint trajectory within half a cell per joint at every
+sample (per joint: the nearest cell if within ``m``, else ``m`` cells towards it), so the
+relaxation does not accumulate along the walk.  A cell is counted good at sample ``k`` if any
+state within half a cell of its centre, dilated by the joint motion ``omega_b dt / 2`` of half a
+sample interval, can be good at any time of ``[t_k - dt/2, t_k + dt/2]``:
+
+* (F2) on the dilated ``delta`` range (``r`` is monotone in ``delta``);
+* (F3) and (F4) at the cell centre with the hand at ``g(t_k)``, each relaxed by
+  ``e_tol`` + the walk's motion in the interval (``max |g - g_k|``, ``max |(E - g) - (E - g)_k|``)
+  + how far the PPU (``m_p = max(r_hi - r_c, r_c - r_lo) + r_hi h``) and the elbows
+  (``m_e = m_p + 2 l1 h``) can move relative to the hand within the dilated cell (``h`` its half
+  width in ``theta`` and ``delta``): a clearance is 1-Lipschitz in the body's position and in each
+  segment's end points.
+
+A trajectory whose lattice shadow is in a bad cell at ``t_k`` is then bad over the whole interval,
+so ``dt`` times the number of bad samples on the shadow never exceeds its true bad time.
+Dynamic programming over the cells (min-plus over the ``(2 m + 1)^2`` moves, with tie-breaks
+towards the largest true margin and the least PPU and joint motion, together below one sample)
+gives the minimum number ``N`` of bad samples and a path that attains it; the verdict is
+``N dt > allowance`` (infeasible).  The path is the *clairvoyant* trajectory: what a
+prepositioner that knew the walk could do.  Start: the cell of the scenario's start
+configuration and its neighbours.  With ``time_relax = False`` the samples are judged at their
+instants only (an idealised variant for runs recorded at those instants).
+
+The static bound of :mod:`controller.reachability` is the special case ``e_tol = 0`` with no
+joint-rate limit and no discretisation slack.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Dict, Optional, Sequence, Tuple
+
+import numpy as np
+
+from interface import geometry as geo
+from interface.clearance import clearances_array
+
+#: Allowance (F5): the fractions of the run the criteria allow within 2 cm of a stop and held back.
+ALLOWANCE = 0.01 + 0.01
+
+
+@dataclass
+class Arm:
+    """The device's geometry and drive limits the bound uses (defaults: the plant's)."""
+
+    l1: float = geo.L1
+    l2: float = geo.L2
+    omega_max: float = 3.49
+    k_omega: float = 1.5
+    r_body: float = 0.25
+    r_ppu: float = 0.15
+    r_link: float = 0.02
+    box: Tuple[float, float, float, float] = (geo.BOX_X_MIN, geo.BOX_X_MAX, geo.BOX_Y_MIN, geo.BOX_Y_MAX)
+
+    @property
+    def omega_b(self) -> float:
+        """Joint-rate bound of (F1), rad/s."""
+        return self.k_omega * self.omega_max
+
+    def radius(self, delta):
+        """``r(delta) = l1 cos delta + sqrt(l2^2 - l1^2 sin^2 delta)``, m (the law of cosines)."""
+        s = np.sin(delta)
+        return self.l1 * np.cos(delta) + np.sqrt(self.l2 ** 2 - (self.l1 * s) ** 2)
+
+
+@dataclass
+class Result:
+    """What :func:`bound` finds for one walk."""
+
+    bad_s: float                     #: minimum over admissible trajectories of the bad time, s (F5)
+    allowance_s: float               #: what the criteria allow, s
+    duration_s: float
+    dt: float
+    trajectory: Dict[str, np.ndarray] = field(default_factory=dict)
+
+    @property
+    def infeasible(self) -> bool:
+        """True: no prepositioner can meet the criteria on this walk (F5 broken)."""
+        return self.bad_s > self.allowance_s + 1e-12
+
+    @property
+    def fraction(self) -> float:
+        """``bad_s`` as a fraction of the run."""
+        return self.bad_s / self.duration_s if self.duration_s > 0 else 0.0
+
+    def summary(self) -> dict:
+        """The numbers of the battery table and of the clairvoyant trajectory (plain floats)."""
+        tr = self.trajectory
+        out = dict(bad_s=self.bad_s, allowance_s=self.allowance_s, fraction=self.fraction,
+                   infeasible=self.infeasible, duration_s=self.duration_s)
+        if tr:
+            th = np.unwrap(tr["theta"])
+            p = tr["p"]
+            k = max(1, int(round(0.2 / self.dt)))        # over 0.2 s: the lattice's cell jumps smoothed
+            v = np.hypot(*(p[k:] - p[:-k]).T) / (k * self.dt) if len(p) > k else np.zeros(1)
+            rate = np.abs(th[k:] - th[:-k]) / (k * self.dt) if len(th) > k else np.zeros(1)
+            out.update(arm_turn_rad=float(th[-1] - th[0]), arm_turn_total_rad=float(np.abs(np.diff(th)).sum()),
+                       max_arm_rate_rad_s=float(rate.max()), max_ppu_speed_m_s=float(v.max()),
+                       r_min_m=float(tr["r"].min()), r_max_m=float(tr["r"].max()),
+                       first_bad_s=float(tr["t"][tr["bad"]][0]) if tr["bad"].any() else float("nan"))
+        return out
+
+
+class Grid:
+    """Cells of the two joint angles ``(q1, q2)``, ``n`` per turn each (a torus).
+
+    The per-joint rate bound (F1) is a box in ``(q1, q2)``: a step may change each index by at
+    most ``m = ceil(omega_b dt / w)`` (``w = 2 pi / n``).  Since ``m w >= omega_b dt``, a lattice
+    path that follows any continuous joint trajectory greedily (per joint: the nearest cell if
+    within ``m`` cells, else ``m`` cells towards it) stays within half a cell of it at every
+    sample, so the cell test of :func:`cell_costs` (dilated by half a cell) stays sound and the
+    relaxation does not accumulate: the lattice's rate bound is ``m w / dt``, not more.
+    """
+
+    def __init__(self, arm: Arm, n: int = 120, band: float = 0.02):
+        self.arm = arm
+        self.n = n
+        self.band = band
+        self._static: Dict[tuple, dict] = {}
+        self.w = 2.0 * math.pi / n
+        q = (np.arange(n) + 0.5) * self.w
+        q1, q2 = q[:, None], q[None, :]
+        self.delta = 0.5 * np.mod(q1 - q2, 2.0 * math.pi)        # in [0, pi)
+        self.theta = np.mod(q2 + self.delta, 2.0 * math.pi)
+        self.r = arm.radius(self.delta)
+
+    @property
+    def shape(self):
+        return self.n, self.n
+
+    def steps(self, dt: float) -> int:
+        """``m``: cells a joint may move in one sample."""
+        return max(1, int(math.ceil(self.arm.omega_b * dt / self.w - 1e-12)))
+
+    def footprint(self, dt: float):
+        """Cell offsets ``(a, b)`` of ``(q1, q2)`` reachable in one sample: ``|a|, |b| <= m``."""
+        m = self.steps(dt)
+        return [(a, b) for a in range(-m, m + 1) for b in range(-m, m + 1)]
+
+    def static(self, dt: float, time_relax: bool) -> dict:
+        """What :func:`cell_costs` needs that does not depend on the walk (cached per ``dt``).
+
+        Over the cell dilated by half a cell (``+ omega_b dt / 2`` with ``time_relax``) in each
+        joint, ``|dtheta|, |ddelta| <= h`` (``(|dq1| + |dq2|) / 2``); then ``r`` lies in
+        ``[r_lo, r_hi]`` (monotone in ``delta``), the hand moves relative to the PPU by at most
+        ``m_p = max(r_hi - r_c, r_c - r_lo) + r_hi h`` and the elbows by ``m_e = m_p + 2 l1 h``.
+        Only the cells whose ``r`` range meets ``[r_i + band, r_e - band]`` (``ok_r``, F2) are kept.
+        """
+        key = (round(dt, 12), bool(time_relax), self.band)
+        if key in self._static:
+            return self._static[key]
+        arm = self.arm
+        r_i, r_e = arm.l2 - arm.l1, arm.l1 + arm.l2
+        h = 0.5 * self.w + (0.5 * arm.omega_b * dt if time_relax else 0.0)
+        rc = self.r
+        r_hi = arm.radius(np.clip(self.delta - h, 0.0, math.pi))
+        r_lo = arm.radius(np.clip(self.delta + h, 0.0, math.pi))
+        ok = (r_hi >= r_i + self.band) & (r_lo <= r_e - self.band)
+        m_p = np.maximum(r_hi - rc, rc - r_lo) + r_hi * h
+        th, de = self.theta[ok], self.delta[ok]
+        r = rc[ok]
+        st = dict(ok_r=ok, m_p=m_p[ok], m_e=m_p[ok] + 2.0 * arm.l1 * h,
+                  zx=r * np.cos(th), zy=r * np.sin(th),
+                  e1x=arm.l1 * np.cos(th + de), e1y=arm.l1 * np.sin(th + de),
+                  e2x=arm.l1 * np.cos(th - de), e2y=arm.l1 * np.sin(th - de),
+                  m_r=np.minimum(r - r_i - self.band, r_e - self.band - r))
+        self._static[key] = st
+        return st
+
+    def cell_of(self, theta: float, delta: float) -> Tuple[int, int]:
+        q1, q2 = (theta + delta) % (2.0 * math.pi), (theta - delta) % (2.0 * math.pi)
+        return int(q1 / self.w) % self.n, int(q2 / self.w) % self.n
+
+
+def joint_coordinates(arm: Arm, p, h) -> Tuple[float, float]:
+    """``(theta, delta)`` of the arm with the PPU at ``p`` and the handle at ``h`` (r clamped to the annulus)."""
+    dx, dy = h[0] - p[0], h[1] - p[1]
+    r = min(max(math.hypot(dx, dy), arm.l2 - arm.l1), arm.l1 + arm.l2)
+    c = (arm.l1 ** 2 + r * r - arm.l2 ** 2) / (2.0 * arm.l1 * r)
+    return math.atan2(dy, dx) % (2.0 * math.pi), math.acos(min(1.0, max(-1.0, c)))
+
+
+def cell_costs(grid: Grid, g, E, dg: float, dEg: float, dt: float, e_tol: float,
+               c_min: float = 0.05, time_relax: bool = True):
+    """Which cells are bad at one sample (the relaxed F2-F4), and each cell's true margin.
+
+    Parameters
+    ----------
+    grid : Grid
+    g, E : (float, float)
+        Hand goal and head at the sample, m.
+    dg, dEg : float
+        Largest motion of ``g`` and of ``E - g`` within half a sample of it, m.
+    dt : float
+        Sample interval, s.
+    time_relax : bool
+        Dilate the cell by the joint motion of half a sample (``omega_b dt / 2``) and the walk's
+        motion within it (``dg``, ``dEg``): sound for a run recorded at any step.  Without, the
+        sample is judged at its instant only: sound for runs recorded at these instants.
+    e_tol : float
+        Distance the handle may keep from the goal without the user being held back, m.
+    band, c_min : float
+        Distance to keep from the stops, clearance to keep, m.
+
+    Returns
+    -------
+    bad : ndarray of bool, shape ``grid.shape``
+    margin : ndarray
+        ``min(r - r_i - band, r_e - band - r, clearance - c_min, inside distance to the box)`` at the
+        cell centre with the hand at the goal (no relaxation), m: the tie-break of the path.
+    """
+    arm = grid.arm
+    st = grid.static(dt, time_relax)
+    if not time_relax:
+        dg = dEg = 0.0
+    ok = st["ok_r"]
+    px, py = g[0] - st["zx"], g[1] - st["zy"]                                  # PPU, hand at the goal
+    x0, x1, y0, y1 = arm.box
+    ox = np.maximum(np.maximum(x0 - px, px - x1), 0.0)
+    oy = np.maximum(np.maximum(y0 - py, py - y1), 0.0)
+    inside = np.minimum(np.minimum(px - x0, x1 - px), np.minimum(py - y0, y1 - py))
+    ok_box = np.hypot(ox, oy) <= e_tol + dg + st["m_p"]                        # (F3)
+    c_ppu, c_links = clearances_array(E[0], E[1], arm.r_body, px, py, arm.r_ppu,
+                                      px + st["e1x"], py + st["e1y"], px + st["e2x"], py + st["e2y"],
+                                      g[0], g[1], arm.r_link)
+    c = np.minimum(c_ppu, c_links)
+    ok_c = c + e_tol + dEg + st["m_e"] >= c_min                               # (F4)
+    bad = np.ones(grid.shape, dtype=bool)
+    bad[ok] = ~(ok_box & ok_c)
+    margin = np.full(grid.shape, -1.0)
+    margin[ok] = np.minimum(st["m_r"], np.minimum(c - c_min, inside))
+    return bad, margin
+
+
+def bound(t, hand, head, dg, dEg, start: Optional[Tuple[Sequence[float], Sequence[float]]] = None,
+          arm: Optional[Arm] = None, e_tol: float = 0.15, duration: Optional[float] = None,
+          allowance: float = ALLOWANCE, band: float = 0.02, c_min: float = 0.05,
+          n: int = 120, time_relax: bool = True) -> Result:
+    """The minimum bad time (F5) over every joint trajectory obeying (F1), and the path that attains it.
+
+    Parameters
+    ----------
+    t : ndarray, shape (n,)
+        Sample times, s, equally spaced.
+    hand, head : ndarray, shape (n, 2)
+        Hand goal and head at the samples, m.
+    dg, dEg : ndarray, shape (n,)
+        Largest motion of the goal and of ``head - goal`` within half a sample of each, m
+        (:func:`walk_samples`).
+    start : ((float, float), (float, float)), optional
+        PPU and handle at the start; default: any cell may start.
+    arm : Arm, optional
+    e_tol : float
+        Handle-to-goal distance allowed while not held back (``UserModel.held_back_dist``), m.
+    duration : float, optional
+        Run time the allowance refers to, s (default ``n dt``).
+    allowance : float
+        Fraction of the run allowed bad (F5).
+    band, c_min : float
+        Criteria: distance to the stops, clearance, m.
+    n : int
+        Cells per joint turn (:class:`Grid`).
+    time_relax : bool
+        As :func:`cell_costs`.
+
+    Returns
+    -------
+    Result
+        ``bad_s = N dt`` (``N`` the minimum number of bad samples), the allowance, and the
+        trajectory (``t``, ``theta``, ``delta``, ``r``, ``p`` = the PPU with the hand at its goal,
+        ``bad``).
+    """
+    arm = arm or Arm()
+    grid = Grid(arm, n, band)
+    t = np.asarray(t, float)
+    n = len(t)
+    dt = float(t[1] - t[0]) if n > 1 else 0.01
+    T = float(duration) if duration is not None else n * dt
+    eps = 0.2 / max(n, 1)         # tie-breaks: their sum over the walk stays below one bad sample
+    foot = grid.footprint(dt)
+    reach = max(abs(a) + abs(b) for a, b in foot) or 1
+    move = [0.2 * eps * (abs(a) + abs(b)) / reach for a, b in foot]
+    nt, nd = grid.shape
+    # PPU step per offset: p = g - z, z = r u(theta) (hand from PPU); dz[o] = z - z[i - a, j - b]
+    zx, zy = grid.r * np.cos(grid.theta), grid.r * np.sin(grid.theta)
+    dz = [(zx - np.roll(zx, o, axis=(0, 1)), zy - np.roll(zy, o, axis=(0, 1))) for o in foot]
+    v_ref = 2.0          # m/s: the PPU step that costs the full tie-break weight
+
+    def step_cost(k):
+        bad, margin = cell_costs(grid, hand[k], head[k], float(dg[k]), float(dEg[k]), dt, e_tol, c_min,
+                                 time_relax)
+        return bad.astype(float) + eps * (1.0 - np.clip(margin / 0.2, 0.0, 1.0)), bad
+
+    cost, bad0 = step_cost(0)
+    bads = np.zeros((n, nt, nd), dtype=bool)
+    bads[0] = bad0
+    C = np.full((nt, nd), np.inf)
+    if start is None:
+        C = cost.copy()
+    else:
+        i0, j0 = grid.cell_of(*joint_coordinates(arm, start[0], start[1]))
+        for a in (-1, 0, 1):
+            for b in (-1, 0, 1):
+                C[(i0 + a) % nt, (j0 + b) % nd] = cost[(i0 + a) % nt, (j0 + b) % nd]
+    arg = np.zeros((n, nt, nd), dtype=np.uint8 if len(foot) <= 256 else np.uint16)
+    for k in range(1, n):
+        best = np.full((nt, nd), np.inf)
+        which = np.zeros((nt, nd), dtype=arg.dtype)
+        dgx, dgy = hand[k, 0] - hand[k - 1, 0], hand[k, 1] - hand[k - 1, 1]
+        for o, (a, b) in enumerate(foot):
+            cand = np.roll(C, (a, b), axis=(0, 1)) + move[o]      # cand[i, j] = C[i - a, j - b]
+            cand += (0.3 * eps) * np.minimum(np.hypot(dgx - dz[o][0], dgy - dz[o][1]) / (v_ref * dt), 1.0)
+            m = cand < best
+            best[m] = cand[m]
+            which[m] = o
+        cost, bads[k] = step_cost(k)
+        C = best + cost
+        arg[k] = which
+    # the path: back from the cheapest end cell
+    i, j = np.unravel_index(int(np.argmin(C)), C.shape)
+    total = float(C[i, j])
+    path = np.zeros((n, 2), dtype=int)
+    for k in range(n - 1, -1, -1):
+        path[k] = i, j
+        if k:
+            a, b = foot[arg[k, i, j]]
+            i, j = (i - a) % nt, (j - b) % nd
+    theta, delta = grid.theta[path[:, 0], path[:, 1]], grid.delta[path[:, 0], path[:, 1]]
+    r = grid.r[path[:, 0], path[:, 1]]
+    p = np.column_stack([hand[:, 0] - r * np.cos(theta), hand[:, 1] - r * np.sin(theta)])
+    bad = bads[np.arange(n), path[:, 0], path[:, 1]]
+    n_bad = int(math.floor(total + 1e-9)) if math.isfinite(total) else n
+    traj = dict(t=t, theta=theta, delta=delta, r=r, p=p, bad=bad, cells=path)
+    return Result(bad_s=n_bad * dt, allowance_s=allowance * T, duration_s=T, dt=dt, trajectory=traj)
+
+
+def walk_samples(name: str, dt: float = 0.01, fine: float = 1e-3, stop_time: Optional[float] = None) -> dict:
+    """A battery walk alone (handle at the goal), sampled every ``dt``, with its motion within each sample.
+
+    Parameters
+    ----------
+    name : str
+        A walk of :data:`cosim.model.walks.WALKS` (the scenario ``walk_<name>``).
+    dt, fine : float
+        Sample interval of the bound and step of the user model, s (``dt`` a multiple of ``fine``).
+    stop_time : float, optional
+        Default: the scenario's.
+
+    Returns
+    -------
+    dict
+        ``t, hand, head, dg, dEg`` (as :func:`bound` takes them), ``start`` ((PPU, handle) at t = 0),
+        ``duration``, ``r_body``, ``e_tol`` (the walk's ``held_back_dist``).
+    """
+    from cosim.model.scenarios import SCENARIOS, scenario_parameters
+    from user_model.signals import YieldMode
+    from user_model.user import UserModel
+
+    p = scenario_parameters(f"walk_{name}")
+    stop = float(stop_time if stop_time is not None else SCENARIOS[f"walk_{name}"]["stop_time"])
+    m = UserModel(**{k.split(".", 1)[1]: v for k, v in p.items() if k.startswith("UserModel.")})
+    if int(m.yield_mode) != int(YieldMode.WALK_ON):
+        raise ValueError(f"walk {name}: the bound needs a walk that does not yield (yield_mode 0)")
+    m.initialize()
+    nf = int(round(stop / fine))
+    G = np.empty((nf + 1, 2))
+    H = np.empty((nf + 1, 2))
+    G[0] = m.x_hand_goal_x, m.x_hand_goal_y
+    H[0] = m.x_head_x, m.x_head_y
+    for k in range(nf):
+        m.x_E_x, m.x_E_y, m.v_E_x, m.v_E_y = m.x_hand_goal_x, m.x_hand_goal_y, m.v_hand_goal_x, m.v_hand_goal_y
+        m.step(k * fine, fine)
+        G[k + 1] = m.x_hand_goal_x, m.x_hand_goal_y
+        H[k + 1] = m.x_head_x, m.x_head_y
+    every = int(round(dt / fine))
+    half = every // 2 + 1
+    idx = np.arange(0, nf + 1, every)
+    dg = np.empty(len(idx))
+    dEg = np.empty(len(idx))
+    R = H - G
+    for n_, k in enumerate(idx):
+        lo, hi = max(0, k - half), min(nf, k + half) + 1
+        dg[n_] = np.hypot(*(G[lo:hi] - G[k]).T).max()
+        dEg[n_] = np.hypot(*(R[lo:hi] - R[k]).T).max()
+    start = ((p["Plant.x_L0_x"], p["Plant.x_L0_y"]), (p["Plant.x_E0_x"], p["Plant.x_E0_y"]))
+    return dict(t=idx * fine, hand=G[idx], head=H[idx], dg=dg, dEg=dEg, start=start, duration=stop,
+                r_body=float(p.get("Plant.r_body", 0.25)), e_tol=float(m.held_back_dist))
+
+
+def walk_bound(name: str, dt: float = 0.01, e_tol: Optional[float] = None, **kw) -> Result:
+    """:func:`bound` for a battery walk (the walk's start, body radius and ``held_back_dist``)."""
+    w = walk_samples(name, dt)
+    arm = kw.pop("arm", None) or Arm(r_body=w["r_body"])
+    return bound(w["t"], w["hand"], w["head"], w["dg"], w["dEg"], start=w["start"], arm=arm,
+                 e_tol=w["e_tol"] if e_tol is None else e_tol, duration=w["duration"], **kw)

@@ -1,0 +1,100 @@
+"""The battery's feasibility column: :func:`controller.feasibility.walk_bound` per walk, cached.
+
+The bound depends only on the walk (not on the method or the step), so it is computed once per
+walk and kept in ``build/feasibility/<walk>-<key>.json`` (``key`` a hash of the walk's user
+parameters, the bound's options and this module's version), a few seconds to a minute a walk.
+"""
+from __future__ import annotations
+
+import hashlib
+import json
+from pathlib import Path
+from typing import Dict, Optional, Sequence
+
+#: Bump when the bound's definition changes (invalidates the cache).
+VERSION = 2
+
+#: The options of the battery's verdict: the sound bound (handle within held_back_dist of the goal,
+#: time relaxed: valid for both step sizes); and an idealised one (handle at the goal, judged at the
+#: 10 ms instants), reported beside it.
+SOUND = dict(dt=0.01, e_tol=None, time_relax=True)
+IDEAL = dict(dt=0.01, e_tol=0.0, time_relax=False)
+
+
+def _key(walk: str, opts: dict) -> str:
+    from ..model.scenarios import scenario_parameters
+
+    p = {k: v for k, v in sorted(scenario_parameters(f"walk_{walk}").items())
+         if k.startswith(("UserModel.", "Plant."))}
+    blob = json.dumps(dict(p=p, o=opts, v=VERSION), sort_keys=True, default=str)
+    return hashlib.sha256(blob.encode()).hexdigest()[:12]
+
+
+def walk_summary(walk: str, cache_dir="build/feasibility", opts: Optional[dict] = None) -> dict:
+    """:meth:`controller.feasibility.Result.summary` of one walk (from the cache when there).
+
+    Parameters
+    ----------
+    walk : str
+        A walk of :data:`cosim.model.walks.WALKS`.
+    cache_dir : path-like or None
+        Cache folder (None: no cache).
+    opts : dict, optional
+        Options of :func:`controller.feasibility.walk_bound` (default :data:`SOUND`).
+    """
+    from controller.feasibility import walk_bound
+
+    opts = dict(SOUND if opts is None else opts)
+    path = None
+    if cache_dir is not None:
+        path = Path(cache_dir) / f"{walk}-{_key(walk, opts)}.json"
+        if path.is_file():
+            return json.loads(path.read_text())
+    s = walk_bound(walk, **opts).summary()
+    s = {k: (bool(v) if isinstance(v, bool) else float(v)) for k, v in s.items()}
+    s["walk"] = walk
+    if path is not None:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        path.write_text(json.dumps(s, indent=1, allow_nan=True) + "\n")
+    return s
+
+
+def bounds(walks: Sequence[str], cache_dir="build/feasibility", log=None) -> Dict[str, dict]:
+    """``walk -> {"sound": summary, "ideal": summary}`` for the battery table."""
+    out = {}
+    for w in walks:
+        out[w] = {"sound": walk_summary(w, cache_dir, SOUND), "ideal": walk_summary(w, cache_dir, IDEAL)}
+        if log:
+            s = out[w]["sound"]
+            log(f"  bound {w}: {'INFEASIBLE' if s['infeasible'] else 'not shown infeasible'} "
+                f"(bad {s['bad_s']:.2f} s of {s['allowance_s']:.2f} s allowed; ideal hand {out[w]['ideal']['bad_s']:.2f} s)")
+    return out
+
+
+def attach(rows, by_walk: Dict[str, dict]) -> None:
+    """Add the bound's columns to the battery rows (in place)."""
+    for r in rows:
+        b = by_walk.get(r["walk"])
+        if not b:
+            continue
+        r["bound"] = verdict(b)
+        r["bound_bad_s"] = b["sound"]["bad_s"]
+        r["bound_allowance_s"] = b["sound"]["allowance_s"]
+        r["bound_infeasible"] = b["sound"]["infeasible"]
+        r["bound_ideal_bad_s"] = b["ideal"]["bad_s"]
+
+
+def verdict(b: Optional[dict]) -> str:
+    """The table cell: ``infeasible <bad_s>`` or ``ok <bad_s>``, sound bound (``-`` when not computed)."""
+    if not b:
+        return "-"
+    s = b["sound"]
+    return f"{'INFEAS' if s['infeasible'] else 'ok'} {s['bad_s']:.2f}"
+
+
+if __name__ == "__main__":  # python -m cosim.battery.feasibility [walk ...]: fill the cache
+    import sys
+
+    from ..model.walks import WALKS
+
+    bounds(sys.argv[1:] or list(WALKS), log=lambda *a: print(*a, flush=True))
