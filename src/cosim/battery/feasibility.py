@@ -67,7 +67,8 @@ def bounds(walks: Sequence[str], cache_dir="build/feasibility", log=None) -> Dic
         if log:
             s = out[w]["sound"]
             log(f"  bound {w}: {'INFEASIBLE' if s['infeasible'] else 'not shown infeasible'} "
-                f"(bad {s['bad_s']:.2f} s of {s['allowance_s']:.2f} s allowed; ideal hand {out[w]['ideal']['bad_s']:.2f} s)")
+                f"(bad {s['bad_s']:.2f} s of {s['allowance_s']:.2f} s allowed; "
+                f"ideal hand {out[w]['ideal']['bad_s']:.2f} s)")
     return out
 
 
