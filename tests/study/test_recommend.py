@@ -119,3 +119,22 @@ def test_bench_study_measures_both_executors():
     for where in ("local", "dask"):
         assert res[where]["1"] > 0 and res[where]["2"] > 0
         assert res[where]["ratio"] == res[where]["2"] / res[where]["1"]
+
+
+def test_recommend_refuses_a_folder_whose_runs_were_made_with_another_archive(tuned, ssp_dir, tmp_path):
+    """The parameter studies' empty tables: the archive was rebuilt after 'study run' (its hash is
+    part of a run's configuration), so no journal record matched and recommend wrote nothing.
+    Now it says so."""
+    from cosim.errors import CosimError
+    from cosim.study.journal import JOURNAL
+
+    res, _ = tuned
+    out = res.parquet.parent
+    path = out.parent / "tune.toml"
+    with pytest.raises(CosimError, match="none of the .* runs .* was made with this configuration"):
+        recommend(path, out, ssp=ssp_dir / "s1_virtual.ssp")
+    empty = tmp_path / "empty"
+    empty.mkdir()
+    with pytest.raises(CosimError, match="no runs in"):
+        recommend(path, empty)
+    assert (out / JOURNAL).is_file()

@@ -109,7 +109,10 @@ def recommend(study_file, out_dir, rows: Optional[List[dict]] = None, ssp=None) 
     k_bands = _bands(cfg.get("curvature_bands", [0.0, 10.0]), "curvature")
     v_bands = _bands(cfg.get("speed_bands", [0.0, 10.0]), "speed")
     if rows is None:
-        rows, _ = build_table(study, read_journal(out_dir / JOURNAL))
+        records = read_journal(out_dir / JOURNAL) if (out_dir / JOURNAL).is_file() else []
+        rows, _ = build_table(study, records)
+        if not rows:
+            raise CosimError(_no_rows_reason(study, records, out_dir))
     if rows and (objective not in rows[0] or constraint not in rows[0]):
         raise CosimError(f"{study.name}: the objective {objective} and constraint {constraint} must be kept "
                          "metrics of the study ([study] metrics)")
@@ -165,6 +168,18 @@ def recommend(study_file, out_dir, rows: Optional[List[dict]] = None, ssp=None) 
         results.append(rec)
     _write_recommendation_tables(results, tune, objective, constraint, how, rec_dir, k_from, v_from)
     return results
+
+
+def _no_rows_reason(study: Study, records: List[dict], out_dir: Path) -> str:
+    """Why a study folder has no runs to recommend from (instead of an empty table)."""
+    where = out_dir / JOURNAL
+    if not records:
+        return f"{study.name}: no runs in {where}: run 'python -m cosim study run' with this --out first"
+    hashes = {r.get("config_hash") for r in records}
+    return (f"{study.name}: none of the {len(records)} runs in {where} was made with this configuration "
+            f"(config hash {study.config_hash()}, journal has {', '.join(sorted(str(h) for h in hashes))}): "
+            f"the SSP archive {study.ssp} or the study's fixed settings changed since 'study run'; "
+            "rerun 'study run' (same --out) or pass the archive it used with --ssp")
 
 
 def _class_name(key: Tuple[str, str]) -> str:
