@@ -138,7 +138,11 @@ class Result:
             k = max(1, int(round(0.2 / self.dt)))        # over 0.2 s: the lattice's cell jumps smoothed
             v = np.hypot(*(p[k:] - p[:-k]).T) / (k * self.dt) if len(p) > k else np.zeros(1)
             rate = np.abs(th[k:] - th[:-k]) / (k * self.dt) if len(th) > k else np.zeros(1)
-            out.update(arm_turn_rad=float(th[-1] - th[0]), arm_turn_total_rad=float(np.abs(np.diff(th)).sum()),
+            fu = np.unwrap(tr["facing"])
+            beta = th - fu
+            out.update(user_turn_rad=float(fu[-1] - fu[0]),
+                       arm_vs_user_min_rad=float(beta.min() - beta[0]), arm_vs_user_max_rad=float(beta.max() - beta[0]),
+                       arm_turn_rad=float(th[-1] - th[0]), arm_turn_total_rad=float(np.abs(np.diff(th)).sum()),
                        max_arm_rate_rad_s=float(rate.max()), max_ppu_speed_m_s=float(v.max()),
                        r_min_m=float(tr["r"].min()), r_max_m=float(tr["r"].max()),
                        first_bad_s=float(tr["t"][tr["bad"]][0]) if tr["bad"].any() else float("nan"))
@@ -374,7 +378,8 @@ def bound(t, hand, head, dg, dEg, start: Optional[Tuple[Sequence[float], Sequenc
     p = np.column_stack([hand[:, 0] - r * np.cos(theta), hand[:, 1] - r * np.sin(theta)])
     bad = bads[np.arange(n), path[:, 0], path[:, 1]]
     n_bad = int(math.floor(total + 1e-9)) if math.isfinite(total) else n
-    traj = dict(t=t, theta=theta, delta=delta, r=r, p=p, bad=bad, cells=path)
+    facing = np.arctan2(hand[:, 1] - head[:, 1], hand[:, 0] - head[:, 0])     # body -> hand
+    traj = dict(t=t, theta=theta, delta=delta, r=r, p=p, bad=bad, cells=path, facing=facing)
     return Result(bad_s=n_bad * dt, allowance_s=allowance * T, duration_s=T, dt=dt, trajectory=traj)
 
 

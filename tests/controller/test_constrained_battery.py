@@ -3,18 +3,16 @@
 Marker ``battery``: deselected by ``make test``, run by ``make battery`` (about 2 minutes on
 2 cores).  Every walk runs whole, start-up included, at 1 ms and 10 ms and over all its seeds
 (:func:`cosim.battery.run.run_battery`).  A walk on which no prepositioner can meet the criteria is
-shown so by the geometric bound of :mod:`controller.reachability` instead; walks the method does
+shown so by the feasibility bound of :mod:`controller.feasibility` instead; walks the method does
 not pass yet are strict expected failures (an unexpected pass fails the test, so the list
 cannot go stale), with the reason in :data:`NOT_YET`.
 """
 from __future__ import annotations
 
-import numpy as np
 import pytest
 
 from cosim.battery import run as battery
 from cosim.model.walks import STEP_SIZES, WALKS
-from interface import geometry as g
 
 pytestmark = pytest.mark.battery
 
@@ -70,25 +68,14 @@ def test_constrained_meets_every_criterion_on_the_whole_walk(rows, walk, step_ms
     assert r["passed"]
 
 
-@pytest.mark.parametrize("walk", list(INFEASIBLE))
-def test_infeasible_walks_are_geometrically_so(walk):
-    from cosim.model.scenarios import SCENARIOS, scenario_parameters
-    from controller.reachability import infeasible_time
-    from user_model.user import UserModel
+@pytest.mark.parametrize("walk", list(WALKS))
+def test_infeasible_walks_are_exactly_those_the_feasibility_bound_shows(walk):
+    """INFEASIBLE cannot go stale: a walk is in it iff the sound bound (controller.feasibility:
+    minimum over every joint trajectory within the drives' rate limit of the time no state meets the
+    criteria, handle within held_back_dist of the goal) exceeds the 2 % the criteria allow."""
+    from cosim.battery.feasibility import walk_summary
 
-    p = scenario_parameters(f"walk_{walk}")
-    m = UserModel(**{k.split(".", 1)[1]: v for k, v in p.items() if k.startswith("UserModel.")})
-    m.initialize()
-    dt, every = 1e-3, 50
-    t, hand, head = [], [], []
-    for k in range(int(round(SCENARIOS[f"walk_{walk}"]["stop_time"] / dt))):
-        m.x_E_x, m.x_E_y, m.v_E_x, m.v_E_y = m.x_hand_goal_x, m.x_hand_goal_y, m.v_hand_goal_x, m.v_hand_goal_y
-        m.step(k * dt, dt)
-        if k % every == 0:
-            t.append((k + 1) * dt)
-            hand.append((m.x_hand_goal_x, m.x_hand_goal_y))
-            head.append((m.x_head_x, m.x_head_y))
-    b = infeasible_time(np.array(t), np.array(hand), np.array(head),
-                        (g.BOX_X_MIN, g.BOX_X_MAX, g.BOX_Y_MIN, g.BOX_Y_MAX), g.L1, g.L2, r_body=m.r_body)
-    # more of the walk than the criteria allow (1 % within 2 cm of a stop) has no good PPU position
-    assert b["fraction"] > 0.01
+    s = walk_summary(walk)          # cached in build/feasibility by `make battery`
+    assert s["infeasible"] == (walk in INFEASIBLE), s
+    if s["infeasible"]:
+        assert s["bad_s"] > s["allowance_s"]
