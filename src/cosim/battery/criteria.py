@@ -14,7 +14,7 @@ PASS_CRITERIA = (
 )
 
 #: Metrics of the table, in order (whole run); "worst over seeds" is max for these, min for MIN_IS_WORST.
-TABLE_METRICS = ("time_at_inner_stop_s", "time_at_outer_stop_s", "time_near_workspace_limit_s",
+TABLE_METRICS = ("margin_m", "time_at_inner_stop_s", "time_at_outer_stop_s", "time_near_workspace_limit_s",
                  "time_demand_outside_annulus_s", "worst_demand_outside_annulus_m", "time_held_back_s",
                  "max_e_hand_m", "time_ppu_on_box_limit_s", "min_user_clearance_m", "time_user_contact_s",
                  "max_ppu_speed_m_s", "max_ppu_accel_m_s2")

@@ -59,16 +59,34 @@ def walk_summary(walk: str, cache_dir="build/feasibility", opts: Optional[dict] 
     return s
 
 
-def bounds(walks: Sequence[str], cache_dir="build/feasibility", log=None) -> Dict[str, dict]:
-    """``walk -> {"sound": summary, "ideal": summary}`` for the battery table."""
+def _fill(args):
+    walk, cache_dir, opts = args
+    return walk_summary(walk, cache_dir, opts)
+
+
+def bounds(walks: Sequence[str], cache_dir="build/feasibility", log=None, ideal: bool = False,
+           workers: int = 1) -> Dict[str, dict]:
+    """``walk -> {"sound": summary[, "ideal": summary]}`` for the battery table.
+
+    With ``workers > 1`` the walks not in the cache are computed on that many processes first.
+    """
+    todo = [(w, cache_dir, o) for w in walks for o in ((SOUND, IDEAL) if ideal else (SOUND,))]
+    if workers > 1 and cache_dir is not None and len(todo) > 1:
+        import multiprocessing
+        from concurrent.futures import ProcessPoolExecutor
+
+        with ProcessPoolExecutor(max_workers=workers, mp_context=multiprocessing.get_context("fork")) as ex:
+            list(ex.map(_fill, todo))
     out = {}
     for w in walks:
-        out[w] = {"sound": walk_summary(w, cache_dir, SOUND), "ideal": walk_summary(w, cache_dir, IDEAL)}
+        out[w] = {"sound": walk_summary(w, cache_dir, SOUND)}
+        if ideal:
+            out[w]["ideal"] = walk_summary(w, cache_dir, IDEAL)
         if log:
             s = out[w]["sound"]
             log(f"  bound {w}: {'INFEASIBLE' if s['infeasible'] else 'not shown infeasible'} "
-                f"(bad {s['bad_s']:.2f} s of {s['allowance_s']:.2f} s allowed; "
-                f"ideal hand {out[w]['ideal']['bad_s']:.2f} s)")
+                f"(bad {s['bad_s']:.2f} s of {s['allowance_s']:.2f} s allowed)"
+                + (f"; ideal hand {out[w]['ideal']['bad_s']:.2f} s" if ideal else ""))
     return out
 
 
@@ -82,7 +100,8 @@ def attach(rows, by_walk: Dict[str, dict]) -> None:
         r["bound_bad_s"] = b["sound"]["bad_s"]
         r["bound_allowance_s"] = b["sound"]["allowance_s"]
         r["bound_infeasible"] = b["sound"]["infeasible"]
-        r["bound_ideal_bad_s"] = b["ideal"]["bad_s"]
+        if "ideal" in b:
+            r["bound_ideal_bad_s"] = b["ideal"]["bad_s"]
 
 
 def verdict(b: Optional[dict]) -> str:
@@ -98,7 +117,8 @@ if __name__ == "__main__":  # python -m cosim.battery.feasibility [walk ...]: fi
 
     from ..model.walks import WALKS
 
-    bounds(sys.argv[1:] or list(WALKS), log=lambda *a: print(*a, flush=True))
+    args = [a for a in sys.argv[1:] if a != "--ideal"]
+    bounds(args or list(WALKS), log=lambda *a: print(*a, flush=True), ideal="--ideal" in sys.argv)
 
 
 def plot_clairvoyant(walk: str, path, opts: Optional[dict] = None) -> Path:

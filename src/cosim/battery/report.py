@@ -9,8 +9,8 @@ from typing import Dict, List, Optional
 from .criteria import TABLE_METRICS
 
 def format_table(rows: List[dict], step_ms: Optional[float] = None) -> str:
-    """A plain-text table: walk, method, step, the table metrics, pass/fail."""
-    short = {"time_at_inner_stop_s": "inner_s", "time_at_outer_stop_s": "outer_s",
+    """A plain-text table: walk, method, step, the table metrics, pass/fail (and the feasibility bound)."""
+    short = {"margin_m": "margin_m", "time_at_inner_stop_s": "inner_s", "time_at_outer_stop_s": "outer_s",
              "time_near_workspace_limit_s": "near2cm_s", "time_demand_outside_annulus_s": "dem_out_s",
              "worst_demand_outside_annulus_m": "dem_out_m", "time_held_back_s": "held_s",
              "max_e_hand_m": "e_hand_m", "time_ppu_on_box_limit_s": "box_s", "min_user_clearance_m": "clear_m",
@@ -89,4 +89,79 @@ def write_figures(results: List[dict], out_dir: Path) -> List[Path]:
         runs = {f"{m}: {METHOD_TITLES.get(m, m)}": per[m]["data"] for m in METHODS if m in per}
         walls = plots.walls_from_string(WALKS[w]["walls"])
         made.append(plots.plot_runs(runs, out_dir / f"{w}.png", walls=walls))
+    return made
+
+
+def walk_features(walk: str, dt: float = 0.01) -> Dict[str, float]:
+    """A battery walk's peak walking speed and path curvature (user model alone, hand at the goal).
+
+    Returns
+    -------
+    dict
+        ``v_max`` (largest walking speed, m/s), ``k_p95`` (95th percentile of ``|psi_dot| / v``
+        while walking faster than 0.1 m/s, 1/m; a turn on the spot counts as the largest curvature
+        seen) and ``psi_dot_max`` (largest heading rate, rad/s).
+    """
+    import numpy as np
+
+    from ..model.scenarios import SCENARIOS, scenario_parameters
+    from user_model.user import UserModel
+
+    p = scenario_parameters(f"walk_{walk}")
+    m = UserModel(**{k.split(".", 1)[1]: v for k, v in p.items() if k.startswith("UserModel.")})
+    m.initialize()
+    v, w = [], []
+    for k in range(int(round(SCENARIOS[f"walk_{walk}"]["stop_time"] / dt))):
+        m.x_E_x, m.x_E_y, m.v_E_x, m.v_E_y = m.x_hand_goal_x, m.x_hand_goal_y, m.v_hand_goal_x, m.v_hand_goal_y
+        m.step(k * dt, dt)
+        v.append(m.v_walk_now)
+        w.append(abs(m.psi_dot))
+    v, w = np.array(v), np.array(w)
+    walking = v > 0.1
+    k = w[walking] / v[walking] if walking.any() else np.zeros(1)
+    k95 = float(np.percentile(k, 95))
+    if (w[~walking] > 0.1).any():          # turning while (nearly) standing
+        k95 = max(k95, float(k.max()))
+    return dict(v_max=float(v.max()), k_p95=k95, psi_dot_max=float(w.max()))
+
+
+def write_breakdown_plots(rows: List[dict], out_dir: Path, step_ms: float = 10.0) -> List[Path]:
+    """Where each method breaks down on the battery: worst margin to [r_i, r_e] against the walk's
+    peak speed and its path curvature, one marker series per method (``battery_margin_vs_*.png``).
+
+    A walk the feasibility bound shows infeasible is drawn hollow.
+    """
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from ..model.scenarios import METHOD_TITLES, METHODS
+
+    sel = [r for r in rows if r["step_ms"] == step_ms and r.get("margin_m") is not None]
+    feats = {w: walk_features(w) for w in sorted({r["walk"] for r in sel})}
+    made = []
+    for key, label, name in (("v_max", "peak walking speed [m/s]", "speed"),
+                             ("k_p95", "path curvature, 95th percentile [1/m]", "curvature")):
+        fig, ax = plt.subplots(figsize=(7, 4.2))
+        for i, m in enumerate(METHODS):
+            rs = [r for r in sel if r["method"] == m]
+            if not rs:
+                continue
+            x = [feats[r["walk"]][key] + 0.006 * (i - 2) for r in rs]
+            y = [r["margin_m"] for r in rs]
+            ok = [r["passed"] for r in rs]
+            ax.scatter(x, y, s=[30 if o else 12 for o in ok], label=f"{m}: {METHOD_TITLES.get(m, m)}",
+                       alpha=0.8)
+        ax.axhline(0.02, color="k", lw=0.6, ls=":")
+        ax.set_xlabel(label)
+        ax.set_ylabel("worst margin to [r_i, r_e] over the walk [m]")
+        ax.set_title(f"battery at {step_ms:g} ms: big markers pass every criterion", fontsize=9)
+        ax.legend(fontsize=7)
+        fig.tight_layout()
+        p = Path(out_dir) / f"battery_margin_vs_{name}.png"
+        p.parent.mkdir(parents=True, exist_ok=True)
+        fig.savefig(p, dpi=90)
+        plt.close(fig)
+        made.append(p)
     return made

@@ -22,7 +22,7 @@ import numpy as np
 from ..engine import metrics
 from ..errors import CosimError
 from .criteria import aggregate, passes
-from .report import write_figures, write_table
+from .report import write_breakdown_plots, write_figures, write_table
 
 #: Columns a battery run keeps (metrics and figures).
 COLUMNS = ("Plant.x_E_x", "Plant.x_E_y", "Plant.x_L_x", "Plant.x_L_y", "Plant.v_L_x", "Plant.v_L_y",
@@ -158,7 +158,7 @@ def run_battery(ssp_dir, out_dir, walks=None, method_names=None, step_sizes=None
     ``overrides`` (``Component.name=value``) apply to every run, after the method and the seed.
     With ``bound_cache`` (a folder), each row also gets the walk's feasibility bound
     (:mod:`cosim.battery.feasibility`: ``bound``, ``bound_bad_s``, ``bound_allowance_s``,
-    ``bound_infeasible``, ``bound_ideal_bad_s``); not with ``overrides`` or ``horizon``, which
+    ``bound_infeasible``); not with ``overrides`` or ``horizon``, which
     change the walk the bound is about.
     """
     out_dir = Path(out_dir)
@@ -193,12 +193,15 @@ def run_battery(ssp_dir, out_dir, walks=None, method_names=None, step_sizes=None
     if bound_cache is not None and not overrides and horizon is None:
         from .feasibility import attach, bounds
 
-        attach(rows, bounds(sorted({r["walk"] for r in rows}), bound_cache, log=log))
+        attach(rows, bounds(sorted({r["walk"] for r in rows}), bound_cache, log=log, workers=workers))
     for p in write_table(rows, out_dir):
         log(f"wrote {p}")
     if figures:
         for p in write_figures(results, out_dir):
             log(f"wrote {p}")
+        if len({r["method"] for r in rows}) > 1:
+            for p in write_breakdown_plots(rows, out_dir, step_ms=max(r["step_ms"] for r in rows)):
+                log(f"wrote {p}")
     log(f"battery: {len(results)} runs in {time.perf_counter() - t0:.0f} s wall")
     return rows
 
