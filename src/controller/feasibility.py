@@ -56,7 +56,8 @@ sample interval, can be good at any time of ``[t_k - dt/2, t_k + dt/2]``:
   segment's end points.
 
 A trajectory whose lattice shadow is in a bad cell at ``t_k`` is then bad over the whole interval,
-so ``dt`` times the number of bad samples on the shadow never exceeds its true bad time.
+so ``dt`` times the number of bad samples on the shadow, less the first and the last (whose
+intervals reach outside the run), never exceeds its true bad time.
 Dynamic programming over the cells (min-plus over the ``(2 m + 1)^2`` moves, with tie-breaks
 towards the largest true margin and the least PPU and joint motion, together below one sample)
 gives the minimum number ``N`` of bad samples and a path that attains it; the verdict is
@@ -323,7 +324,7 @@ def bound(t, hand, head, dg, dEg, start: Optional[Tuple[Sequence[float], Sequenc
     t = np.asarray(t, float)
     n = len(t)
     dt = float(t[1] - t[0]) if n > 1 else 0.01
-    T = float(duration) if duration is not None else n * dt
+    T = float(duration) + dt if duration is not None else n * dt     # + dt: the record's last sample
     eps = 0.2 / max(n, 1)         # tie-breaks: their sum over the walk stays below one bad sample
     foot = grid.footprint(dt)
     reach = max(abs(a) + abs(b) for a, b in foot) or 1
@@ -378,6 +379,8 @@ def bound(t, hand, head, dg, dEg, start: Optional[Tuple[Sequence[float], Sequenc
     p = np.column_stack([hand[:, 0] - r * np.cos(theta), hand[:, 1] - r * np.sin(theta)])
     bad = bads[np.arange(n), path[:, 0], path[:, 1]]
     n_bad = int(math.floor(total + 1e-9)) if math.isfinite(total) else n
+    # the first and the last sample's intervals reach outside the run: they prove nothing
+    n_bad = max(n_bad - 2, 0)
     facing = np.arctan2(hand[:, 1] - head[:, 1], hand[:, 0] - head[:, 0])     # body -> hand
     traj = dict(t=t, theta=theta, delta=delta, r=r, p=p, bad=bad, cells=path, facing=facing)
     return Result(bad_s=n_bad * dt, allowance_s=allowance * T, duration_s=T, dt=dt, trajectory=traj)

@@ -21,7 +21,7 @@ from plant.kinematics import elbows
 R_I, R_E = g.L2 - g.L1, g.L1 + g.L2
 
 
-def _spin(omega, T=4.0, dt=0.01, c=(2.0, 2.0), reach=0.45):
+def _spin(omega, T=6.0, dt=0.01, c=(2.0, 2.0), reach=0.45):
     """Head fixed at ``c``, hand goal ``reach`` ahead, body turning at ``omega``."""
     t = np.arange(0.0, T + 1e-9, dt)
     E = np.tile(c, (len(t), 1))
@@ -40,7 +40,7 @@ def _straight(v=0.3, T=3.0, dt=0.01, y=2.0, x0=1.0, reach=0.45):
 
 
 def test_spinning_faster_than_the_joints_is_infeasible_and_the_drive_limit_is_why():
-    # 14 rad/s is 2.7 x the bound's joint rate 1.5 x 3.49 rad/s: the arm cannot turn with the body,
+    # 6 s at 14 rad/s, 2.7 x the bound's joint rate 1.5 x 3.49 rad/s: the arm cannot turn with the body,
     # and the handle orbiting a fixed PPU leaves the annulus every turn
     fast = bound(*_spin(14.0))
     assert fast.infeasible, fast.summary()
