@@ -60,6 +60,16 @@ def test_a_hand_beyond_the_reach_of_the_box_is_infeasible():
     assert r.infeasible and r.bad_s >= 0.9 * r.duration_s
 
 
+def test_a_hand_goal_at_the_body_centre_is_infeasible_by_the_clearance_alone():
+    # even 0.15 m of handle lag leaves the handle inside the 5 cm clearance ring of the 0.25 m body
+    t, G, E, d, dE = _straight(v=0.0, T=1.0, reach=0.0)
+    r = bound(t, G, E, d, dE)
+    assert r.infeasible and r.bad_s >= 0.9 * r.duration_s
+    # the same goal 0.45 m from the body: nothing is bad
+    t, G, E, d, dE = _straight(v=0.0, T=1.0)
+    assert bound(t, G, E, d, dE).bad_s == 0.0
+
+
 def test_slow_straight_walk_is_feasible_and_its_trajectory_meets_the_criteria_when_replayed():
     t, G, E, d, dE = _straight()
     start = ((G[0, 0] + 0.805, G[0, 1]), tuple(G[0]))
