@@ -439,9 +439,17 @@ def walk_samples(name: str, dt: float = 0.01, fine: float = 1e-3, stop_time: Opt
                 r_body=float(p.get("Plant.r_body", 0.25)), e_tol=float(m.held_back_dist))
 
 
-def walk_bound(name: str, dt: float = 0.01, e_tol: Optional[float] = None, **kw) -> Result:
-    """:func:`bound` for a battery walk (the walk's start, body radius and ``held_back_dist``)."""
+def walk_bound(name: str, dt: float = 0.01, e_tol: Optional[float] = None, omega_max: Optional[float] = None,
+               k_omega: Optional[float] = None, **kw) -> Result:
+    """:func:`bound` for a battery walk (the walk's start, body radius and ``held_back_dist``).
+
+    ``omega_max``, ``k_omega`` override the :class:`Arm`'s drive limit and margin.
+    """
     w = walk_samples(name, dt)
     arm = kw.pop("arm", None) or Arm(r_body=w["r_body"])
+    if omega_max is not None:
+        arm.omega_max = float(omega_max)
+    if k_omega is not None:
+        arm.k_omega = float(k_omega)
     return bound(w["t"], w["hand"], w["head"], w["dg"], w["dEg"], start=w["start"], arm=arm,
                  e_tol=w["e_tol"] if e_tol is None else e_tol, duration=w["duration"], **kw)

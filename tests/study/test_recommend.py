@@ -138,3 +138,19 @@ def test_recommend_refuses_a_folder_whose_runs_were_made_with_another_archive(tu
     with pytest.raises(CosimError, match="no runs in"):
         recommend(path, empty)
     assert (out / JOURNAL).is_file()
+
+
+def test_limits_and_constraint_min_exclude_candidates(tuned, tmp_path):
+    """[recommend] limits (largest value of a kept metric in every run) and constraint_min: a limit
+    no run can keep leaves every class without a recommendation; a loose one changes nothing."""
+    res, recs = tuned
+    out = res.parquet.parent
+    base = (out.parent / "tune.toml").read_text()
+    strict = tmp_path / "strict.toml"
+    strict.write_text(base + 'limits = { "after_startup.margin_m" = -1.0 }\n')
+    none = recommend(strict, out)
+    assert none and all(r.values is None and r.n_feasible == 0 and r.ssv is None for r in none)
+    loose = tmp_path / "loose.toml"
+    loose.write_text(base + 'constraint_min = 0.0\nlimits = { "after_startup.margin_m" = 10.0 }\n')
+    same = recommend(loose, out)
+    assert [r.values for r in same] == [r.values for r in recs]

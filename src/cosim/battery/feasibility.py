@@ -19,6 +19,10 @@ VERSION = 4
 #: 10 ms instants), reported beside it.
 SOUND = dict(dt=0.01, e_tol=None, time_relax=True)
 IDEAL = dict(dt=0.01, e_tol=0.0, time_relax=False)
+#: Not a bound but a design question: can a prepositioner keep the arm's motion relative to the PPU
+#: within the admittance's 0.98 m/s (AD8; joints at 1.2 rad/s, ``r_opt`` 1.2 rad/s = 0.97 m/s) with the
+#: hand at its goal?  The lattice step matches the rate (3 degrees per 43 ms = 1.22 rad/s).
+AD8 = dict(dt=0.043, e_tol=0.0, time_relax=False, omega_max=1.2, k_omega=1.0)
 
 
 def _key(walk: str, opts: dict) -> str:

@@ -75,8 +75,9 @@ def recommend(study_file, out_dir, rows: Optional[List[dict]] = None, ssp=None) 
     rope lengths, ``r_opt``, gains), ``curvature_bands`` (edges of ``1 / curvature_from``, 1/m;
     ``curvature_from`` defaults to ``UserModel.R``), ``speed_bands`` (edges of ``speed_from``,
     m/s; default ``UserModel.v_walk``), ``objective`` (default ``after_startup.margin_m``,
-    maximised), ``constraint`` (default ``after_startup.min_user_clearance_m``, must be > 0),
-    and ``aggregate`` (``"min"``: worst case over seeds and motions of a band, default, or
+    maximised), ``constraint`` (default ``after_startup.min_user_clearance_m``, must exceed
+    ``constraint_min``, default 0), ``limits`` (optional table metric -> largest value every run
+    of a candidate must keep, e.g. the battery's pass criteria as seconds of the run), and ``aggregate`` (``"min"``: worst case over seeds and motions of a band, default, or
     ``"mean"``).  A candidate qualifies in a band only if every one of its runs there
     succeeded and kept the constraint positive; ties go to the first candidate in sorted order.
 
@@ -102,6 +103,8 @@ def recommend(study_file, out_dir, rows: Optional[List[dict]] = None, ssp=None) 
     objective = cfg.get("objective", "after_startup.margin_m")
     constraint = cfg.get("constraint", "after_startup.min_user_clearance_m")
     how = cfg.get("aggregate", "min")
+    c_min = float(cfg.get("constraint_min", 0.0))
+    limits = {str(k): float(v) for k, v in dict(cfg.get("limits", {})).items()}
     if how not in ("min", "mean"):
         raise CosimError(f"{study.name}: [recommend] aggregate must be 'min' or 'mean'")
     k_from = cfg.get("curvature_from", "UserModel.R")
@@ -116,6 +119,9 @@ def recommend(study_file, out_dir, rows: Optional[List[dict]] = None, ssp=None) 
     if rows and (objective not in rows[0] or constraint not in rows[0]):
         raise CosimError(f"{study.name}: the objective {objective} and constraint {constraint} must be kept "
                          "metrics of the study ([study] metrics)")
+    if rows and any(k not in rows[0] for k in limits):
+        raise CosimError(f"{study.name}: [recommend] limits names {', '.join(k for k in limits if k not in rows[0])}, "
+                         "which are not kept metrics of the study ([study] metrics)")
     missing = [n for n in tune if n not in study.varied]
     if missing:
         raise CosimError(f"{study.name}: [recommend] tune names {', '.join(missing)}, which the study does not vary")
@@ -148,7 +154,9 @@ def recommend(study_file, out_dir, rows: Optional[List[dict]] = None, ssp=None) 
                 continue
             obj = [r[objective] for r in rs]
             con = [r[constraint] for r in rs]
-            if any(v is None or not math.isfinite(v) for v in obj + con) or not min(con) > 0.0:
+            if any(v is None or not math.isfinite(v) for v in obj + con) or not min(con) > c_min:
+                continue
+            if any(r[k] is None or not r[k] <= lim for r in rs for k, lim in limits.items()):
                 continue
             n_feasible += 1
             score = min(obj) if how == "min" else sum(obj) / len(obj)
@@ -166,7 +174,7 @@ def recommend(study_file, out_dir, rows: Optional[List[dict]] = None, ssp=None) 
         if best:
             rec.ssv = write_ssv(rec_dir / f"{_class_name(key)}.ssv", _class_name(key), rec.values)
         results.append(rec)
-    _write_recommendation_tables(results, tune, objective, constraint, how, rec_dir, k_from, v_from)
+    _write_recommendation_tables(results, tune, objective, constraint, how, rec_dir, k_from, v_from, c_min, limits)
     return results
 
 
@@ -187,7 +195,8 @@ def _class_name(key: Tuple[str, str]) -> str:
 
 
 
-def _write_recommendation_tables(results, tune, objective, constraint, how, folder: Path, k_from, v_from):
+def _write_recommendation_tables(results, tune, objective, constraint, how, folder: Path, k_from, v_from,
+                                 c_min: float = 0.0, limits: Optional[Dict[str, float]] = None):
     import csv as csvmod
 
     cols = ["curvature_band_1_per_m", "speed_band_m_s", "n_runs", "n_candidates", "n_feasible", *tune,
@@ -205,8 +214,9 @@ def _write_recommendation_tables(results, tune, objective, constraint, how, fold
     def fmt(c):
         return f"{c:.4g}" if isinstance(c, float) else str(c)
 
+    lim = "".join(f", {k} <= {v:g}" for k, v in (limits or {}).items())
     md = [f"Recommendation: curvature = 1/{k_from}, speed = {v_from}; maximise {objective} ({how} over the "
-          f"runs of a class) subject to {constraint} > 0 and no failed run.", "",
+          f"runs of a class) subject to {constraint} > {c_min:g}{lim} in every run and no failed run.", "",
           "| " + " | ".join(cols) + " |", "|" + "---|" * len(cols)]
     md += ["| " + " | ".join(fmt(c) for c in row) + " |" for row in rows]
     (folder / "recommendation.md").write_text("\n".join(md) + "\n")
