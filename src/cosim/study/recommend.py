@@ -77,9 +77,11 @@ def recommend(study_file, out_dir, rows: Optional[List[dict]] = None, ssp=None) 
     m/s; default ``UserModel.v_walk``), ``objective`` (default ``after_startup.margin_m``,
     maximised), ``constraint`` (default ``after_startup.min_user_clearance_m``, must exceed
     ``constraint_min``, default 0), ``limits`` (optional table metric -> largest value every run
-    of a candidate must keep, e.g. the battery's pass criteria as seconds of the run), and ``aggregate`` (``"min"``: worst case over seeds and motions of a band, default, or
+    of a candidate must keep, e.g. the battery's pass criteria as seconds of the run), and
+    ``aggregate`` (``"min"``: worst case over seeds and motions of a band, default, or
     ``"mean"``).  A candidate qualifies in a band only if every one of its runs there
-    succeeded and kept the constraint positive; ties go to the first candidate in sorted order.
+    succeeded, kept the constraint above ``constraint_min`` and every limit; ties go to the
+    first candidate in sorted order.
 
     Parameters
     ----------
