@@ -98,9 +98,8 @@ def walk_features(walk: str, dt: float = 0.01) -> Dict[str, float]:
     Returns
     -------
     dict
-        ``v_max`` (largest walking speed, m/s), ``k_p95`` (95th percentile of ``|psi_dot| / v``
-        while walking faster than 0.1 m/s, 1/m; a turn on the spot counts as the largest curvature
-        seen) and ``psi_dot_max`` (largest heading rate, rad/s).
+        ``v_max`` (largest walking speed, m/s), ``k_max`` (largest ``|psi_dot| / v`` while walking
+        faster than 0.1 m/s, 1/m: the sharpest turn) and ``psi_dot_max`` (largest heading rate, rad/s).
     """
     import numpy as np
 
@@ -119,10 +118,7 @@ def walk_features(walk: str, dt: float = 0.01) -> Dict[str, float]:
     v, w = np.array(v), np.array(w)
     walking = v > 0.1
     k = w[walking] / v[walking] if walking.any() else np.zeros(1)
-    k95 = float(np.percentile(k, 95))
-    if (w[~walking] > 0.1).any():          # turning while (nearly) standing
-        k95 = max(k95, float(k.max()))
-    return dict(v_max=float(v.max()), k_p95=k95, psi_dot_max=float(w.max()))
+    return dict(v_max=float(v.max()), k_max=float(k.max()), psi_dot_max=float(w.max()))
 
 
 def write_breakdown_plots(rows: List[dict], out_dir: Path, step_ms: float = 10.0) -> List[Path]:
@@ -142,18 +138,23 @@ def write_breakdown_plots(rows: List[dict], out_dir: Path, step_ms: float = 10.0
     feats = {w: walk_features(w) for w in sorted({r["walk"] for r in sel})}
     made = []
     for key, label, name in (("v_max", "peak walking speed [m/s]", "speed"),
-                             ("k_p95", "path curvature, 95th percentile [1/m]", "curvature")):
+                             ("k_max", "sharpest path curvature [1/m] (log; 0 drawn at 0.1)", "curvature")):
         fig, ax = plt.subplots(figsize=(7, 4.2))
         for i, m in enumerate(METHODS):
             rs = [r for r in sel if r["method"] == m]
             if not rs:
                 continue
-            x = [feats[r["walk"]][key] + 0.006 * (i - 2) for r in rs]
+            if key == "k_max":
+                x = [max(feats[r["walk"]][key], 0.1) * (1.0 + 0.03 * (i - 2)) for r in rs]
+            else:
+                x = [feats[r["walk"]][key] + 0.006 * (i - 2) for r in rs]
             y = [r["margin_m"] for r in rs]
             ok = [r["passed"] for r in rs]
             ax.scatter(x, y, s=[30 if o else 12 for o in ok], label=f"{m}: {METHOD_TITLES.get(m, m)}",
                        alpha=0.8)
         ax.axhline(0.02, color="k", lw=0.6, ls=":")
+        if key == "k_max":
+            ax.set_xscale("log")
         ax.set_xlabel(label)
         ax.set_ylabel("worst margin to [r_i, r_e] over the walk [m]")
         ax.set_title(f"battery at {step_ms:g} ms: big markers pass every criterion", fontsize=9)
