@@ -16,18 +16,22 @@ from cosim.model.walks import STEP_SIZES, WALKS
 
 pytestmark = pytest.mark.battery
 
-#: walk -> why no prepositioner can pass it (checked by test_infeasible_walks_are_geometrically_so)
-INFEASIBLE = {
-    "s2_inside": "the hand goes into the room corner beyond the PPU box: for 4 % of the walk no PPU "
-                 "position in the box keeps the hand 2 cm inside [r_i, r_e] with the body 5 cm clear",
-}
+#: walk -> why no prepositioner can pass it (checked by test_infeasible_walks_are_exactly_those_...).
+#: Empty: the sound, speed-aware bound (controller.feasibility) finds an admissible arm motion with 0 s
+#: bad on every battery walk.  s2_inside was here on the static bound (controller.reachability: 4 % of
+#: the walk with no PPU position for the hand exactly at its goal), which is not a proof: the handle may
+#: lag the goal by held_back_dist = 0.15 m without the user being held back, and the static margin is 1 cm.
+INFEASIBLE: dict = {}
 
 #: (walk, step in ms) -> why method 4 does not pass it yet (docs/prepositioner.md, where it breaks down)
 _FAST = "1.4 m/s: the walk's own turn needs 0.8 rad/s of the direction, 0.64 m/s of the arm's 0.98 m/s"
 _CORNER = ("90-degree corners / inside corners: the hand sweeps faster than the direction may turn "
            "within the arm's 0.98 m/s (AD8); the user is held back and meets the links")
 _SPOT = "a turn on the spot sweeps the hand round the body at 0.7 m/s; the PPU must go round it faster"
+_INSIDE = ("the hand goes 0.4 m into the room corner beyond the box; the feasibility bound shows a motion "
+           "that keeps the criteria (handle lagging <= 0.15 m, or arm turned 1.7 rad away from the user)")
 NOT_YET = {
+    ("s2_inside", 1.0): _INSIDE, ("s2_inside", 10.0): _INSIDE,
     ("circle_r175_ccw_fast", 1.0): _FAST,
     ("s2_outside_reverse", 1.0): "held back 0.23 s (1.5 %) at the right turn with the hand to the right",
     ("s2_inside_reverse", 1.0): _CORNER, ("s2_inside_reverse", 10.0): _CORNER,
