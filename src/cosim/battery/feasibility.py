@@ -133,30 +133,26 @@ def plot_clairvoyant(walk: str, path, opts: Optional[dict] = None) -> Path:
     arm's direction relative to the user's facing (constant: the set-up orbits with the user;
     falling by the user's turn: the PPU translates).
     """
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
     import numpy as np
 
     from controller.feasibility import walk_bound, walk_samples
     from interface import geometry as geo
+
+    from ..engine.plots import _floor, _mpl, save_figure
+
+    plt = _mpl()
 
     opts = dict(SOUND if opts is None else opts)
     w = walk_samples(walk, opts.get("dt", 0.01))
     res = walk_bound(walk, **opts)
     tr = res.trajectory
     fig, (a0, a1) = plt.subplots(1, 2, figsize=(11, 4.6), gridspec_kw=dict(width_ratios=[1, 1.3]))
-    x0, x1, y0, y1 = geo.BOX_X_MIN, geo.BOX_X_MAX, geo.BOX_Y_MIN, geo.BOX_Y_MAX
-    a0.plot([x0, x1, x1, x0, x0], [y0, y0, y1, y1, y0], "k--", lw=0.8, label="PPU box")
+    _floor(a0)
     a0.plot(*w["head"].T, color="tab:blue", lw=1, label="head")
     a0.plot(*w["hand"].T, color="tab:green", lw=1, label="hand goal")
     a0.plot(*tr["p"].T, color="tab:orange", lw=1, label="PPU (clairvoyant)")
     if tr["bad"].any():
         a0.plot(*tr["p"][tr["bad"]].T, "r.", ms=3, label="bad sample")
-    a0.set_xlim(0, geo.FLOOR_X)
-    a0.set_ylim(0, geo.FLOOR_Y)
-    a0.set_aspect("equal")
     a0.legend(fontsize=7, loc="best")
     a0.set_title(f"{walk}: bad {res.bad_s:.2f} s of {res.allowance_s:.2f} s allowed", fontsize=9)
     r_i, r_e = geo.L2 - geo.L1, geo.L1 + geo.L2
@@ -173,9 +169,4 @@ def plot_clairvoyant(walk: str, path, opts: Optional[dict] = None) -> Path:
     b.set_ylabel("arm direction relative to the user's facing [rad]")
     a1.legend(loc="upper left", fontsize=7)
     b.legend(loc="upper right", fontsize=7)
-    fig.tight_layout()
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=90)
-    plt.close(fig)
-    return path
+    return save_figure(fig, path, dpi=90)

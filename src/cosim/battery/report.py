@@ -127,13 +127,10 @@ def write_breakdown_plots(rows: List[dict], out_dir: Path, step_ms: float = 10.0
 
     A walk the feasibility bound shows infeasible is drawn hollow.
     """
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
+    from ..engine.plots import _mpl, save_figure
     from ..model.scenarios import METHOD_TITLES, METHODS
 
+    plt = _mpl()
     sel = [r for r in rows if r["step_ms"] == step_ms and r.get("margin_m") is not None]
     feats = {w: walk_features(w) for w in sorted({r["walk"] for r in sel})}
     made = []
@@ -159,10 +156,5 @@ def write_breakdown_plots(rows: List[dict], out_dir: Path, step_ms: float = 10.0
         ax.set_ylabel("worst margin to [r_i, r_e] over the walk [m]")
         ax.set_title(f"battery at {step_ms:g} ms: big markers pass every criterion", fontsize=9)
         ax.legend(fontsize=7)
-        fig.tight_layout()
-        p = Path(out_dir) / f"battery_margin_vs_{name}.png"
-        p.parent.mkdir(parents=True, exist_ok=True)
-        fig.savefig(p, dpi=90)
-        plt.close(fig)
-        made.append(p)
+        made.append(save_figure(fig, Path(out_dir) / f"battery_margin_vs_{name}.png", dpi=90))
     return made

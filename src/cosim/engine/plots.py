@@ -25,6 +25,16 @@ def _mpl():
     return plt
 
 
+def save_figure(fig, out, dpi: int = 110) -> Path:
+    """Lay out, write (making the folder) and close a figure; returns the path."""
+    fig.tight_layout()
+    out = Path(out)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(out, dpi=dpi)
+    _mpl().close(fig)
+    return out
+
+
 def _floor(ax, box=(g.BOX_X_MIN, g.BOX_X_MAX, g.BOX_Y_MIN, g.BOX_Y_MAX)):
     ax.add_patch(_rect(0, 0, g.FLOOR_X, g.FLOOR_Y, "0.85", "floor 4 x 4 m"))
     ax.add_patch(_rect(box[0], box[2], box[1] - box[0], box[3] - box[2], "tab:gray", "PPU box", ls="--"))
@@ -92,12 +102,7 @@ def plot_runs(runs: Dict[str, Dict[str, np.ndarray]], out, r_opt: float = g.R_OP
         ax2.set_ylabel("r [m]")
         if j == 0:
             ax2.legend(loc="lower right", fontsize=7, ncol=4)
-    fig.tight_layout()
-    out = Path(out)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(out, dpi=110)
-    plt.close(fig)
-    return out
+    return save_figure(fig, out)
 
 
 def animate(d: Dict[str, np.ndarray], out, fps: int = 10, speedup: float = 2.0,
