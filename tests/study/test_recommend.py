@@ -154,3 +154,15 @@ def test_limits_and_constraint_min_exclude_candidates(tuned, tmp_path):
     loose.write_text(base + 'constraint_min = 0.0\nlimits = { "after_startup.margin_m" = 10.0 }\n')
     same = recommend(loose, out)
     assert [r.values for r in same] == [r.values for r in recs]
+    recommend(out.parent / "tune.toml", out)         # the fixture's folder as it was
+
+
+def test_a_rerun_recommendation_leaves_no_stale_parameter_set(tuned, tmp_path):
+    res, recs = tuned
+    out = res.parquet.parent
+    strict = tmp_path / "strict2.toml"
+    strict.write_text((out.parent / "tune.toml").read_text() + 'limits = { "after_startup.margin_m" = -1.0 }\n')
+    recommend(strict, out)
+    assert not list((out / "recommend").glob("*.ssv"))
+    again = recommend(out.parent / "tune.toml", out)      # the fixture's folder as it was
+    assert sorted(p.name for p in (out / "recommend").glob("*.ssv")) == sorted(r.ssv.name for r in again if r.ssv)

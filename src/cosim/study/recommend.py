@@ -144,6 +144,8 @@ def recommend(study_file, out_dir, rows: Optional[List[dict]] = None, ssp=None) 
     order.sort(key=lambda k: ([b[2] for b in k_bands].index(k[0]), [b[2] for b in v_bands].index(k[1])))
     rec_dir = out_dir / "recommend"
     rec_dir.mkdir(parents=True, exist_ok=True)
+    for stale in rec_dir.glob("*.ssv"):      # a class without a candidate now must not keep an old set
+        stale.unlink()
     results = []
     for key in order:
         cands = groups[key]
