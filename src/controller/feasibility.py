@@ -19,7 +19,9 @@ limits (terminal speed ``F_L_max / c_L`` = 5-10 m/s, ``F_L_max / m_L`` = 8-17 m/
 what a walk asks for and are left out (a relaxation).
 
 **What a passing run must satisfy.**  At every time where the user is not held back, the handle
-is within ``e_tol = held_back_dist`` (0.15 m) of the goal, ``h = g + e``, ``|e| <= e_tol``; then the
+is within ``e_tol`` of the goal, ``h = g + e``, ``|e| <= e_tol``: ``held_back_dist`` (0.15 m) plus the
+goal's largest motion in one 10 ms step (the held-back flag of a step compares the goal with the
+handle of the step before, so the flag of the next record vouches for this one); then the
 arm state ``(theta, delta)`` is *good* at ``t`` if, for some such ``e``,
 
     r_i + band <= r(delta) <= r_e - band,                                               (F2)
@@ -402,7 +404,8 @@ def walk_samples(name: str, dt: float = 0.01, fine: float = 1e-3, stop_time: Opt
     -------
     dict
         ``t, hand, head, dg, dEg`` (as :func:`bound` takes them), ``start`` ((PPU, handle) at t = 0),
-        ``duration``, ``r_body``, ``e_tol`` (the walk's ``held_back_dist``).
+        ``duration``, ``r_body``, ``e_tol`` (the walk's ``held_back_dist`` plus the goal's largest
+        motion in one 10 ms step: the held-back flag compares the goal with the previous step's handle).
     """
     from cosim.model.scenarios import SCENARIOS, scenario_parameters
     from user_model.signals import YieldMode
@@ -435,8 +438,13 @@ def walk_samples(name: str, dt: float = 0.01, fine: float = 1e-3, stop_time: Opt
         dg[n_] = np.hypot(*(G[lo:hi] - G[k]).T).max()
         dEg[n_] = np.hypot(*(R[lo:hi] - R[k]).T).max()
     start = ((p["Plant.x_L0_x"], p["Plant.x_L0_y"]), (p["Plant.x_E0_x"], p["Plant.x_E0_y"]))
+    # the held-back flag compares the goal with the handle of the step before (the user model's
+    # inputs are held): not held back at t_k means |g(t_k) - h(t_k-1)| <= held_back_dist, so the handle
+    # at t_k-1 is within held_back_dist + |g(t_k) - g(t_k-1)| of its goal; the battery's largest step is 10 ms
+    rec = max(1, int(round(0.01 / fine)))
+    lag = float(np.hypot(*(G[rec:] - G[:-rec]).T).max()) if nf > rec else 0.0
     return dict(t=idx * fine, hand=G[idx], head=H[idx], dg=dg, dEg=dEg, start=start, duration=stop,
-                r_body=float(p.get("Plant.r_body", 0.25)), e_tol=float(m.held_back_dist))
+                r_body=float(p.get("Plant.r_body", 0.25)), e_tol=float(m.held_back_dist) + lag)
 
 
 def walk_bound(name: str, dt: float = 0.01, e_tol: Optional[float] = None, omega_max: Optional[float] = None,

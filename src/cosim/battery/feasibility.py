@@ -12,7 +12,7 @@ from pathlib import Path
 from typing import Dict, Optional, Sequence
 
 #: Bump when the bound's definition changes (invalidates the cache).
-VERSION = 4
+VERSION = 5
 
 #: The options of the battery's verdict: the sound bound (handle within held_back_dist of the goal,
 #: time relaxed: valid for both step sizes); and an idealised one (handle at the goal, judged at the
