@@ -1,0 +1,172 @@
+"""The battery's feasibility column: :func:`controller.feasibility.walk_bound` per walk, cached.
+
+The bound depends only on the walk (not on the method or the step), so it is computed once per
+walk and kept in ``build/feasibility/<walk>-<key>.json`` (``key`` a hash of the walk's user
+parameters, the bound's options and this module's version), a few seconds to a minute a walk.
+"""
+from __future__ import annotations
+
+import hashlib
+import json
+from pathlib import Path
+from typing import Dict, Optional, Sequence
+
+#: Bump when the bound's definition changes (invalidates the cache).
+VERSION = 5
+
+#: The options of the battery's verdict: the sound bound (handle within held_back_dist of the goal,
+#: time relaxed: valid for both step sizes); and an idealised one (handle at the goal, judged at the
+#: 10 ms instants), reported beside it.
+SOUND = dict(dt=0.01, e_tol=None, time_relax=True)
+IDEAL = dict(dt=0.01, e_tol=0.0, time_relax=False)
+#: Not a bound but a design question: can a prepositioner keep the arm's motion relative to the PPU
+#: within the admittance's 0.98 m/s (AD8; joints at 1.2 rad/s, ``r_opt`` 1.2 rad/s = 0.97 m/s) with the
+#: hand at its goal?  The lattice step matches the rate (3 degrees per 43 ms = 1.22 rad/s).
+AD8 = dict(dt=0.043, e_tol=0.0, time_relax=False, omega_max=1.2, k_omega=1.0)
+
+
+def _key(walk: str, opts: dict) -> str:
+    from ..model.scenarios import scenario_parameters
+
+    p = {k: v for k, v in sorted(scenario_parameters(f"walk_{walk}").items())
+         if k.startswith(("UserModel.", "Plant."))}
+    blob = json.dumps(dict(p=p, o=opts, v=VERSION), sort_keys=True, default=str)
+    return hashlib.sha256(blob.encode()).hexdigest()[:12]
+
+
+def walk_summary(walk: str, cache_dir="build/feasibility", opts: Optional[dict] = None) -> dict:
+    """:meth:`controller.feasibility.Result.summary` of one walk (from the cache when there).
+
+    Parameters
+    ----------
+    walk : str
+        A walk of :data:`cosim.model.walks.WALKS`.
+    cache_dir : path-like or None
+        Cache folder (None: no cache).
+    opts : dict, optional
+        Options of :func:`controller.feasibility.walk_bound` (default :data:`SOUND`).
+    """
+    from controller.feasibility import walk_bound
+
+    opts = dict(SOUND if opts is None else opts)
+    path = None
+    if cache_dir is not None:
+        path = Path(cache_dir) / f"{walk}-{_key(walk, opts)}.json"
+        if path.is_file():
+            return json.loads(path.read_text())
+    s = walk_bound(walk, **opts).summary()
+    s = {k: (bool(v) if isinstance(v, bool) else float(v)) for k, v in s.items()}
+    s["walk"] = walk
+    if path is not None:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        path.write_text(json.dumps(s, indent=1, allow_nan=True) + "\n")
+    return s
+
+
+def _fill(args):
+    walk, cache_dir, opts = args
+    return walk_summary(walk, cache_dir, opts)
+
+
+def bounds(walks: Sequence[str], cache_dir="build/feasibility", log=None, ideal: bool = False,
+           workers: int = 1) -> Dict[str, dict]:
+    """``walk -> {"sound": summary[, "ideal": summary]}`` for the battery table.
+
+    With ``workers > 1`` the walks not in the cache are computed on that many processes first.
+    """
+    todo = [(w, cache_dir, o) for w in walks for o in ((SOUND, IDEAL) if ideal else (SOUND,))]
+    if workers > 1 and cache_dir is not None and len(todo) > 1:
+        import multiprocessing
+        from concurrent.futures import ProcessPoolExecutor
+
+        with ProcessPoolExecutor(max_workers=workers, mp_context=multiprocessing.get_context("fork")) as ex:
+            list(ex.map(_fill, todo))
+    out = {}
+    for w in walks:
+        out[w] = {"sound": walk_summary(w, cache_dir, SOUND)}
+        if ideal:
+            out[w]["ideal"] = walk_summary(w, cache_dir, IDEAL)
+        if log:
+            s = out[w]["sound"]
+            log(f"  bound {w}: {'INFEASIBLE' if s['infeasible'] else 'not shown infeasible'} "
+                f"(bad {s['bad_s']:.2f} s of {s['allowance_s']:.2f} s allowed)"
+                + (f"; ideal hand {out[w]['ideal']['bad_s']:.2f} s" if ideal else ""))
+    return out
+
+
+def attach(rows, by_walk: Dict[str, dict]) -> None:
+    """Add the bound's columns to the battery rows (in place)."""
+    for r in rows:
+        b = by_walk.get(r["walk"])
+        if not b:
+            continue
+        r["bound"] = verdict(b)
+        r["bound_bad_s"] = b["sound"]["bad_s"]
+        r["bound_allowance_s"] = b["sound"]["allowance_s"]
+        r["bound_infeasible"] = b["sound"]["infeasible"]
+        if "ideal" in b:
+            r["bound_ideal_bad_s"] = b["ideal"]["bad_s"]
+
+
+def verdict(b: Optional[dict]) -> str:
+    """The table cell: ``infeasible <bad_s>`` or ``ok <bad_s>``, sound bound (``-`` when not computed)."""
+    if not b:
+        return "-"
+    s = b["sound"]
+    return f"{'INFEAS' if s['infeasible'] else 'ok'} {s['bad_s']:.2f}"
+
+
+if __name__ == "__main__":  # python -m cosim.battery.feasibility [walk ...]: fill the cache
+    import sys
+
+    from ..model.walks import WALKS
+
+    args = [a for a in sys.argv[1:] if a != "--ideal"]
+    bounds(args or list(WALKS), log=lambda *a: print(*a, flush=True), ideal="--ideal" in sys.argv)
+
+
+def plot_clairvoyant(walk: str, path, opts: Optional[dict] = None) -> Path:
+    """Figure of the bound's clairvoyant trajectory on one walk (top view; r and the arm's turn over time).
+
+    Left: the PPU box, the head's and the hand goal's paths and the PPU with the hand at its goal
+    (red where the sample is bad, F5).  Right: ``r`` with ``[r_i, r_e]`` and the 2 cm bands, and the
+    arm's direction relative to the user's facing (constant: the set-up orbits with the user;
+    falling by the user's turn: the PPU translates).
+    """
+    import numpy as np
+
+    from controller.feasibility import walk_bound, walk_samples
+    from interface import geometry as geo
+
+    from ..engine.plots import _floor, _mpl, save_figure
+
+    plt = _mpl()
+
+    opts = dict(SOUND if opts is None else opts)
+    w = walk_samples(walk, opts.get("dt", 0.01))
+    res = walk_bound(walk, **opts)
+    tr = res.trajectory
+    fig, (a0, a1) = plt.subplots(1, 2, figsize=(11, 4.6), gridspec_kw=dict(width_ratios=[1, 1.3]))
+    _floor(a0)
+    a0.plot(*w["head"].T, color="tab:blue", lw=1, label="head")
+    a0.plot(*w["hand"].T, color="tab:green", lw=1, label="hand goal")
+    a0.plot(*tr["p"].T, color="tab:orange", lw=1, label="PPU (clairvoyant)")
+    if tr["bad"].any():
+        a0.plot(*tr["p"][tr["bad"]].T, "r.", ms=3, label="bad sample")
+    a0.legend(fontsize=7, loc="best")
+    a0.set_title(f"{walk}: bad {res.bad_s:.2f} s of {res.allowance_s:.2f} s allowed", fontsize=9)
+    r_i, r_e = geo.L2 - geo.L1, geo.L1 + geo.L2
+    a1.plot(tr["t"], tr["r"], color="tab:orange", label="r")
+    for y in (r_i, r_e):
+        a1.axhline(y, color="k", lw=0.8)
+    for y in (r_i + 0.02, r_e - 0.02):
+        a1.axhline(y, color="k", lw=0.5, ls=":")
+    a1.set_xlabel("t [s]")
+    a1.set_ylabel("r [m]")
+    b = a1.twinx()
+    beta = np.unwrap(tr["theta"]) - np.unwrap(tr["facing"])
+    b.plot(tr["t"], beta - beta[0], color="tab:purple", lw=0.8, label="arm direction - user facing")
+    b.set_ylabel("arm direction relative to the user's facing [rad]")
+    a1.legend(loc="upper left", fontsize=7)
+    b.legend(loc="upper right", fontsize=7)
+    return save_figure(fig, path, dpi=90)
