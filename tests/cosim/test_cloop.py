@@ -200,3 +200,34 @@ def test_streamed_metrics_take_blocks_at_the_same_chunks():
     a.close(), b.close()
     assert [len(x) for x in a.seen] == [len(x) for x in b.seen] == [8] * 6 + [2]
     assert all(np.array_equal(x, y, equal_nan=True) for x, y in zip(a.seen, b.seen))
+
+
+@pytest.mark.parametrize("algorithm", ["jacobi", "gauss-seidel"])
+def test_scaled_connections_bit_for_bit(ssp_dir, tmp_path, monkeypatch, algorithm):
+    """Every connection given a factor and an offset (a unit conversion's form): the run changes, the
+    loops still agree bit for bit."""
+    import cosim.ssp.read as read
+
+    real = read.open_ssp
+
+    def scaled(*a, **kw):
+        desc = real(*a, **kw)
+        for c in desc.connections:
+            if c.factor == 1.0 and c.offset == 0.0:
+                c.factor, c.offset = 1.0 + 2.0 ** -20, 2.0 ** -30
+        return desc
+    monkeypatch.setattr(master, "open_ssp", scaled)
+    c, py = _both(monkeypatch, ssp_dir / S1, tmp_path, algorithm=algorithm, stop_time=0.5)
+    assert c.csv.read_bytes() == py.csv.read_bytes()
+    monkeypatch.setattr(master, "open_ssp", real)
+    plain = master.simulate(ssp_dir / S1, tmp_path / "plain.csv", algorithm=algorithm, stop_time=0.5)
+    assert plain.csv.read_bytes() != c.csv.read_bytes()   # the factors and offsets were applied
+
+
+def test_without_the_library_the_python_loop_runs(ssp_dir, tmp_path, monkeypatch):
+    from cosim.engine import cloop
+
+    monkeypatch.setattr(cloop, "_lib", None)
+    monkeypatch.setattr(cloop, "_lib_error", "the C master loop is unavailable (test); the Python loop runs")
+    res = master.simulate(ssp_dir / S1, tmp_path / "r.csv", stop_time=0.05)
+    assert res.loop == "python" and "unavailable" in res.loop_note and res.steps == 50
