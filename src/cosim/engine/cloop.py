@@ -176,7 +176,8 @@ class CLoop:
             largest = max(largest, len(out), len(ins))
         cu.rbuf = self._arr([0.0] * largest, np.float64)
         cu.ibuf = self._arr([0] * largest, np.intc)
-        cu.discrete_set = int(bool(getattr(u, "_discrete_set", False)))
+        # the C loop keeps its own copy of the discrete inputs set last: it sets them at its first step
+        cu.discrete_set = 0
 
     def load(self, outs: Sequence[Sequence]) -> None:
         """Set the current outputs (one list per unit, as :meth:`FMUUnit.outputs` gives)."""
@@ -220,8 +221,8 @@ class CLoop:
                                self._flag, None if self._cb is None else _addr(self._cb),
                                None if self.prof is None else self.prof.ctypes.data)
         self.stopped = int(self._err[0]) == -2
-        for u, cu in zip(self.units, self._c):
-            u._discrete_set = bool(cu.discrete_set)
+        for u in self.units:
+            u._discrete_set = False  # the unit's own copy is stale: a later Python loop sets them again
         if int(self._err[0]) >= 0:
             d, what, status, k = (int(x) for x in self._err)
             self.failure = self._error(self.units[d], what, status, t0 + k * h)
