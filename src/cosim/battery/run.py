@@ -32,7 +32,8 @@ COLUMNS = ("Plant.x_E_x", "Plant.x_E_y", "Plant.x_L_x", "Plant.x_L_y", "Plant.v_
            "Prepositioner.kappa")
 
 class MemoryRecorder:
-    """Keeps some columns of every step in memory (the master's recorder interface: ``write``, ``close``).
+    """Keeps some columns of every step in memory (the master's recorder interface: ``write``,
+    ``write_rows``, ``close``).
 
     Parameters
     ----------
@@ -51,6 +52,16 @@ class MemoryRecorder:
     def write(self, t, values):
         self.t.append(t)
         self.rows.extend([values[i] for i in self.idx])
+
+    def write_rows(self, rows):
+        """A block of rows at once, as the master's C loop hands them (:mod:`cosim.engine.cloop`).
+
+        ``rows`` is a float64 array ``(n, 1 + columns)``, time first, Booleans and Integers as
+        doubles: the kept columns are stored as the same doubles :meth:`write` stores row by row.
+        """
+        rows = np.asarray(rows, dtype=np.float64)
+        self.t.frombytes(np.ascontiguousarray(rows[:, 0]).tobytes())
+        self.rows.frombytes(np.ascontiguousarray(rows[:, [i + 1 for i in self.idx]]).tobytes())
 
     def close(self):
         pass
