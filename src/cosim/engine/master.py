@@ -60,6 +60,10 @@ class RunResult:
     #: which loop stepped the run: "c" (:mod:`.cloop`) or "python"; why Python, when it did
     loop: str = ""
     loop_note: Optional[str] = None
+    #: wall seconds of the run outside the stepping: ``before_first_step_s`` (open, extract, check,
+    #: instantiate, recorder and writer start) and ``after_last_step_s`` (recorder close: the writer's
+    #: last rows and footer; terminating the FMUs; removing the extraction folder)
+    timing: Optional[dict] = None
 
 
 def parse_overrides(items) -> Dict[str, Dict[str, object]]:
@@ -293,7 +297,7 @@ def build_units(desc: SystemDescription, backend: str, workdir: Path, on_log=Non
         for name, comp in desc.components.items():
             if backend == "fmu":
                 units[name] = FMUUnit(name, comp.fmu, comp.parameters, workdir / "fmus", desc.start_time,
-                                      desc.stop_time, on_log=on_log)
+                                      desc.stop_time, on_log=on_log, model_description=comp.model_description)
             elif backend == "direct":
                 if name not in system.COMPONENTS:
                     raise CosimError(f"the direct runner knows no component {name!r}")
@@ -364,6 +368,8 @@ def simulate(ssp, out_csv, backend: str = "fmu", algorithm: str = "jacobi", stop
     -------
     RunResult
     """
+    import time
+
     from . import checkpoint as ckpt
     from .consistency import reconcile
     from .recording import recorder as file_recorder
@@ -377,7 +383,16 @@ def simulate(ssp, out_csv, backend: str = "fmu", algorithm: str = "jacobi", stop
     if (checkpoint_every is not None or resume) and (fmt != "csv" or make_recorder is not None):
         raise CosimError("--checkpoint-every and --resume need --format csv (a CSV can be cut back to the "
                          "checkpoint's row)")
-    with tempfile.TemporaryDirectory(prefix="hmi_run_", dir=workdir) as tmp:
+    now = time.perf_counter
+    started = now()
+    timing = {}
+    from . import parquet_record, record as csv_record
+    from .writer_process import started_early
+
+    # the writer process starts its interpreter and imports while the run opens and instantiates
+    writer = {"csv": csv_record.__name__, "parquet": parquet_record.__name__}.get(fmt) \
+        if make_recorder is None and out_csv is not None else None
+    with tempfile.TemporaryDirectory(prefix="hmi_run_", dir=workdir) as tmp, started_early(writer):
         tmp = Path(tmp)
         desc = open_ssp(ssp, tmp, parameter_set=parameter_set)
         parsed = parse_overrides(overrides)
@@ -448,9 +463,11 @@ def simulate(ssp, out_csv, backend: str = "fmu", algorithm: str = "jacobi", stop
                     ckpt.save(ck_path, key=key, step=k, outs=outs, units=units, observer=observer,
                               rows=1 + k // int(record_every))
 
+                timing["before_first_step_s"] = now() - started
                 steps = master.run(desc.start_time, t_end, h, rec, progress, should_stop=should_stop,
                                    record_every=int(record_every), observer=observer, first_step=first,
                                    checkpoint=save if every_steps else None, checkpoint_every=every_steps)
+                timing["stepping_s"] = now() - started - timing["before_first_step_s"]
             finally:
                 if rec:
                     rec.close()
@@ -459,11 +476,11 @@ def simulate(ssp, out_csv, backend: str = "fmu", algorithm: str = "jacobi", stop
                         u.terminate()
             if every_steps and ck_path.exists():
                 ck_path.unlink()  # the run is complete
-            result = RunResult(out_csv, steps, t_end, h, loop=master.loop_used, loop_note=master.loop_fallback)
+            result = RunResult(out_csv, steps, t_end, h, loop=master.loop_used, loop_note=master.loop_fallback,
+                               timing=timing)
             if observer is not None:
                 result.metrics = observer.result()
             failed = False
-            return result
         finally:
             if make_recorder is None and log_file is not None:
                 if failed or any(m.status >= 1 for m in messages):
@@ -472,3 +489,6 @@ def simulate(ssp, out_csv, backend: str = "fmu", algorithm: str = "jacobi", stop
                                         or "(the FMUs logged no message)\n")
                 elif log_file.exists():
                     log_file.unlink()
+    # (the extraction folder is removed by now)
+    timing["after_last_step_s"] = now() - started - timing["before_first_step_s"] - timing["stepping_s"]
+    return result

@@ -23,7 +23,7 @@ from typing import Sequence
 import numpy as np
 
 from ..errors import CosimError
-from .writer_process import RowBuffer, WriterProcess, chunks, exit_code
+from .writer_process import RowBuffer, WriterProcess, arguments, chunks, exit_code
 
 
 class _Writer:
@@ -129,6 +129,9 @@ class ParquetRecorder(RowBuffer):
 
 def _writer_main(argv) -> int:
     """The writer process: chunks of raw rows from stdin, one row group each; the footer at the end."""
+    argv = arguments(argv)
+    if argv is None:
+        return 0
     spec = json.loads(argv[0])
     try:
         w = _Writer(spec["path"], spec["names"], spec["units"], spec["kinds"])

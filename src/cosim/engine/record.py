@@ -13,7 +13,7 @@ from array import array
 from pathlib import Path
 from typing import Dict, List, Sequence
 
-from .writer_process import RowBuffer, WriterProcess, chunks, exit_code
+from .writer_process import RowBuffer, WriterProcess, arguments, chunks, exit_code
 
 
 class CSVRecorder(RowBuffer):
@@ -127,6 +127,9 @@ def _writer(argv) -> int:
     """The writer process: read chunks of raw rows from stdin, append them as CSV text."""
     from ..errors import CosimError
 
+    argv = arguments(argv)
+    if argv is None:
+        return 0
     path, ncols = argv[0], int(argv[1])
     ints = [int(i) for i in argv[2].split(",") if i] if len(argv) > 2 else []
     fd = os.open(path, os.O_WRONLY | os.O_APPEND)

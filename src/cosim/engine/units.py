@@ -143,10 +143,14 @@ class FMUUnit:
         Where to extract the FMU.
     start_time, stop_time : float
         For ``fmi2SetupExperiment``.
+    on_log : callable, optional
+        Receives every :class:`cosim.engine.fmu_log.LogMessage`.
+    model_description : fmpy ModelDescription, optional
+        The FMU's, when already read (:func:`cosim.ssp.read.open_ssp` reads it); else read here.
     """
 
     def __init__(self, name: str, fmu_path, parameters: Dict[str, object], unzip_dir, start_time: float,
-                 stop_time: float, on_log=None):
+                 stop_time: float, on_log=None, model_description=None):
         from fmpy import extract, read_model_description
         from fmpy.fmi2 import FMU2Slave
 
@@ -155,7 +159,8 @@ class FMUUnit:
         self.name = name
         self.messages: List[str] = []          # the texts, formatted with their arguments
         self.log: List[fmu_log.LogMessage] = []  # with instance, category and status
-        md = read_model_description(str(fmu_path), validate=False)
+        md = model_description if model_description is not None else \
+            read_model_description(str(fmu_path), validate=False)
         self.md = md
         variables = {v.name: v for v in md.modelVariables}
         self.units = {v.name: (v.unit or (v.declaredType.unit if v.declaredType else "") or "")

@@ -5,20 +5,69 @@ then ``rows x ncols`` doubles, on the child's stdin.  The child ignores SIGINT a
 master stops between steps and closes the pipe) and writes until its input ends, also when the
 master is killed.  A failed write (full disk) ends it with exit code :data:`ERRNO_BASE` + errno,
 which the master turns into one readable error.
+
+A writer can be started before its arguments are known (:func:`started_early`: while the run opens
+its archive and instantiates its FMUs, the writer starts its interpreter and imports pyarrow on the
+other core); it then reads its arguments as one JSON line on stdin (:func:`arguments`), before the
+rows.
 """
 from __future__ import annotations
 
+import json
 import os
 import struct
 import subprocess
 import sys
+import threading
 from array import array
-from typing import Iterator, List, Sequence
+from contextlib import contextmanager
+from typing import Iterator, List, Optional, Sequence
 
 from ..errors import CosimError
 
 #: The writer exits with ``ERRNO_BASE + errno`` when a write fails (ENOSPC, EFBIG, EIO).
 ERRNO_BASE = 64
+#: The writer's only argument when its arguments follow as a JSON line on stdin.
+ARGS_ON_STDIN = "--args-on-stdin"
+# The child ignores SIGINT/SIGTERM from its first line (before its imports), then runs the module.
+_BOOT = ("import signal, sys, runpy; signal.signal(signal.SIGINT, signal.SIG_IGN); "
+         "signal.signal(signal.SIGTERM, signal.SIG_IGN); runpy.run_module(sys.argv.pop(1), run_name='__main__', "
+         "alter_sys=True)")
+_early = threading.local()
+
+
+def _spawn(module: str, args: Sequence[str]) -> subprocess.Popen:
+    return subprocess.Popen([sys.executable, "-c", _BOOT, module, *args], stdin=subprocess.PIPE, bufsize=0,
+                            env={**os.environ, "PYTHONPATH": os.pathsep.join(p for p in sys.path if p)})
+
+
+@contextmanager
+def started_early(module: Optional[str]):
+    """Start the writer ``python -m module`` now; the :class:`WriterProcess` of ``module`` made in this
+    block (in this thread) takes it and sends it its arguments.  One not taken is ended at the end.
+    ``module`` None: nothing is started."""
+    if module is None:
+        yield
+        return
+    proc = _spawn(module, [ARGS_ON_STDIN])
+    _early.spare = (module, proc)
+    try:
+        yield
+    finally:
+        if getattr(_early, "spare", None) is not None:  # not taken (the run failed before recording)
+            _early.spare = None
+            proc.kill()
+            proc.stdin.close()
+            proc.wait()
+
+
+def arguments(argv: List[str]) -> Optional[List[str]]:
+    """The writer's arguments: ``argv``, or, when it is ``[ARGS_ON_STDIN]``, the JSON list on the first
+    line of stdin (None when stdin ends first: the writer was not needed)."""
+    if list(argv) != [ARGS_ON_STDIN]:
+        return list(argv)
+    line = sys.stdin.buffer.readline()
+    return json.loads(line) if line.strip() else None
 
 
 class WriterProcess:
@@ -45,8 +94,16 @@ class WriterProcess:
         import threading
 
         self.path, self.ncols, self.note = path, ncols, note
-        self.proc = subprocess.Popen([sys.executable, "-m", module, *args], stdin=subprocess.PIPE, bufsize=0,
-                                     env={**os.environ, "PYTHONPATH": os.pathsep.join(p for p in sys.path if p)})
+        spare = getattr(_early, "spare", None)
+        if spare is not None and spare[0] == module:
+            _early.spare = None
+            self.proc = spare[1]
+            try:
+                _write_all(self.proc.stdin, (json.dumps(list(args)) + "\n").encode())
+            except BrokenPipeError:  # it died starting: finish() says how
+                pass
+        else:
+            self.proc = _spawn(module, args)
         # The pipe is written by a thread: a hand-over (megabytes through a 64 KiB pipe, as fast as the
         # writer reads) then overlaps the stepping (the C loop runs without the GIL) instead of stopping it.
         self._queue: "queue.Queue" = queue.Queue(self.QUEUE)

@@ -54,6 +54,7 @@ class ComponentDesc:
     connectors: Dict[str, Tuple[str, str]] = field(default_factory=dict)   # name -> (kind, type)
     parameters: Dict[str, object] = field(default_factory=dict)            # applied bindings
     variables: Dict[str, object] = field(default_factory=dict)             # FMU's ModelVariables by name
+    model_description: Optional[object] = None  # the FMU's, as fmpy read it (read once, passed on to the run)
 
 
 @dataclass
@@ -302,6 +303,7 @@ def _check_against_fmus(desc: SystemDescription, label: str) -> None:
         except Exception as err:
             raise SSPError(f"{label}: component '{comp.name}': '{comp.source}' is not a readable FMU: "
                            f"{_first_line(err)}") from None
+        comp.model_description = md
         comp.variables = {v.name: v for v in md.modelVariables}
         names = set(comp.variables)
         for conn in desc.connections:
