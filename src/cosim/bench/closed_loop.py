@@ -370,7 +370,7 @@ def run_all(ssp_dir: Path, out: Path, horizon: float = 5.0, repeat: int = 3) -> 
                                  result["fmi_calls"], result["whole_runs"]),
           "\n## Whole runs to the scenario's stop time (`cosim run`: open, instantiate, step, record, metrics)\n",
           _table(result["whole_runs"], ["scenario", "loop", "format", "stop_s", "steps", "wall_s_min", "us_per_step",
-                                        "real_time_factor_best"]),
+                                        "real_time_factor_best", "before_first_step_s", "after_last_step_s"]),
           "\n## Recording every output of S1, in a run through the FMUs (the recorder's calls timed alone)\n",
           _table(result["recording"], ["format", "columns", "rows", "us_per_step", "us_per_step_rows",
                                         "us_per_step_with_writer", "bytes_per_row"]),

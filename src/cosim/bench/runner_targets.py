@@ -87,7 +87,8 @@ def whole_runs(ssp_dir: Path, scenarios, repeat: int = 3, stop=None) -> List[dic
     step, record every output, metrics as the run goes) to the scenario's stop time (or ``stop``).
 
     Per scenario: the C loop with Parquet and with CSV, and the Python loop with Parquet, interleaved
-    ``repeat`` times; the best wall time of each.
+    ``repeat`` times; the best wall time of each, with that run's seconds before its first step and after
+    its last (:attr:`cosim.engine.master.RunResult.timing`: the setup a run pays besides stepping).
     """
     import os
 
@@ -98,6 +99,7 @@ def whole_runs(ssp_dir: Path, scenarios, repeat: int = 3, stop=None) -> List[dic
     for name in scenarios:
         best: Dict[tuple, float] = {}
         steps = {}
+        setup: Dict[tuple, dict] = {}
         for _ in range(repeat):
             for loop, fmt in cases:
                 with tempfile.TemporaryDirectory() as tmp:
@@ -109,12 +111,16 @@ def whole_runs(ssp_dir: Path, scenarios, repeat: int = 3, stop=None) -> List[dic
                         wall = time.perf_counter() - t
                     finally:
                         del os.environ["COSIM_MASTER"]
-                best[loop, fmt] = min(best.get((loop, fmt), wall), wall)
+                if wall < best.get((loop, fmt), float("inf")):
+                    best[loop, fmt] = wall
+                    setup[loop, fmt] = res.timing or {}
                 steps[loop, fmt] = (res.steps, res.stop_time, res.loop)
         for (loop, fmt), wall in best.items():
             n, t_end, ran = steps[loop, fmt]
             out.append({"scenario": name, "loop": ran, "format": fmt, "stop_s": t_end, "steps": n,
-                        "wall_s_min": wall, "us_per_step": wall / n * 1e6, "real_time_factor_best": t_end / wall})
+                        "wall_s_min": wall, "us_per_step": wall / n * 1e6, "real_time_factor_best": t_end / wall,
+                        "before_first_step_s": setup[loop, fmt].get("before_first_step_s", float("nan")),
+                        "after_last_step_s": setup[loop, fmt].get("after_last_step_s", float("nan"))})
     return out
 
 
@@ -215,6 +221,11 @@ def targets(closed: List[dict], recording: List[dict], memory: dict, scenarios, 
                      f"{_mark(rtf >= RTF_STRETCH)})"
                      + (f"; with CSV {csv['real_time_factor_best']:.1f}x" if csv else "")
                      + (f"; the Python loop {py['real_time_factor_best']:.1f}x" if py else ""))
+        if "before_first_step_s" in w:
+            before, after = w["before_first_step_s"], w["after_last_step_s"]
+            lines.append(f"  setup of that run, outside the stepping: {before + after:.2f} s of its {w['wall_s_min']:.2f} s "
+                         f"({before:.2f} s before the first step: open, extract, check, instantiate, writer start; "
+                         f"{after:.2f} s after the last: the writer's last rows and footer, terminate, clean up)")
     for name in scenarios:
         r: Dict[str, dict] = {x["runner"]: x for x in closed if x["scenario"] == name and "error" not in x}
         pq, csv = r.get("ours, Jacobi (FMUs), Parquet"), r.get("ours, Jacobi (FMUs)")
