@@ -392,7 +392,8 @@ def simulate(ssp, out_csv, backend: str = "fmu", algorithm: str = "jacobi", stop
     # the writer process starts its interpreter and imports while the run opens and instantiates
     writer = {"csv": csv_record.__name__, "parquet": parquet_record.__name__}.get(fmt) \
         if make_recorder is None and out_csv is not None else None
-    with tempfile.TemporaryDirectory(prefix="hmi_run_", dir=workdir) as tmp, started_early(writer):
+    extraction = tempfile.TemporaryDirectory(prefix="hmi_run_", dir=workdir)
+    with extraction as tmp, started_early(writer):
         tmp = Path(tmp)
         desc = open_ssp(ssp, tmp, parameter_set=parameter_set)
         parsed = parse_overrides(overrides)
@@ -469,11 +470,20 @@ def simulate(ssp, out_csv, backend: str = "fmu", algorithm: str = "jacobi", stop
                                    checkpoint=save if every_steps else None, checkpoint_every=every_steps)
                 timing["stepping_s"] = now() - started - timing["before_first_step_s"]
             finally:
-                if rec:
-                    rec.close()
-                for u in units.values():
-                    if not getattr(u, "failed", False):  # after fmi2Fatal only freeing would be allowed
-                        u.terminate()
+                # The last rows go to the writer first; it writes them (its last row group, the footer) on
+                # the other core while the FMUs are freed and the extraction folder removed here.
+                try:
+                    if rec:
+                        getattr(rec, "flush", lambda: None)()
+                finally:
+                    try:
+                        for u in units.values():
+                            if not getattr(u, "failed", False):  # after fmi2Fatal only freeing would be allowed
+                                u.terminate()
+                        extraction.cleanup()
+                    finally:
+                        if rec:
+                            rec.close()
             if every_steps and ck_path.exists():
                 ck_path.unlink()  # the run is complete
             result = RunResult(out_csv, steps, t_end, h, loop=master.loop_used, loop_note=master.loop_fallback,
