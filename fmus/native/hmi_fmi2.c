@@ -93,6 +93,14 @@ typedef struct {
     PyObject *attrs; /* the component's instance dict when every signal is a plain attribute */
     int own_do_step; /* step_fn is the component's own do_step (its ComponentError: refused before) */
     PyObject **pushed; /* per input: the float object last stored (skips unchanged inputs) */
+    /* The step journal that makes fmi2DoStep transactional (see "step journal" below): the component
+     * pickled at its base point and the steps taken since (t, h and every input, jn of HMI_JOURNAL). */
+    char *base;
+    size_t base_len;
+    int has_base, jn;
+    double *jt, *jh, *jr; /* jr[j * n_in + k]: Real input k of step j */
+    int *ji;              /* ji[j * n_in + k]: Integer/Boolean input k of step j */
+    int intact;           /* in state error after a refused step: the component is as before it */
 } Instance;
 
 typedef struct {
@@ -176,6 +184,7 @@ static fmi2Status fail(Instance *c, const char *fmt, ...)
     vsnprintf(text, sizeof text, fmt, ap);
     va_end(ap);
     emit(c->logger, c->env, c->instance_name, fmi2Error, text);
+    if (c->state != S_ERROR) c->intact = 0; /* set again by a step refused with its state restored */
     if (c->state != S_FATAL) c->state = S_ERROR;
     return fmi2Error;
 }
@@ -562,6 +571,11 @@ static void free_instance(Instance *c)
     free(c->out_tmp);
     free(c->out_itmp);
     free(c->pushed);
+    free(c->base);
+    free(c->jt);
+    free(c->jh);
+    free(c->jr);
+    free(c->ji);
     free(c->instance_name);
     free(c->guid);
     free(c->resources);
@@ -698,6 +712,158 @@ static int reset_values(Instance *c)
             return 0;
     }
     return 1;
+}
+
+/* ------------------------------------------------------------------ step journal
+ *
+ * fmi2DoStep is transactional: a step whose outputs would not be finite, or whose component step
+ * raises, is refused with the component as it was before the step (fmi2Error, docs/fmi-layer.md).
+ * Pickling the component before every step would cost tens of microseconds (the plant's pymunk
+ * space); instead the layer keeps the component pickled at a base point and a journal of the steps
+ * taken since: t, h and every input, copied from the C buffers (no Python, a few hundred bytes a
+ * step).  Undoing a step unpickles the base and replays the journal: the components are
+ * deterministic and a pickle round trip continues bit for bit (tests/fmus/test_fmu_state.py), so
+ * the replay ends in the state before the refused step; as a check its outputs must equal the
+ * committed ones bit for bit.  The base moves to the current state every HMI_JOURNAL steps (one
+ * pickle per HMI_JOURNAL steps), at fmi2ExitInitializationMode and at fmi2SetFMUstate (a copy of
+ * the state's pickle).  A component that cannot be pickled, or String inputs, leave the step
+ * untransactional: a failed step then leaves the component invalid, as the message says.
+ */
+#ifndef HMI_JOURNAL
+#define HMI_JOURNAL 4096
+#endif
+
+static int pickle_model(Instance *c, char **blob, size_t *len, char *msg, size_t n);
+static PyObject *unpickle_model(Instance *c, const char *blob, size_t len, char *msg, size_t n);
+
+static void journal_drop(Instance *c)
+{
+    free(c->base);
+    c->base = NULL;
+    c->base_len = 0;
+    c->has_base = 0;
+    c->jn = 0;
+}
+
+static int journal_alloc(Instance *c)
+{
+    size_t m = (size_t)HMI_JOURNAL * (size_t)(c->n_in ? c->n_in : 1);
+    int k;
+    for (k = 0; k < c->n_in; k++)
+        if (c->vars[c->in_vr[k]].type == T_STRING) return 0;
+    if (c->jt) return 1;
+    c->jt = malloc(HMI_JOURNAL * sizeof *c->jt);
+    c->jh = malloc(HMI_JOURNAL * sizeof *c->jh);
+    c->jr = malloc(m * sizeof *c->jr);
+    c->ji = malloc(m * sizeof *c->ji);
+    return c->jt && c->jh && c->jr && c->ji;
+}
+
+/* The base becomes ``blob`` (owned from now on; NULL: no base). */
+static void journal_take_base(Instance *c, char *blob, size_t len)
+{
+    journal_drop(c);
+    if (!blob) return;
+    if (!journal_alloc(c)) {
+        free(blob);
+        return;
+    }
+    c->base = blob;
+    c->base_len = len;
+    c->has_base = 1;
+}
+
+/* The base becomes the current component (GIL held); no base when it cannot be pickled. */
+static void journal_rebase(Instance *c)
+{
+    char *blob = NULL, msg[2000];
+    size_t len = 0;
+    journal_drop(c);
+    if (!c->model) return;
+    if (!pickle_model(c, &blob, &len, msg, sizeof msg)) {
+        free(blob);
+        logf_(c, fmi2OK, "the component cannot be pickled (%s): fmi2DoStep is not transactional", msg);
+        return;
+    }
+    journal_take_base(c, blob, len);
+}
+
+/* Journal entry jn (committed by jn++ when the step succeeds). */
+static void journal_record(Instance *c, double t, double h)
+{
+    int k, j = c->jn;
+    c->jt[j] = t;
+    c->jh[j] = h;
+    for (k = 0; k < c->n_in; k++) {
+        int vr = c->in_vr[k];
+        c->jr[(size_t)j * c->n_in + k] = c->r[vr];
+        c->ji[(size_t)j * c->n_in + k] = c->iv[vr];
+    }
+}
+
+/* The component as before the step being refused: the base, then the jn journalled steps replayed
+ * (GIL held).  1 on success; 0 with a message (the component is then not valid). */
+static int journal_undo(Instance *c, char *msg, size_t n)
+{
+    PyObject *model, *args, *res;
+    double *rs = NULL;
+    int *is = NULL;
+    int j, k, ok = 0;
+    model = unpickle_model(c, c->base, c->base_len, msg, n);
+    if (!model) return 0;
+    if (!set_model(c, model)) {
+        py_error_text(msg, n, 1);
+        return 0;
+    }
+    rs = malloc((size_t)(c->n_in ? c->n_in : 1) * sizeof *rs);
+    is = malloc((size_t)(c->n_in ? c->n_in : 1) * sizeof *is);
+    if (!rs || !is) {
+        snprintf(msg, n, "out of memory");
+        goto done;
+    }
+    for (k = 0; k < c->n_in; k++) { /* the master's inputs of the refused step, kept in the buffers */
+        rs[k] = c->r[c->in_vr[k]];
+        is[k] = c->iv[c->in_vr[k]];
+    }
+    for (j = 0; j < c->jn; j++) {
+        for (k = 0; k < c->n_in; k++) {
+            c->r[c->in_vr[k]] = c->jr[(size_t)j * c->n_in + k];
+            c->iv[c->in_vr[k]] = c->ji[(size_t)j * c->n_in + k];
+        }
+        if (!push_inputs(c)) goto pyerr;
+        args = py.PyTuple_New(2);
+        if (!args) goto pyerr;
+        py.PyTuple_SetItem(args, 0, py.PyFloat_FromDouble(c->jt[j]));
+        py.PyTuple_SetItem(args, 1, py.PyFloat_FromDouble(c->jh[j]));
+        res = py.PyObject_CallObject(c->step_fn, args);
+        py.Py_DecRef(args);
+        if (!res) goto pyerr;
+        py.Py_DecRef(res);
+    }
+    if (!pull_outputs(c, msg, n)) goto done;
+    for (k = 0; k < c->n_out; k++) {
+        int vr = c->out_vr[k];
+        const Var *v = &c->vars[vr];
+        if ((v->type == T_REAL && memcmp(&c->out_tmp[k], &c->r[vr], sizeof(double)) != 0) ||
+            ((v->type == T_INTEGER || v->type == T_BOOLEAN) && c->out_itmp[k] != c->iv[vr])) {
+            snprintf(msg, n, "replaying %d steps from the last saved point does not reproduce output %s", c->jn,
+                     v->name);
+            goto done;
+        }
+    }
+    ok = 1;
+    goto done;
+pyerr:
+    py_error_text(msg, n, 1);
+done:
+    if (rs && is)
+        for (k = 0; k < c->n_in; k++) {
+            c->r[c->in_vr[k]] = rs[k];
+            c->iv[c->in_vr[k]] = is[k];
+        }
+    free(rs);
+    free(is);
+    return ok;
 }
 
 const char *fmi2GetTypesPlatform(void) { return fmi2TypesPlatform; }
@@ -954,6 +1120,7 @@ fmi2Status fmi2ExitInitializationMode(fmi2Component comp)
         goto failed;
     }
     commit_outputs(c);
+    journal_rebase(c);
     decref(args);
     decref(build);
     decref(params);
@@ -991,6 +1158,8 @@ fmi2Status fmi2Reset(fmi2Component comp)
     gil = py.PyGILState_Ensure();
     set_model(c, NULL);
     py.PyGILState_Release(gil);
+    journal_drop(c);
+    c->intact = 0;
     if (!reset_values(c)) return fatal(c, "fmi2Reset: out of memory");
     c->time = c->last_ok = 0.0;
     c->state = S_INSTANTIATED;
@@ -1178,6 +1347,8 @@ fmi2Status fmi2DoStep(fmi2Component comp, fmi2Real t, fmi2Real h, fmi2Boolean no
     hh = on_grid(h, c->step_size);
     tt = on_grid(t, hh);
     gil = py.PyGILState_Ensure();
+    if (c->has_base && c->jn == HMI_JOURNAL) journal_rebase(c);
+    if (c->has_base) journal_record(c, tt, hh);
     if (!push_inputs(c)) goto pyerr;
     args = py.PyTuple_New(2);
     if (!args) goto pyerr;
@@ -1197,19 +1368,33 @@ fmi2Status fmi2DoStep(fmi2Component comp, fmi2Real t, fmi2Real h, fmi2Boolean no
         goto pyerr;
     }
     py.Py_DecRef(res);
-    if (!pull_outputs(c, msg, sizeof msg)) {
-        py.PyGILState_Release(gil);
-        return fail(c, "fmi2DoStep at t = %.17g, h = %.17g: %s; the component's state is no longer "
-                    "valid (restore a saved state with fmi2SetFMUstate, or fmi2Reset)", t, h, msg);
-    }
+    if (!pull_outputs(c, msg, sizeof msg)) goto undo;
     py.PyGILState_Release(gil);
     commit_outputs(c);
+    if (c->has_base) c->jn++;
     c->time = c->last_ok = t + h;
     return fmi2OK;
 pyerr:
     py_error_text(msg, sizeof msg, 1);
+undo:
+    if (c->has_base) {
+        char why[3000];
+        int undone = journal_undo(c, why, sizeof why);
+        fmi2Status st;
+        if (!undone) journal_drop(c);
+        py.PyGILState_Release(gil);
+        if (!undone)
+            return fail(c, "fmi2DoStep at t = %.17g, h = %.17g: %s; undoing the step failed (%s): the "
+                        "component's state is no longer valid (restore a saved state with fmi2SetFMUstate, "
+                        "or fmi2Reset)", t, h, msg, why);
+        st = fail(c, "fmi2DoStep at t = %.17g, h = %.17g: %s; step refused, the component is as before the "
+                  "step (fmi2GetFMUstate saves it; fmi2SetFMUstate or fmi2Reset continue)", t, h, msg);
+        c->intact = 1;
+        return st;
+    }
     py.PyGILState_Release(gil);
-    return fail(c, "fmi2DoStep at t = %.17g: %s", t, msg);
+    return fail(c, "fmi2DoStep at t = %.17g, h = %.17g: %s; the component's state is no longer valid "
+                "(restore a saved state with fmi2SetFMUstate, or fmi2Reset)", t, h, msg);
 }
 
 fmi2Status fmi2CancelStep(fmi2Component comp)
@@ -1399,11 +1584,11 @@ fmi2Status fmi2GetFMUstate(fmi2Component comp, fmi2FMUstate *state)
     PyGILState_STATE gil;
     if (!allowed(c, A_STATE, "fmi2GetFMUstate")) return fmi2Error;
     if (!state) return fail(c, "fmi2GetFMUstate: FMUstate is NULL");
-    if (c->state == S_ERROR)
+    if (c->state == S_ERROR && !c->intact)
         return fail(c, "fmi2GetFMUstate: the instance is in state error; its state is not worth saving");
     s = new_snapshot(c->n);
     if (!s) return fatal(c, "fmi2GetFMUstate: out of memory");
-    s->state = c->state;
+    s->state = c->state == S_ERROR ? S_STEP_COMPLETE : c->state; /* intact: as before the refused step */
     s->time = c->time;
     s->last_ok = c->last_ok;
     memcpy(s->r, c->r, c->n * sizeof *s->r);
@@ -1463,6 +1648,15 @@ fmi2Status fmi2SetFMUstate(fmi2Component comp, fmi2FMUstate state)
     c->time = s->time;
     c->last_ok = s->last_ok;
     c->state = s->state;
+    c->intact = 0;
+    journal_drop(c);
+    if (s->blob && c->model) { /* the restored component is the journal's new base */
+        char *blob = malloc(s->blob_len ? s->blob_len : 1);
+        if (blob) {
+            memcpy(blob, s->blob, s->blob_len);
+            journal_take_base(c, blob, s->blob_len);
+        }
+    }
     return fmi2OK;
 }
 
