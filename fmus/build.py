@@ -51,6 +51,9 @@ CATALOG = FMUS
 #: (dt_sub_max) make one step's work unbounded; an FMU script may override them.
 MIN_STEP = 1e-6
 MAX_STEP = 0.1
+#: steps between two pickles of the component in the C layer's step journal, which undoes a refused
+#: step (docs/fmi-layer.md): a pickle costs 0.01-0.4 ms (the plant's most), about 0.1 us a step
+JOURNAL_STEPS = 4096
 
 
 component_class = fmu_class
@@ -123,7 +126,8 @@ def archive_entries(name: str) -> Dict[str, bytes]:
     guid = str(uuid.uuid5(uuid.NAMESPACE_URL, f"hmi-sim/{name}/{digest.hexdigest()}"))
     requirements = "\n".join(pinned(list(spec.requires))) + "\n"
     meta = {"model": name, "guid": "{" + guid + "}", "script": f"{name}.py", "step_size": mod.STEP_SIZE,
-            "min_step": getattr(mod, "MIN_STEP", MIN_STEP), "max_step": getattr(mod, "MAX_STEP", MAX_STEP)}
+            "min_step": getattr(mod, "MIN_STEP", MIN_STEP), "max_step": getattr(mod, "MAX_STEP", MAX_STEP),
+            "journal_steps": getattr(mod, "JOURNAL_STEPS", JOURNAL_STEPS)}
     entries = {
         "modelDescription.xml": model_description(name, cls.SIGNALS, guid, mod.DESCRIPTION, mod.STEP_SIZE,
                                                   mod.STOP_TIME),

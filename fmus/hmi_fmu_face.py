@@ -100,6 +100,8 @@ class Face:
         self.step_size = float(meta["step_size"])
         self.min_step = float(meta["min_step"])
         self.max_step = float(meta["max_step"])
+        #: steps between two pickles of the component in the C layer's step journal (0: none)
+        self.journal_steps = int(meta.get("journal_steps", 4096))
         if not (0 < self.min_step <= self.step_size <= self.max_step < math.inf):
             raise FaceError(f"{meta_path}: inconsistent step sizes {meta}")
 

@@ -19,8 +19,10 @@
  *               parameter after initialisation, invalid parameters (message from the component),
  *               a step size that is not finite, not positive, below HMI_MIN_STEP or above
  *               HMI_MAX_STEP (resources/hmi_fmu.json, docs/native-hosts.md), an unexpected Python
- *               exception, a step whose outputs would not be finite.  The instance enters the
- *               error state: fmi2Reset, fmi2SetFMUstate, fmi2Get*, fmi2FreeInstance remain.
+ *               exception, a step whose outputs would not be finite or whose component step
+ *               raises (undone by the step journal: the component is as before the step, and
+ *               fmi2GetFMUstate may save it).  The instance enters the error state: fmi2Reset,
+ *               fmi2SetFMUstate, fmi2Get*, fmi2FreeInstance remain.
  *   fmi2Discard a step refused because an input is NaN/inf or outside its declared [min, max], or
  *               because a component's own do_step refused it (a ComponentError before it changed
  *               anything): the component and the outputs are untouched, fmi2LastSuccessfulTime is
@@ -43,6 +45,7 @@
 #define MAGIC 0x484d4932u /* "HMI2" */
 #define SNAP_MAGIC 0x484d4953u
 #define SER_MAGIC "HMIFMUS1"
+#define HMI_JOURNAL 4096 /* journal length when the face does not say (resources/hmi_fmu.json journal_steps) */
 
 enum { T_REAL, T_INTEGER, T_BOOLEAN, T_STRING };
 enum { C_PARAMETER, C_INPUT, C_OUTPUT };
@@ -94,10 +97,10 @@ typedef struct {
     int own_do_step; /* step_fn is the component's own do_step (its ComponentError: refused before) */
     PyObject **pushed; /* per input: the float object last stored (skips unchanged inputs) */
     /* The step journal that makes fmi2DoStep transactional (see "step journal" below): the component
-     * pickled at its base point and the steps taken since (t, h and every input, jn of HMI_JOURNAL). */
+     * pickled at its base point and the steps taken since (t, h and every input, jn of jcap). */
     char *base;
     size_t base_len;
-    int has_base, jn;
+    int has_base, jn, jcap; /* jcap: journal length (Face.journal_steps; 0: no journal) */
     double *jt, *jh, *jr; /* jr[j * n_in + k]: Real input k of step j */
     int *ji;              /* ji[j * n_in + k]: Integer/Boolean input k of step j */
     int intact;           /* in state error after a refused step: the component is as before it */
@@ -683,6 +686,13 @@ static int read_table(Instance *c, char *msg, size_t n)
     c->step_size = as_bound(py.PyObject_GetAttrString(c->face, "step_size"), NAN);
     c->min_step = as_bound(py.PyObject_GetAttrString(c->face, "min_step"), NAN);
     c->max_step = as_bound(py.PyObject_GetAttrString(c->face, "max_step"), NAN);
+    {
+        PyObject *j = py.PyObject_GetAttrString(c->face, "journal_steps");
+        if (!j) py.PyErr_Clear();
+        c->jcap = (int)as_bound(j, HMI_JOURNAL);
+        decref(j);
+        if (c->jcap < 0 || c->jcap > 1000000) c->jcap = HMI_JOURNAL;
+    }
     if (py.PyErr_Occurred()) goto pyerr;
     if (!(c->step_size > 0) || !(c->min_step > 0) || !(c->max_step >= c->min_step)) {
         snprintf(msg, n, "the face declares no valid step_size/min_step/max_step");
@@ -724,14 +734,11 @@ static int reset_values(Instance *c)
  * step).  Undoing a step unpickles the base and replays the journal: the components are
  * deterministic and a pickle round trip continues bit for bit (tests/fmus/test_fmu_state.py), so
  * the replay ends in the state before the refused step; as a check its outputs must equal the
- * committed ones bit for bit.  The base moves to the current state every HMI_JOURNAL steps (one
- * pickle per HMI_JOURNAL steps), at fmi2ExitInitializationMode and at fmi2SetFMUstate (a copy of
- * the state's pickle).  A component that cannot be pickled, or String inputs, leave the step
+ * committed ones bit for bit.  The base moves to the current state every jcap steps (one pickle per
+ * jcap steps; resources/hmi_fmu.json journal_steps, 0 = no journal), at fmi2ExitInitializationMode
+ * and at fmi2SetFMUstate (a copy of the state's pickle).  A component that cannot be pickled, or String inputs, leave the step
  * untransactional: a failed step then leaves the component invalid, as the message says.
  */
-#ifndef HMI_JOURNAL
-#define HMI_JOURNAL 4096
-#endif
 
 static int pickle_model(Instance *c, char **blob, size_t *len, char *msg, size_t n);
 static PyObject *unpickle_model(Instance *c, const char *blob, size_t len, char *msg, size_t n);
@@ -747,13 +754,13 @@ static void journal_drop(Instance *c)
 
 static int journal_alloc(Instance *c)
 {
-    size_t m = (size_t)HMI_JOURNAL * (size_t)(c->n_in ? c->n_in : 1);
+    size_t m = (size_t)c->jcap * (size_t)(c->n_in ? c->n_in : 1);
     int k;
     for (k = 0; k < c->n_in; k++)
         if (c->vars[c->in_vr[k]].type == T_STRING) return 0;
     if (c->jt) return 1;
-    c->jt = malloc(HMI_JOURNAL * sizeof *c->jt);
-    c->jh = malloc(HMI_JOURNAL * sizeof *c->jh);
+    c->jt = malloc((size_t)c->jcap * sizeof *c->jt);
+    c->jh = malloc((size_t)c->jcap * sizeof *c->jh);
     c->jr = malloc(m * sizeof *c->jr);
     c->ji = malloc(m * sizeof *c->ji);
     return c->jt && c->jh && c->jr && c->ji;
@@ -764,7 +771,7 @@ static void journal_take_base(Instance *c, char *blob, size_t len)
 {
     journal_drop(c);
     if (!blob) return;
-    if (!journal_alloc(c)) {
+    if (c->jcap <= 0 || !journal_alloc(c)) {
         free(blob);
         return;
     }
@@ -779,7 +786,7 @@ static void journal_rebase(Instance *c)
     char *blob = NULL, msg[2000];
     size_t len = 0;
     journal_drop(c);
-    if (!c->model) return;
+    if (!c->model || c->jcap <= 0) return;
     if (!pickle_model(c, &blob, &len, msg, sizeof msg)) {
         free(blob);
         logf_(c, fmi2OK, "the component cannot be pickled (%s): fmi2DoStep is not transactional", msg);
@@ -1347,7 +1354,7 @@ fmi2Status fmi2DoStep(fmi2Component comp, fmi2Real t, fmi2Real h, fmi2Boolean no
     hh = on_grid(h, c->step_size);
     tt = on_grid(t, hh);
     gil = py.PyGILState_Ensure();
-    if (c->has_base && c->jn == HMI_JOURNAL) journal_rebase(c);
+    if (c->has_base && c->jn == c->jcap) journal_rebase(c);
     if (c->has_base) journal_record(c, tt, hh);
     if (!push_inputs(c)) goto pyerr;
     args = py.PyTuple_New(2);

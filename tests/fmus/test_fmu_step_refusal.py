@@ -12,6 +12,7 @@ force of about 12 kN, so a layer that did not undo it would continue visibly dif
 from __future__ import annotations
 
 import ctypes
+import json
 import zipfile
 
 import pytest
@@ -98,11 +99,19 @@ def refused_step(sl, k, h, sentinel):
     return " ".join(m for st, m in sl.messages[n:] if st == 3)
 
 
-# k = 4100 lies beyond the layer's journal of 4096 steps (a moved base point, then a replay of 4 steps)
-@pytest.mark.parametrize("k,h", [(0, 1e-3), (37, 1e-3), (4100, 1e-3), (150, 1e-2)])
+def journal_steps(fmu) -> int:
+    with zipfile.ZipFile(fmu) as z:
+        return json.loads(z.read("resources/hmi_fmu.json"))["journal_steps"]
+
+
+# "past": 4 steps past the layer's journal (a moved base point, then a replay of 4 steps)
+@pytest.mark.parametrize("k,h", [(0, 1e-3), (37, 1e-3), ("past", 1e-3), (150, 1e-2)])
 @pytest.mark.parametrize("sentinel,expected", [(SENTINEL_INF, "output v_E_y = inf is not finite"),
                                                (SENTINEL_RAISE, "RuntimeError: test hook raised after the step")])
 def test_refused_step_leaves_the_state_as_before(hooked_fmu, tmp_path, k, h, sentinel, expected):
+    if k == "past":
+        k = journal_steps(hooked_fmu) + 4
+        assert 100 < k < 20000
     ref = Slave(hooked_fmu, tmp_path, "ref")
     try:
         drive(ref.s, ref.md, 0, k, h)

@@ -355,8 +355,8 @@ def run_all(ssp_dir: Path, out: Path, horizon: float = 5.0, repeat: int = 3) -> 
           "Targets: one fmi2GetReal of all outputs under 1 us; one fmi2DoStep within 2 us of the "
           "component's own `do_step` (interleaved blocks, best of each).\n",
           _table(result["fmi_calls"], ["fmu", "getReal_all_outputs_us", "real_outputs", "doStep_us",
-                                       "component_step_us", "doStep_minus_component_us", "target_getReal_lt_1us",
-                                       "target_doStep_within_2us"]),
+                                       "component_step_us", "doStep_minus_component_us", "journal_pickle_us_per_step",
+                                       "target_getReal_lt_1us", "target_doStep_within_2us"]),
           "\n## Memory\n", _table([result["memory"]], ["run", "max_rss_MiB", "exit_code"]),
           "\n## Where our runner's time goes (cProfile self time, s1_rope)\n",
           _table([{"category": k, "share": v["share"], "seconds": v["seconds"]}

@@ -8,6 +8,11 @@ the same run, interleaved, and the table reports both and their difference.
 
 Targets (issue 17, point 4): one ``fmi2GetReal`` of all outputs under 1 us; one ``fmi2DoStep``
 within 2 us of the component's own step.
+
+The C layer's step journal (a refused step is undone, docs/fmi-layer.md) pickles the component
+once every ``journal_steps`` steps; the best-of-rounds doStep leaves that step out, so its share,
+``journal_pickle_us_per_step`` (a pickle of a separate instance, timed here, over ``journal_steps``),
+is reported and counted in the doStep target.
 """
 from __future__ import annotations
 
@@ -89,8 +94,27 @@ def per_fmu_calls(ssp: Path, steps: int = 200, rounds: int = 25, h: float = 1e-3
                 k += steps
             u.terminate()
             f, o = min(fmu_steps), min(own_steps)
+            j = _journal_share(u, DirectUnit(name, component_class(name), comp.parameters).model)
             rows.append({"fmu": name, "getReal_all_outputs_us": t_get * 1e6, "real_outputs": len(reals),
                          "doStep_us": f * 1e6, "component_step_us": o * 1e6, "doStep_minus_component_us": (f - o) * 1e6,
+                         "journal_pickle_us_per_step": j * 1e6,
                          "target_getReal_lt_1us": "met" if 0 <= t_get < 1e-6 else "missed",
-                         "target_doStep_within_2us": "met" if f >= 0 and f - o <= 2e-6 else "missed"})
+                         "target_doStep_within_2us": "met" if f >= 0 and f - o + j <= 2e-6 else "missed"})
     return rows
+
+
+def _journal_share(unit, model, rounds: int = 5) -> float:
+    """Seconds a step of the C layer's journal pickle: best pickle time over ``journal_steps``."""
+    import json
+    import pickle
+
+    meta = Path(unit.fmu.unzipDirectory) / "resources" / "hmi_fmu.json"
+    steps = json.loads(meta.read_text()).get("journal_steps", 0) if meta.is_file() else 0
+    if not steps:
+        return 0.0
+    best = float("inf")
+    for _ in range(rounds):
+        t = time.perf_counter()
+        pickle.dumps(model, protocol=pickle.HIGHEST_PROTOCOL)
+        best = min(best, time.perf_counter() - t)
+    return best / steps
