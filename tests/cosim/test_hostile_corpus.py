@@ -267,7 +267,7 @@ OPTIONS = {
     "unknown parameter set": ["--param-set", "nope"],
     "record pattern matching nothing": ["--record", "Nope.*"],
     "record every 0": ["--record-every", "0"],
-    "parquet with checkpoints": ["--format", "parquet", "--checkpoint-every", "0.005"],
+    "checkpoint every inf": ["--checkpoint-every", "inf"],
     "resume without checkpoint": ["--resume"],
     "checkpoint every -1": ["--checkpoint-every", "-1"],
     "unknown backend": ["--backend", "nope"],

@@ -40,7 +40,7 @@ def _add_run_options(p):
     p.add_argument("--record-every", type=int, default=1, metavar="N", help="record every N-th step (and the last)")
     p.add_argument("--format", choices=("csv", "parquet"), default="csv", help="result file format")
     p.add_argument("--checkpoint-every", type=float, metavar="T",
-                   help="write a checkpoint every T simulated seconds (CSV results)")
+                   help="write a checkpoint every T simulated seconds (CSV or Parquet results)")
     p.add_argument("--resume", action="store_true", help="continue an interrupted run from its checkpoint")
     p.add_argument("--log-level", choices=("ok", "warning", "discard", "error", "fatal", "none"), default="warning",
                    help="print FMU log messages of this status and above (default: warning); a failed run "

@@ -13,8 +13,10 @@ A unit's state is, for an FMU, the bytes of ``fmi2SerializeFMUstate`` (through f
 the FMU must declare ``canGetAndSetFMUstate`` and ``canSerializeFMUstate``) and, for
 the direct runner, the pickled component (pymunk spaces pickle).
 
-Only CSV results can be resumed: a CSV can be cut back to the checkpoint's row, a Parquet file
-could only be rewritten.
+A CSV result is cut back to the checkpoint's row and appended to; a Parquet result, which
+cannot be appended to, is moved aside and its row groups up to the checkpoint's row are copied
+into the resumed file (:class:`.parquet_record.ParquetRecorder`): byte for byte the file of an
+uninterrupted run.
 """
 from __future__ import annotations
 

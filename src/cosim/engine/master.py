@@ -316,9 +316,8 @@ def simulate(ssp, out_csv, backend: str = "fmu", algorithm: str = "jacobi", stop
         workdir.mkdir(parents=True, exist_ok=True)
     if isinstance(record_every, bool) or int(record_every) != record_every or record_every < 1:
         raise CosimError(f"--record-every {record_every!r}: expected a whole number >= 1")
-    if (checkpoint_every is not None or resume) and (fmt != "csv" or make_recorder is not None):
-        raise CosimError("--checkpoint-every and --resume need --format csv (a CSV can be cut back to the "
-                         "checkpoint's row)")
+    if (checkpoint_every is not None or resume) and make_recorder is not None:
+        raise CosimError("--checkpoint-every and --resume need a result file (CSV or Parquet)")
     with tempfile.TemporaryDirectory(prefix="hmi_run_", dir=workdir) as tmp:
         tmp = Path(tmp)
         desc = open_ssp(ssp, tmp, parameter_set=parameter_set)
@@ -374,7 +373,8 @@ def simulate(ssp, out_csv, backend: str = "fmu", algorithm: str = "jacobi", stop
                         ckpt.restore_unit(u, blob["states"][n])
                     master._outs = blob["outs"]
                     first = blob["step"]
-                    ckpt.cut_csv(out_csv, blob["rows"])
+                    if fmt == "csv":
+                        ckpt.cut_csv(out_csv, blob["rows"])  # a Parquet result: its recorder copies the rows
                     if blob["observer"] is not None and observer is not None:
                         import pickle
 
@@ -383,7 +383,8 @@ def simulate(ssp, out_csv, backend: str = "fmu", algorithm: str = "jacobi", stop
                     rec = make_recorder(master)
                 else:
                     rec = file_recorder(out_csv, fmt, master.columns, master.column_units, master.boolean_columns,
-                                        master.integer_columns, patterns=record, append=blob is not None)
+                                        master.integer_columns, patterns=record, append=blob is not None,
+                                        keep_rows=blob["rows"] if blob is not None else None)
 
                 def save(k, outs):
                     getattr(rec, "flush", lambda: None)()

@@ -11,14 +11,21 @@ When the run ends, fails or is interrupted :meth:`~ParquetRecorder.close` hands 
 the rest and waits; the writer then writes the file's footer.  If the master is
 killed (even by SIGKILL) the writer sees its input end and still closes the file:
 the result holds every row group it was sent and is readable.
+
+A resumed run (``cosim run --resume``, :mod:`.checkpoint`) cannot append to a Parquet file, whose
+footer comes last: the result is moved aside to ``<name>.resume`` and the writer copies its row
+groups up to the checkpoint's row into the new file before the new rows, one row group each as
+they were; the checkpoint flushed the rows at its step, so a row group ends there, and the
+resumed file is byte for byte the uninterrupted run's.
 """
 from __future__ import annotations
 
 import json
+import os
 import sys
 from array import array
 from pathlib import Path
-from typing import Sequence
+from typing import Optional, Sequence
 
 import numpy as np
 
@@ -60,6 +67,17 @@ class _Writer:
         if len(buf):
             self.file.write_table(self.table(buf), row_group_size=len(buf) // self.ncols)
 
+    def copy_groups(self, source, groups: int) -> None:
+        """Write the first ``groups`` row groups of ``source`` as they are, then delete it (resume)."""
+        import pyarrow.parquet as pq
+
+        pf = pq.ParquetFile(str(source))
+        for i in range(groups):
+            t = pf.read_row_group(i)
+            self.file.write_table(self.pa.Table.from_arrays(t.columns, schema=self.schema), row_group_size=t.num_rows)
+        pf.close()
+        Path(source).unlink()
+
     def close(self) -> None:
         self.file.close()
 
@@ -79,11 +97,15 @@ class ParquetRecorder(RowBuffer):
         Positions (in ``columns``) stored as bool / int32.
     background : bool
         Write in a writer process (default) or in this one.
+    append : bool
+        Continue the existing result (``--resume``): its first ``keep_rows`` rows are kept.
+    keep_rows : int, optional
+        With ``append``: the rows of the checkpoint (a row group of the existing file ends there).
     """
 
     def __init__(self, path, columns: Sequence[str], units: Sequence[str], row_group: int = 16384,
                  boolean_columns: Sequence[int] = (), integer_columns: Sequence[int] = (),
-                 background: bool = True, **_ignored):
+                 background: bool = True, append: bool = False, keep_rows: Optional[int] = None, **_ignored):
         self.path = Path(path)
         self.path.parent.mkdir(parents=True, exist_ok=True)
         bools, ints = set(boolean_columns), set(integer_columns)
@@ -98,11 +120,18 @@ class ParquetRecorder(RowBuffer):
         self._proc = None
         self._writer = None
         self._closed = False
+        copy = None
+        if append:
+            copy = _resume_source(self.path, names, keep_rows)
+            self._n = keep_rows
         if background:
-            spec = json.dumps({"path": str(self.path), "names": names, "units": units, "kinds": kinds})
+            spec = json.dumps({"path": str(self.path), "names": names, "units": units, "kinds": kinds,
+                               "copy": copy})
             self._proc = WriterProcess("cosim.engine.parquet_record", [spec], self.path, self._ncols)
         else:
             self._writer = _Writer(self.path, names, units, kinds)
+            if copy:
+                self._writer.copy_groups(*copy)
 
     def _write_here(self, buf: array) -> None:
         try:
@@ -132,6 +161,8 @@ def _writer_main(argv) -> int:
     spec = json.loads(argv[0])
     try:
         w = _Writer(spec["path"], spec["names"], spec["units"], spec["kinds"])
+        if spec.get("copy"):
+            w.copy_groups(*spec["copy"])
     except OSError as err:
         return exit_code(err)
     code = 0
@@ -145,6 +176,35 @@ def _writer_main(argv) -> int:
     except OSError as err:
         code = code or exit_code(err)
     return code
+
+
+def _resume_source(path: Path, names: Sequence[str], rows: Optional[int]):
+    """``(source, row groups to copy)`` to resume ``path`` at ``rows`` rows; the result is moved aside first.
+
+    The source is ``<name>.resume``: a resume interrupted before its writer copied it finds it again.
+    """
+    import pyarrow.parquet as pq
+
+    source = path.with_name(path.name + ".resume")
+    if not source.is_file():
+        if not path.is_file():
+            raise CosimError(f"--resume: the result {path} is missing")
+        os.replace(path, source)
+    try:
+        meta = pq.ParquetFile(str(source)).metadata
+        have = meta.schema.to_arrow_schema().names
+    except Exception as err:
+        raise CosimError(f"--resume: {source} is not a readable Parquet result ({err})") from None
+    if list(have) != list(names):
+        raise CosimError(f"--resume: {source} holds other columns than this run records")
+    total, groups = 0, 0
+    while total < (rows or 0) and groups < meta.num_row_groups:
+        total += meta.row_group(groups).num_rows
+        groups += 1
+    if rows is None or total != rows:
+        raise CosimError(f"--resume: {source} holds {meta.num_rows} rows in {meta.num_row_groups} row groups, "
+                         f"none ending at the checkpoint's row {rows}")
+    return str(source), groups
 
 
 def is_parquet(path) -> bool:

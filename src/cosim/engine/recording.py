@@ -52,8 +52,13 @@ class Selected:
 
 
 def recorder(path, fmt: str, columns: Sequence[str], units: Sequence[str], boolean_columns=(),
-             integer_columns=(), patterns: Optional[str] = None, append: bool = False):
-    """The recorder of a run: CSV or Parquet, of the columns chosen by ``patterns``."""
+             integer_columns=(), patterns: Optional[str] = None, append: bool = False,
+             keep_rows: Optional[int] = None):
+    """The recorder of a run: CSV or Parquet, of the columns chosen by ``patterns``.
+
+    ``append``: continue a result (``--resume``); a Parquet result keeps its first ``keep_rows`` rows
+    (a CSV is cut back before, :func:`.checkpoint.cut_csv`).
+    """
     from .parquet_record import ParquetRecorder
     from .record import CSVRecorder
 
@@ -64,5 +69,6 @@ def recorder(path, fmt: str, columns: Sequence[str], units: Sequence[str], boole
     cls = CSVRecorder if fmt == "csv" else ParquetRecorder
     rec = cls(path, [columns[p] for p in pos], [units[p] for p in pos],
               boolean_columns=[remap[i] for i in boolean_columns if i in remap],
-              integer_columns=[remap[i] for i in integer_columns if i in remap], append=append)
+              integer_columns=[remap[i] for i in integer_columns if i in remap], append=append,
+              **({"keep_rows": keep_rows} if fmt == "parquet" else {}))
     return rec if len(pos) == len(columns) else Selected(rec, pos)
