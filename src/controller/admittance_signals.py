@@ -79,9 +79,10 @@ SIGNALS = flatten(
         -10.0, 10.0),
     I("M_arm_xx", "Real", "kg", M_E,
       "Cartesian inertia Lambda(q) of the arm at the handle, xx (the plant's, from the measured joint angles); "
-      "the computed-torque loop scales its m_E-tuned force by Lambda / m_E (assumption AD10)", 1e-3, 1e9),
+      "the computed-torque loop scales its m_E-tuned force by Lambda / m_E (assumption AD10); 0 (not yet "
+      "measured: a master's first step without an exchange) leaves only the F_H compensation", 0.0, 1e9),
     I("M_arm_xy", "Real", "kg", 0.0, "Cartesian inertia Lambda(q) of the arm at the handle, xy", -1e9, 1e9),
-    I("M_arm_yy", "Real", "kg", M_E, "Cartesian inertia Lambda(q) of the arm at the handle, yy", 1e-3, 1e9),
+    I("M_arm_yy", "Real", "kg", M_E, "Cartesian inertia Lambda(q) of the arm at the handle, yy", 0.0, 1e9),
     vec(I, "e_drift", "m", (0.0, 0.0),
         "Position drift proxy minus end-effector, mapped to the user frame (Sec. III.A feedforward)",
         -1e4, 1e4),
