@@ -44,9 +44,10 @@ $(STAMP): pyproject.toml constraints.txt
 
 fmus: $(FMUS)
 
-# An FMU is rebuilt only when a file it bundles changes (fmus/build.py --list-sources NAME).
+# An FMU is rebuilt only when a file it bundles changes (fmus/build.py --list-sources NAME), or the set of
+# those files or their contents (the stamp build/fmus/.NAME.sources, kept by --stamp: a `git mv` keeps times).
 .SECONDEXPANSION:
-build/fmus/%.fmu: $$(shell $(PYTHON) fmus/build.py --list-sources $$*) | $(STAMP)
+build/fmus/%.fmu: $$(shell $(PYTHON) fmus/build.py --list-sources $$* --stamp build/fmus) | $(STAMP)
 	$(PY) fmus/build.py --out build/fmus $*
 
 ssp: $(SSP_STAMP)

@@ -28,6 +28,7 @@ import html
 import importlib
 import importlib.util
 import json
+import os
 import sys
 import uuid
 import zipfile
@@ -78,6 +79,47 @@ def bundled_sources(name: str) -> List[Path]:
     return files
 
 
+def sources_digest(name: str) -> str:
+    """sha256 of the paths and contents of every file FMU ``name`` bundles (its GUID derives from it)."""
+    digest = hashlib.sha256()
+    for f in bundled_sources(name):
+        digest.update(f.relative_to(ROOT).as_posix().encode() + b"\0" + f.read_bytes())
+    return digest.hexdigest()
+
+
+def fmu_guid(name: str) -> str:
+    """The GUID FMU ``name`` gets from its sources as they are now."""
+    return "{" + str(uuid.uuid5(uuid.NAMESPACE_URL, f"hmi-sim/{name}/{sources_digest(name)}")) + "}"
+
+
+def source_stamp(name: str, folder: Path) -> Path:
+    """``folder/.<name>.sources``, made newer than ``folder/<name>.fmu`` when that FMU is stale.
+
+    make decides rebuilds from file times; a file that joins a bundled package with an old time
+    (``git mv``) or leaves it changes no bundled file's time.  The FMU also depends on this stamp,
+    which is rewritten (time: now) when the GUID the sources give now differs from the built FMU's
+    (the GUID derives from the bundled files' paths and contents), else dated back to the FMU's time.
+    """
+    stamp = folder / f".{name}.sources"
+    fmu = folder / f"{name}.fmu"
+    guid = fmu_guid(name)
+    try:
+        with zipfile.ZipFile(fmu) as z:
+            built = json.loads(z.read("resources/hmi_fmu.json"))["guid"]
+    except (OSError, KeyError, ValueError, zipfile.BadZipFile):
+        built = None
+    folder.mkdir(parents=True, exist_ok=True)
+    if built != guid:
+        stamp.write_text(guid + "\n")
+        return stamp
+    t = fmu.stat().st_mtime_ns  # up to date: the stamp must not be newer than the FMU
+    if not stamp.is_file():
+        stamp.write_text(guid + "\n")
+    if stamp.stat().st_mtime_ns > t:
+        os.utime(stamp, ns=(t, t))
+    return stamp
+
+
 def pinned(packages: List[str]) -> List[str]:
     """``name==version`` lines for ``packages`` from ``constraints.txt``."""
     pins = {}
@@ -120,10 +162,7 @@ def archive_entries(name: str) -> Dict[str, bytes]:
     check_script(name)
     cls = component_class(name)
     mod = script(name)
-    digest = hashlib.sha256()
-    for f in bundled_sources(name):
-        digest.update(f.relative_to(ROOT).as_posix().encode() + b"\0" + f.read_bytes())
-    guid = str(uuid.uuid5(uuid.NAMESPACE_URL, f"hmi-sim/{name}/{digest.hexdigest()}"))
+    guid = fmu_guid(name)[1:-1]
     requirements = "\n".join(pinned(list(spec.requires))) + "\n"
     meta = {"model": name, "guid": "{" + guid + "}", "script": f"{name}.py", "step_size": mod.STEP_SIZE,
             "min_step": getattr(mod, "MIN_STEP", MIN_STEP), "max_step": getattr(mod, "MAX_STEP", MAX_STEP),
@@ -171,12 +210,17 @@ def main(argv=None) -> int:
     parser.add_argument("--out", type=Path, default=ROOT / "build" / "fmus", help="output folder")
     parser.add_argument("--list-sources", metavar="NAME", help="print the files FMU NAME bundles and exit")
     parser.add_argument("--list-names", action="store_true", help="print the names of every FMU and exit")
+    parser.add_argument("--stamp", type=Path, metavar="FOLDER",
+                        help="with --list-sources: also keep FOLDER/.NAME.sources (see source_stamp) and list it")
     args = parser.parse_args(argv)
     if args.list_names:
         print(" ".join(CATALOG))
         return 0
     if args.list_sources:
-        print(" ".join(str(p.relative_to(ROOT)) for p in bundled_sources(args.list_sources)))
+        files = [str(p.relative_to(ROOT)) for p in bundled_sources(args.list_sources)]
+        if args.stamp:
+            files.append(str(source_stamp(args.list_sources, args.stamp)))
+        print(" ".join(files))
         return 0
     out = args.out.resolve()
     for name in args.names or list(CATALOG):

@@ -163,3 +163,30 @@ def test_build_refuses_a_script_that_wraps_another_class_than_the_catalogue(monk
     with pytest.raises(SystemExit,
                        match="fmus/HmiPlant.py must import user_model.user.UserModel and name it COMPONENT"):
         build.check_script("HmiPlant")
+
+
+def test_make_rebuilds_an_fmu_when_a_file_joins_its_package_with_an_old_time():
+    """A file brought in by `git mv` keeps its old time: the stamp of the FMU's sources (build/fmus/.NAME.sources,
+    kept by `fmus/build.py --list-sources NAME --stamp`) still makes the FMU that bundles it stale, and only it;
+    once the file is gone again the FMU is up to date again (its GUID matches the sources)."""
+    import os
+    import shutil
+
+    if shutil.which("make") is None:
+        pytest.skip("make is not installed")
+    subprocess.run(["make", "-s", "fmus"], cwd=ROOT, check=True, capture_output=True, timeout=600)
+
+    def would_build():
+        proc = subprocess.run(["make", "-n", "fmus"], cwd=ROOT, capture_output=True, text=True, timeout=120)
+        assert proc.returncode == 0, proc.stderr
+        return {line.split()[-1] for line in proc.stdout.splitlines() if "fmus/build.py --out" in line}
+
+    assert would_build() == set()
+    moved = ROOT / "src" / "environment" / "zz_moved_in_by_git_mv.py"
+    try:
+        moved.write_text('"""A module moved in with an old time."""\n')
+        os.utime(moved, (946684800, 946684800))  # 2000-01-01, older than every FMU
+        assert would_build() == {"HmiTarget"}
+    finally:
+        moved.unlink()
+    assert would_build() == set()
