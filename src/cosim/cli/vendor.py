@@ -44,8 +44,8 @@ def cmd_swap(args) -> int:
 
 
 def cmd_check_fmu(args) -> int:
-    from ..thirdparty.check_fmu import check_fmu
+    from ..thirdparty.check_fmu_process import check_fmu_isolated  # a crashing FMU ends a child process only
 
-    items = check_fmu(args.fmu, args.component, ssp=Path(args.ssp), stop_time=args.stop_time, tol=args.tol,
-                      libcosim=args.libcosim, echo=print)
+    items = check_fmu_isolated(args.fmu, args.component, ssp=Path(args.ssp), stop_time=args.stop_time, tol=args.tol,
+                               libcosim=args.libcosim, echo=lambda line: print(line, flush=True))
     return 0 if all(i.ok for i in items) else 1
