@@ -41,6 +41,21 @@ def test_interrupted_run_resumes_bit_for_bit(ssp_dir, tmp_path, algorithm, recor
     assert not (out.parent / "r.csv.checkpoint").exists()   # a complete run removes its checkpoint
 
 
+def kill_after_checkpoint(args, env, cwd, ck, step: int) -> None:
+    """Start ``args``, SIGKILL it once its checkpoint ``ck`` has reached ``step``."""
+    p = subprocess.Popen(args, env=env, cwd=cwd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    deadline = time.time() + 300
+    while time.time() < deadline and p.poll() is None:
+        if ck.is_file():
+            with open(ck, "rb") as f:
+                if pickle.load(f)["step"] >= step:
+                    break
+        time.sleep(0.05)
+    assert p.poll() is None, "the run ended before it could be killed"
+    p.send_signal(signal.SIGKILL)
+    p.wait()
+
+
 def test_resume_after_sigkill_in_another_process(ssp_dir, tmp_path):
     args = [sys.executable, "-m", "cosim", "run", str(ssp_dir / S2), "--stop-time", "8", "--no-progress",
             "--backend", "direct", "--checkpoint-every", "0.5"]
@@ -49,19 +64,7 @@ def test_resume_after_sigkill_in_another_process(ssp_dir, tmp_path):
                          text=True, cwd=tmp_path, timeout=600)
     assert ref.returncode == 0, ref.stderr
     out = tmp_path / "run"
-    p = subprocess.Popen(args + ["--out", str(out)], env=env, cwd=tmp_path, stdout=subprocess.DEVNULL,
-                         stderr=subprocess.DEVNULL)
-    ck = out / "s2_virtual.csv.checkpoint"
-    deadline = time.time() + 300
-    while time.time() < deadline and p.poll() is None:
-        if ck.is_file():
-            with open(ck, "rb") as f:
-                if pickle.load(f)["step"] >= 1500:
-                    break
-        time.sleep(0.05)
-    assert p.poll() is None, "the run ended before it could be killed"
-    p.send_signal(signal.SIGKILL)
-    p.wait()
+    kill_after_checkpoint(args + ["--out", str(out)], env, tmp_path, out / "s2_virtual.csv.checkpoint", 1500)
     proc = subprocess.run(args + ["--out", str(out), "--resume"], env=env, capture_output=True, text=True,
                           cwd=tmp_path, timeout=600)
     assert proc.returncode == 0, proc.stderr

@@ -4,8 +4,6 @@ from __future__ import annotations
 
 import hashlib
 import os
-import pickle
-import signal
 import subprocess
 import sys
 import time
@@ -17,7 +15,7 @@ from cosim.engine import master
 from cosim.engine.master import Interrupted
 from cosim.engine.parquet_record import read_parquet
 from cosim.errors import CosimError
-from test_checkpoint import S2, _stop_after
+from test_checkpoint import S2, _stop_after, kill_after_checkpoint
 
 
 def _sha(path) -> str:
@@ -90,19 +88,8 @@ def test_parquet_resume_after_sigkill_in_another_process(ssp_dir, tmp_path):
                          cwd=tmp_path, timeout=600)
     assert ref.returncode == 0, ref.stderr
     out = tmp_path / "run"
-    p = subprocess.Popen(args + ["--out", str(out)], env=env, cwd=tmp_path, stdout=subprocess.DEVNULL,
-                         stderr=subprocess.DEVNULL)
-    ck = out / "s2_virtual.parquet.checkpoint"
+    kill_after_checkpoint(args + ["--out", str(out)], env, tmp_path, out / "s2_virtual.parquet.checkpoint", 1500)
     deadline = time.time() + 300
-    while time.time() < deadline and p.poll() is None:
-        if ck.is_file():
-            with open(ck, "rb") as f:
-                if pickle.load(f)["step"] >= 1500:
-                    break
-        time.sleep(0.05)
-    assert p.poll() is None, "the run ended before it could be killed"
-    p.send_signal(signal.SIGKILL)
-    p.wait()
     result = out / "s2_virtual.parquet"
     while time.time() < deadline and not _readable(result):  # the writer process sees its input end and
         time.sleep(0.05)                                      # writes the footer

@@ -76,8 +76,8 @@ def _ours(ssp: Path, backend: str, algorithm: str, horizon: float, record: bool 
     return run
 
 
-def _fmpy_simulate_ssp(ssp: Path, horizon: float) -> Callable[[], None]:
-    from fmpy.ssp.simulation import simulate_ssp
+def fmpy_parameter_set(ssp: Path):
+    """The archive's bound parameters as an fmpy ``ParameterSet`` (fmpy's ``simulate_ssp`` ignores bindings)."""
     from fmpy.ssp.ssd import Parameter, ParameterSet
 
     with tempfile.TemporaryDirectory() as tmp:
@@ -88,6 +88,13 @@ def _fmpy_simulate_ssp(ssp: Path, horizon: float) -> Callable[[], None]:
             p = Parameter(name=f"{comp.name}.{name}")
             p.value = value
             pset.parameters.append(p)
+    return pset
+
+
+def _fmpy_simulate_ssp(ssp: Path, horizon: float) -> Callable[[], None]:
+    from fmpy.ssp.simulation import simulate_ssp
+
+    pset = fmpy_parameter_set(ssp)
 
     def run():
         simulate_ssp(str(ssp), stop_time=horizon, step_size=1e-3, parameter_set=pset)
