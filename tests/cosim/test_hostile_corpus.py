@@ -379,8 +379,27 @@ def test_full_disk_ends_the_run_with_one_line_and_complete_rows(ssp_dir, work):
     assert len(rows) > 2 and len({r.count(",") for r in rows}) == 1  # every row complete
 
 
+def test_full_disk_with_a_parquet_result_is_one_line(ssp_dir, work):
+    """As above, the Parquet writer process: its failed write becomes the master's one error line."""
+    import resource
+
+    cwd, _ = work
+    out = cwd / "out"
+    before = _snapshot(cwd)
+
+    def limit():
+        resource.setrlimit(resource.RLIMIT_FSIZE, (300_000, 300_000))
+
+    env = {**os.environ, "PYTHONPATH": os.pathsep.join(p for p in sys.path if p)}
+    proc = subprocess.run([sys.executable, "-m", "cosim", "run", str(ssp_dir / S1), "--out", str(out),
+                           "--stop-time", "20", "--no-progress", "--backend", "direct", "--format", "parquet"],
+                          capture_output=True, text=True, cwd=cwd, timeout=300, env=env, preexec_fn=limit)
+    line = _refused(proc, cwd, out, before)
+    assert "s1_rope.parquet" in line and "File too large" in line
+
+
 def test_corpus_is_large_enough():
-    n = len(ARCHIVES) + len(OPTIONS) + 3 + 3 + 4 + 9 + 3 + 4 + 1  # + the named tests above
+    n = len(ARCHIVES) + len(OPTIONS) + 3 + 3 + 4 + 9 + 3 + 4 + 1 + 1  # + the named tests above
     assert n >= 60
 
 
