@@ -736,8 +736,9 @@ static int reset_values(Instance *c)
  * the replay ends in the state before the refused step; as a check its outputs must equal the
  * committed ones bit for bit.  The base moves to the current state every jcap steps (one pickle per
  * jcap steps; resources/hmi_fmu.json journal_steps, 0 = no journal), at fmi2ExitInitializationMode
- * and at fmi2SetFMUstate (a copy of the state's pickle).  A component that cannot be pickled, or String inputs, leave the step
- * untransactional: a failed step then leaves the component invalid, as the message says.
+ * and at fmi2SetFMUstate (a copy of the state's pickle).  A component that cannot be pickled, or
+ * one with String inputs, has no journal: a failed step then leaves the component invalid, as the
+ * message says.
  */
 
 static int pickle_model(Instance *c, char **blob, size_t *len, char *msg, size_t n);
