@@ -75,10 +75,13 @@ def recommend(study_file, out_dir, rows: Optional[List[dict]] = None, ssp=None) 
     rope lengths, ``r_opt``, gains), ``curvature_bands`` (edges of ``1 / curvature_from``, 1/m;
     ``curvature_from`` defaults to ``UserModel.R``), ``speed_bands`` (edges of ``speed_from``,
     m/s; default ``UserModel.v_walk``), ``objective`` (default ``after_startup.margin_m``,
-    maximised), ``constraint`` (default ``after_startup.min_user_clearance_m``, must be > 0),
-    and ``aggregate`` (``"min"``: worst case over seeds and motions of a band, default, or
+    maximised), ``constraint`` (default ``after_startup.min_user_clearance_m``, must exceed
+    ``constraint_min``, default 0), ``limits`` (optional table metric -> largest value every run
+    of a candidate must keep, e.g. the battery's pass criteria as seconds of the run), and
+    ``aggregate`` (``"min"``: worst case over seeds and motions of a band, default, or
     ``"mean"``).  A candidate qualifies in a band only if every one of its runs there
-    succeeded and kept the constraint positive; ties go to the first candidate in sorted order.
+    succeeded, kept the constraint above ``constraint_min`` and every limit; ties go to the
+    first candidate in sorted order.
 
     Parameters
     ----------
@@ -102,6 +105,8 @@ def recommend(study_file, out_dir, rows: Optional[List[dict]] = None, ssp=None) 
     objective = cfg.get("objective", "after_startup.margin_m")
     constraint = cfg.get("constraint", "after_startup.min_user_clearance_m")
     how = cfg.get("aggregate", "min")
+    c_min = float(cfg.get("constraint_min", 0.0))
+    limits = {str(k): float(v) for k, v in dict(cfg.get("limits", {})).items()}
     if how not in ("min", "mean"):
         raise CosimError(f"{study.name}: [recommend] aggregate must be 'min' or 'mean'")
     k_from = cfg.get("curvature_from", "UserModel.R")
@@ -109,10 +114,16 @@ def recommend(study_file, out_dir, rows: Optional[List[dict]] = None, ssp=None) 
     k_bands = _bands(cfg.get("curvature_bands", [0.0, 10.0]), "curvature")
     v_bands = _bands(cfg.get("speed_bands", [0.0, 10.0]), "speed")
     if rows is None:
-        rows, _ = build_table(study, read_journal(out_dir / JOURNAL))
+        records = read_journal(out_dir / JOURNAL) if (out_dir / JOURNAL).is_file() else []
+        rows, _ = build_table(study, records)
+        if not rows:
+            raise CosimError(_no_rows_reason(study, records, out_dir))
     if rows and (objective not in rows[0] or constraint not in rows[0]):
         raise CosimError(f"{study.name}: the objective {objective} and constraint {constraint} must be kept "
                          "metrics of the study ([study] metrics)")
+    if rows and any(k not in rows[0] for k in limits):
+        raise CosimError(f"{study.name}: [recommend] limits names {', '.join(k for k in limits if k not in rows[0])}, "
+                         "which are not kept metrics of the study ([study] metrics)")
     missing = [n for n in tune if n not in study.varied]
     if missing:
         raise CosimError(f"{study.name}: [recommend] tune names {', '.join(missing)}, which the study does not vary")
@@ -133,6 +144,8 @@ def recommend(study_file, out_dir, rows: Optional[List[dict]] = None, ssp=None) 
     order.sort(key=lambda k: ([b[2] for b in k_bands].index(k[0]), [b[2] for b in v_bands].index(k[1])))
     rec_dir = out_dir / "recommend"
     rec_dir.mkdir(parents=True, exist_ok=True)
+    for stale in rec_dir.glob("*.ssv"):      # a class without a candidate now must not keep an old set
+        stale.unlink()
     results = []
     for key in order:
         cands = groups[key]
@@ -145,7 +158,9 @@ def recommend(study_file, out_dir, rows: Optional[List[dict]] = None, ssp=None) 
                 continue
             obj = [r[objective] for r in rs]
             con = [r[constraint] for r in rs]
-            if any(v is None or not math.isfinite(v) for v in obj + con) or not min(con) > 0.0:
+            if any(v is None or not math.isfinite(v) for v in obj + con) or not min(con) > c_min:
+                continue
+            if any(r[k] is None or not r[k] <= lim for r in rs for k, lim in limits.items()):
                 continue
             n_feasible += 1
             score = min(obj) if how == "min" else sum(obj) / len(obj)
@@ -163,8 +178,20 @@ def recommend(study_file, out_dir, rows: Optional[List[dict]] = None, ssp=None) 
         if best:
             rec.ssv = write_ssv(rec_dir / f"{_class_name(key)}.ssv", _class_name(key), rec.values)
         results.append(rec)
-    _write_recommendation_tables(results, tune, objective, constraint, how, rec_dir, k_from, v_from)
+    _write_recommendation_tables(results, tune, objective, constraint, how, rec_dir, k_from, v_from, c_min, limits)
     return results
+
+
+def _no_rows_reason(study: Study, records: List[dict], out_dir: Path) -> str:
+    """Why a study folder has no runs to recommend from (instead of an empty table)."""
+    where = out_dir / JOURNAL
+    if not records:
+        return f"{study.name}: no runs in {where}: run 'python -m cosim study run' with this --out first"
+    hashes = {r.get("config_hash") for r in records}
+    return (f"{study.name}: none of the {len(records)} runs in {where} was made with this configuration "
+            f"(config hash {study.config_hash()}, journal has {', '.join(sorted(str(h) for h in hashes))}): "
+            f"the SSP archive {study.ssp} or the study's fixed settings changed since 'study run'; "
+            "rerun 'study run' (same --out) or pass the archive it used with --ssp")
 
 
 def _class_name(key: Tuple[str, str]) -> str:
@@ -172,7 +199,8 @@ def _class_name(key: Tuple[str, str]) -> str:
 
 
 
-def _write_recommendation_tables(results, tune, objective, constraint, how, folder: Path, k_from, v_from):
+def _write_recommendation_tables(results, tune, objective, constraint, how, folder: Path, k_from, v_from,
+                                 c_min: float = 0.0, limits: Optional[Dict[str, float]] = None):
     import csv as csvmod
 
     cols = ["curvature_band_1_per_m", "speed_band_m_s", "n_runs", "n_candidates", "n_feasible", *tune,
@@ -190,8 +218,9 @@ def _write_recommendation_tables(results, tune, objective, constraint, how, fold
     def fmt(c):
         return f"{c:.4g}" if isinstance(c, float) else str(c)
 
+    lim = "".join(f", {k} <= {v:g}" for k, v in (limits or {}).items())
     md = [f"Recommendation: curvature = 1/{k_from}, speed = {v_from}; maximise {objective} ({how} over the "
-          f"runs of a class) subject to {constraint} > 0 and no failed run.", "",
+          f"runs of a class) subject to {constraint} > {c_min:g}{lim} in every run and no failed run.", "",
           "| " + " | ".join(cols) + " |", "|" + "---|" * len(cols)]
     md += ["| " + " | ".join(fmt(c) for c in row) + " |" for row in rows]
     (folder / "recommendation.md").write_text("\n".join(md) + "\n")
