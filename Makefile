@@ -49,9 +49,10 @@ fmus: $(FMUS) $(CMASTER)
 $(CMASTER): src/cosim/engine/native/cmaster.c src/cosim/engine/native/Makefile
 	$(MAKE) -s -C src/cosim/engine/native OUT=$(CURDIR)/build/native
 
-# An FMU is rebuilt only when a file it bundles changes (fmus/build.py --list-sources NAME).
+# An FMU is rebuilt only when a file it bundles changes (fmus/build.py --list-sources NAME), or the set of
+# those files or their contents (the stamp build/fmus/.NAME.sources, kept by --stamp: a `git mv` keeps times).
 .SECONDEXPANSION:
-build/fmus/%.fmu: $$(shell $(PYTHON) fmus/build.py --list-sources $$*) | $(STAMP)
+build/fmus/%.fmu: $$(shell $(PYTHON) fmus/build.py --list-sources $$* --stamp build/fmus) | $(STAMP)
 	$(PY) fmus/build.py --out build/fmus $*
 
 ssp: $(SSP_STAMP)

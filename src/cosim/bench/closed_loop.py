@@ -96,8 +96,8 @@ def _master_loop(loop: str):
             os.environ["COSIM_MASTER"] = old
 
 
-def _fmpy_simulate_ssp(ssp: Path, horizon: float) -> Callable[[], None]:
-    from fmpy.ssp.simulation import simulate_ssp
+def fmpy_parameter_set(ssp: Path):
+    """The archive's bound parameters as an fmpy ``ParameterSet`` (fmpy's ``simulate_ssp`` ignores bindings)."""
     from fmpy.ssp.ssd import Parameter, ParameterSet
 
     with tempfile.TemporaryDirectory() as tmp:
@@ -108,6 +108,13 @@ def _fmpy_simulate_ssp(ssp: Path, horizon: float) -> Callable[[], None]:
             p = Parameter(name=f"{comp.name}.{name}")
             p.value = value
             pset.parameters.append(p)
+    return pset
+
+
+def _fmpy_simulate_ssp(ssp: Path, horizon: float) -> Callable[[], None]:
+    from fmpy.ssp.simulation import simulate_ssp
+
+    pset = fmpy_parameter_set(ssp)
 
     def run():
         simulate_ssp(str(ssp), stop_time=horizon, step_size=1e-3, parameter_set=pset)
@@ -388,8 +395,8 @@ def run_all(ssp_dir: Path, out: Path, horizon: float = 5.0, repeat: int = 3) -> 
           "Targets: one fmi2GetReal of all outputs under 1 us; one fmi2DoStep within 2 us of the "
           "component's own `do_step` (interleaved blocks, best of each).\n",
           _table(result["fmi_calls"], ["fmu", "getReal_all_outputs_us", "real_outputs", "doStep_us",
-                                       "component_step_us", "doStep_minus_component_us", "target_getReal_lt_1us",
-                                       "target_doStep_within_2us"]),
+                                       "component_step_us", "doStep_minus_component_us", "journal_pickle_us_per_step",
+                                       "target_getReal_lt_1us", "target_doStep_within_2us"]),
           "\n## Memory\n", _table([result["memory"]], ["run", "max_rss_MiB", "exit_code"]),
           "\n## Where our runner's time goes (cProfile self time, s1_rope)\n",
           _table([{"category": k, "share": v["share"], "seconds": v["seconds"]}
