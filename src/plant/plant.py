@@ -74,7 +74,7 @@ class Plant(Component):
                                  f"initial PPU must lie in the box [{self.y_L_min}, {self.y_L_max}] m")
         r_i, r_e = self.l2 - self.l1, self.l1 + self.l2
         if self.arm_model == LINKAGE:
-            for name in ("m_link1", "m_link2", "tau_max", "omega_max"):
+            for name in ("m_link1", "m_link2", "m_handle", "tau_max", "omega_max"):
                 v = getattr(self, name)
                 if not v > 0.0:
                     raise ParameterError(name, v, "must be positive for the linkage (arm_model = 1)")

@@ -119,6 +119,7 @@ def test_clearance_outputs():
     ({"nonsense": 1.0}, "nonsense"),
     ({"arm_model": 1, "m_link1": 0.0}, "m_link1"),
     ({"arm_model": 1, "tau_max": 0.0}, "tau_max"),
+    ({"arm_model": 1, "m_handle": 0.0}, "m_handle"),       # a massless pymunk body: every step would fail
     ({"arm_model": 1, "stop_margin": 0.05, "l1": 0.04, "l2": 0.1, "x_E0_x": 1.9}, "stop_margin"),
     ({"arm_model": 1, "x_E0_x": 2.0 - 0.9925}, "x_E0_x"),    # r inside r_e but beyond the stretched stop
     ({"arm_model": 1, "J_motor": 0.0, "dt_sub_max": 0.005}, "tau_max"),   # explicit speed limit unstable
