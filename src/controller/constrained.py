@@ -185,12 +185,25 @@ class ConstrainedPlanner:
         self.radii = radii
         m = p.margin_box
         self.box = (box[0] + m, box[1] - m, box[2] + m, box[3] - m)
+        mc = max(float(p.clip_margin), float(getattr(p, "box_margin", 0.0)))
+        self.r_slide2 = max(self.r_opt - float(p.dr_slide), 0.0) ** 2
+        self.box_clip = (box[0] + mc, box[1] - mc, box[2] + mc, box[3] - mc)
         # Delta_min(d, r) on a grid of d (linear interpolation), one row per radius
         self._d_step = 0.02
         n = 101                                      # d in [0, 2] m
         self._tables = [[body_half_angle(i * self._d_step, rr, p.clear_body, p.l1, p.l2, p.r_body,
                                          p.r_ppu_body, p.r_link) for i in range(n)] for rr in radii]
         self._n = n
+        # relaxed level (C9): the box margin down to margin_box_min, the body's to clear_body_min,
+        # radii within margin_r_min of r_i, r_e; its own tables, indexed after the first ones
+        lo2, hi2 = r_i + p.margin_r_min, r_e - p.margin_r_min
+        radii2 = [rr for rr in (self.r_opt + dr for dr in (0.0, -0.08, 0.08, -0.16, 0.12, -0.24, -0.3))
+                  if lo2 <= rr <= hi2]
+        self.radii2 = radii2
+        m2 = min(float(p.margin_box_min), m)
+        self.box2 = (box[0] + m2, box[1] - m2, box[2] + m2, box[3] - m2)
+        self._tables += [[body_half_angle(i * self._d_step, rr, p.clear_body_min, p.l1, p.l2, p.r_body,
+                                          p.r_ppu_body, p.r_link) for i in range(n)] for rr in radii2]
         self.T_pred, self.tau_v = float(p.T_pred), float(p.tau_v_pred)
         self.L_heading, self.l_curv = float(p.L_heading), float(p.l_curv)
         self.L_turn, self.theta_max, self.omega_max = float(p.L_turn), float(p.theta_max), float(p.omega_max)
@@ -235,12 +248,13 @@ class ConstrainedPlanner:
         f = x - i
         return tab[i] + f * (tab[i + 1] - tab[i])
 
-    def _box_arcs(self, r, px, py, shift, arcs):
+    def _box_arcs(self, r, px, py, shift, arcs, box=None):
         """Append the arcs the box excludes for a hand at ``(px, py)``, turned back by ``shift``.
 
-        Returns False when the box excludes every direction at radius ``r`` (C2).
+        Returns False when the box excludes every direction at radius ``r`` (C2).  ``box`` is
+        ``(x_min, x_max, y_min, y_max)`` already shrunk by its margin (default: ``margin_box``).
         """
-        x0, x1, y0, y1 = self.box
+        x0, x1, y0, y1 = self.box if box is None else box
         for a, c in (((x1 - px) / r, 0.0), ((px - x0) / r, _PI), ((y1 - py) / r, 0.5 * _PI),
                      ((py - y0) / r, -0.5 * _PI)):
             if a < 1.0:
@@ -350,7 +364,19 @@ class ConstrainedPlanner:
             if target is not None:
                 break
         if target is None:
-            level = 2
+            # relaxed level (C9): smaller margins to box, body and annulus, no prediction
+            level, n1 = 2, len(self.radii)
+            for j in range(len(self.radii2)):
+                rr = self.radii2[j]
+                arcs = [(body_c, self._half_angle(n1 + j, d))]
+                if not self._box_arcs(rr, px, py, 0.0, arcs, self.box2):
+                    continue
+                target = self._choose(pref, arcs, body_c)
+                if target is not None:
+                    r_t = rr
+                    break
+        if target is None:
+            level, r_t = 3, self.r_opt
             target = self._choose(pref, [(body_c, self._half_angle(0, d))], body_c)
             if target is None:
                 target = body_c + _PI
@@ -467,4 +493,38 @@ class ConstrainedPlanner:
         if r != r_t:
             r += self._k_r * (r_t - r)                  # radius changes over about 0.3 s
             self.r = r
-        return px + r * _cos(phi), py + r * _sin(phi)
+        x, y = px + r * _cos(phi), py + r * _sin(phi)
+        x0, x1, y0, y1 = self.box_clip
+        if x < x0 or x > x1 or y < y0 or y > y1:
+            cx = x0 if x < x0 else (x1 if x > x1 else x)
+            cy = y0 if y < y0 else (y1 if y > y1 else y)
+            ddx, ddy = cx - px, cy - py
+            q = ddx * ddx + ddy * ddy
+            if q < self.r_slide2 or q > (r + 0.05) * (r + 0.05):
+                return self._slide(px, py, x, y, r)
+        return x, y
+
+    def _slide(self, px, py, x, y, r):
+        """The reference kept at the radius ``r`` where the box clips it (C10).
+
+        A point ``(x, y)`` beyond an edge of the clip box (``clip_margin`` inside the PPU box) is
+        moved along that edge to where it meets the circle of radius ``r`` about the hand ``(px, py)``,
+        on the side the point was: for the edge ``x = x_max``, ``y = p_y + sgn(y - p_y) sqrt(r^2 - (x_max -
+        p_x)^2)``.  Clipping alone would move the reference towards the hand while the direction still
+        lags (the hand then walks into the PPU); where the circle does not reach the edge, the point is
+        only clipped.
+        """
+        x0, x1, y0, y1 = self.box_clip
+        if x < x0 or x > x1:
+            x = x0 if x < x0 else x1
+            q = r * r - (x - px) * (x - px)
+            if q > 0.0:
+                y = py + math.copysign(_sqrt(q), y - py)
+        if y < y0 or y > y1:
+            y = y0 if y < y0 else y1
+            q = r * r - (y - py) * (y - py)
+            if q > 0.0:
+                x2 = px + math.copysign(_sqrt(q), x - px)
+                if x0 <= x2 <= x1:
+                    x = x2
+        return x, y

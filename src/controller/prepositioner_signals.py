@@ -138,6 +138,19 @@ SIGNALS = flatten(
     P("clear_body", "Real", "m", 0.08,
       "Method 4: clearance between the user's body and the PPU and links that the chosen "
       "direction keeps (eq. C3).", 0.0, 1.0),
+    P("margin_box_min", "Real", "m", 0.03,
+      "Method 4: margin to the PPU box of the relaxed level, used only when no direction keeps "
+      "margin_box (eq. C9).", 0.0, 0.5),
+    P("clear_body_min", "Real", "m", 0.06,
+      "Method 4: clearance to the body of the relaxed level, used only when no direction keeps "
+      "clear_body (eq. C9).", 0.0, 1.0),
+    P("margin_r_min", "Real", "m", 0.05,
+      "Method 4: the radii of the relaxed level keep this margin to r_i and r_e (eq. C9).",
+      0.0, 0.3),
+    P("dr_slide", "Real", "m", 0.2,
+      "Method 4: where the box clips the reference to less than r_opt - dr_slide from the hand (or "
+      "more than 5 cm beyond its radius), the reference slides along the box edge to its radius "
+      "instead (eq. C10).", 0.0, 1.0),
     P("r_body", "Real", "m", 0.25,
       "Method 4: radius of the user's body disc about the head (as the plant's r_body).", 0.0, 1.0),
     P("r_ppu_body", "Real", "m", 0.15,
