@@ -40,8 +40,8 @@ Among the allowed directions the chosen one minimises (when the preference itsel
     |phi - phi_pref| + w_travel |travel(phi_now -> phi)| - w_body |phi - angle(E - D)|    (C6)
 
 (``travel`` goes round the hand the way that does not pass the body).  The direction state
-follows the choice with time constant ``T_phi``, at most ``omega_max`` (lifted to 1.15 times
-the walk's turn rate ``v k`` on steady turns, up to ``omega_cap``) and ``alpha_max``, braking in
+follows the choice with time constant ``T_phi``, at most ``omega_max`` (lifted to the walk's turn
+rate ``|v k|`` plus ``omega_lead`` on steady turns, up to ``omega_cap``) and ``alpha_max``, braking in
 time (C7): ``r_opt omega_max`` is the speed relative to the hand that turning adds, which the
 arm's own 0.98 m/s limit must absorb (Sec. IV.A).  Standing still, ``psi`` and ``k`` keep
 their values; the heading is set from the walk-off direction once the head has moved
@@ -165,7 +165,8 @@ class ConstrainedPlanner:
         The prepositioner's parameters (attributes ``r_opt, l1, l2, margin_box,
         clear_body, r_body, r_ppu_body, r_link, T_pred, tau_v_pred, L_heading,
         l_curv, L_turn, theta_max, omega_max, margin_r, T_box, w_travel, w_body, s_start, T_phi,
-        alpha_max, R_circ_max, omega_cap, T_plan``).
+        alpha_max, R_circ_max, omega_cap, omega_lead, T_plan, margin_box_min, clear_body_min,
+        margin_r_min, dr_slide, clip_margin``).
 
     Notes
     -----
@@ -226,6 +227,7 @@ class ConstrainedPlanner:
         self.T_phi, self.alpha_max = float(p.T_phi), float(p.alpha_max)
         self.k_circ2 = 1.0 / (float(p.R_circ_max) ** 2)
         self.omega_cap = max(float(p.omega_cap), self.omega_max)
+        self.omega_lead = float(p.omega_lead)
         self.k_steady2 = 1.0 / (0.8 * 0.8)
         self.w = 0.0                                 # rate of phi, rad/s
         self._count, self._every, self._every_dt = 0, 1, None
@@ -464,7 +466,7 @@ class ConstrainedPlanner:
         # and an acceleration limit and braking in time (C7): the PPU's motion relative to the
         # hand, r phi', stays small and smooth, as the arm's own limits ask (Sec. IV.A)
         # (on a steady turn, radius above 0.8 m, the whole set-up turns at the walk's rate
-        # om = v k, so the rate limit is at least 1.15 |om|, up to omega_cap; a tight corner is
+        # om = v k, so the rate limit is at least |om| + omega_lead, up to omega_cap; a tight corner is
         # a transient, the PPU there keeps omega_max)
         phi = self.phi
         # self._travel(phi, target, body_c), written out (same operations)
@@ -474,7 +476,7 @@ class ConstrainedPlanner:
             err -= math.copysign(_TWO_PI, err)
         w_des = err / self.T_phi
         kk = self.k
-        lim = 1.15 * abs(om) if kk * kk < self.k_steady2 else 0.0
+        lim = (abs(om) + self.omega_lead) if kk * kk < self.k_steady2 else 0.0
         if lim > self.omega_cap:
             lim = self.omega_cap
         if lim < self.omega_max:

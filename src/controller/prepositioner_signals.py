@@ -187,9 +187,12 @@ SIGNALS = flatten(
     P("omega_max", "Real", "rad/s", 0.7,
       "Method 4: largest rate of the direction hand -> PPU reference (eq. C7; r_opt omega_max "
       "is the largest speed of the PPU relative to the hand that turning adds).", 0.01, 100.0),
-    P("omega_cap", "Real", "rad/s", 1.0,
-      "Method 4: on a steady turn the rate limit grows to 1.15 times the walk's turn rate, up "
+    P("omega_cap", "Real", "rad/s", 1.1,
+      "Method 4: on a steady turn the rate limit grows to the walk's turn rate plus omega_lead, up "
       "to omega_cap (eq. C7).", 0.01, 100.0),
+    P("omega_lead", "Real", "rad/s", 0.25,
+      "Method 4: on a steady turn the direction may turn this much faster than the walk itself, "
+      "to catch up with a lag (eq. C7).", 0.0, 100.0),
     P("alpha_max", "Real", "rad/s2", 3.0,
       "Method 4: largest angular acceleration of the direction hand -> PPU reference (eq. C7).",
       0.01, 1000.0),

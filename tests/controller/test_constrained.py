@@ -175,3 +175,49 @@ def test_start_up_keeps_every_margin_at_a_short_horizon(ssp_dir, walk, step, hor
     assert d["Plant.clearance_user"][1:].min() >= 0.05
     dt = np.diff(d["time"], prepend=d["time"][0])
     assert dt[d["UserModel.held_back"] > 0.5].sum() <= 0.01 * horizon      # the battery's criterion
+
+
+def test_a_user_standing_at_the_box_edge_with_the_hand_beyond_it_gets_a_clear_reachable_ppu():
+    # the end of walk turn_on_spot: body centre 5 cm inside the box's x_min, the hand 0.45 m beyond
+    # it.  The full margins (8 cm to box and body) leave no direction; the relaxed level (C9) must
+    # still find one: reference in the clip box, the hand inside the annulus, the arm clear of the body
+    from controller.reachability import feasible_mask as fm
+
+    p = _pp()
+    pl = p._planner
+    x0, x1, y0, y1 = pl.box_clip
+    for hy in (2.0, 2.1, 2.2):
+        E, D = (g.BOX_X_MIN + 0.05, hy), (g.BOX_X_MIN - 0.40, hy)
+        pl.phi = math.pi / 2
+        pl.r = pl.r_opt
+        for k in range(3000):     # 3 s standing: the direction and the radius settle
+            x, y = pl.step(D[0], D[1], 0.0, 0.0, E[0], E[1], 1e-3)
+        assert pl.level == 2
+        assert x0 - 1e-9 <= x <= x1 + 1e-9 and y0 - 1e-9 <= y <= y1 + 1e-9
+        r = math.hypot(x - D[0], y - D[1])
+        assert g.R_I + 0.04 <= r <= g.R_E - 0.04
+        # the arm is clear of the body by the criterion's 5 cm (the plant's top view, B1)
+        assert fm(np.array([x]), np.array([y]), D, E, **ARM, band=0.04, c_min=0.05)[0]
+
+
+def test_the_reference_slides_along_the_box_edge_instead_of_onto_the_hand():
+    # a direction that lags into a box edge: the clipped point would lie close to the hand; the slid
+    # one (C10) lies on the same edge at the planner's radius
+    p = _pp()
+    pl = p._planner
+    x0, x1, y0, y1 = pl.box_clip
+    rng = random.Random(7)
+    n = 0
+    for _ in range(2000):
+        px, py = rng.uniform(x1 - 0.7, x1 - 0.1), rng.uniform(y0 + 1.0, y1 - 1.0)
+        r, phi = rng.uniform(0.6, 0.9), rng.uniform(-1.2, 1.2)
+        x, y = px + r * math.cos(phi), py + r * math.sin(phi)
+        if x <= x1:
+            continue
+        sx, sy = pl._slide(px, py, x, y, r)
+        assert sx == x1 and y0 <= sy <= y1
+        assert math.hypot(sx - px, sy - py) == pytest.approx(r, abs=1e-9)
+        assert math.hypot(sx - px, sy - py) >= math.hypot(x1 - px, y - py) - 1e-12   # never nearer the hand
+        assert (sy - py) * (y - py) >= 0.0                                           # on the side it was
+        n += 1
+    assert n > 100
