@@ -37,9 +37,10 @@ walked distance, low-passed over ``l_curv``.  Two more constraints look ahead:
 
 Among the allowed directions the chosen one minimises (when the preference itself is excluded)
 
-    |phi - phi_pref| + w_travel |travel(phi_now -> phi)| - w_body |phi - angle(E - D)|    (C6)
+    |phi - phi_pref| + w_travel |travel(phi_now -> phi)| - w_body |phi - angle(E - D)|
+        - w_centre cos(phi - angle(B - D))                                                 (C6)
 
-(``travel`` goes round the hand the way that does not pass the body).  The direction state
+(``travel`` goes round the hand the way that does not pass the body; ``B`` the centre of the PPU box).  The direction state
 follows the choice with time constant ``T_phi``, at most ``omega_max`` (lifted to the walk's turn
 rate ``|v k|`` plus ``omega_lead`` on steady turns, up to ``omega_cap``) and ``alpha_max``, braking in
 time (C7): ``r_opt omega_max`` is the speed relative to the hand that turning adds, which the
@@ -235,6 +236,9 @@ class ConstrainedPlanner:
         self._k_dt = None
         self._plan_out = None
         self.w_body = float(p.w_body)
+        self.w_centre = float(p.w_centre)
+        self.cx, self.cy = 0.5 * (box[0] + box[1]), 0.5 * (box[2] + box[3])
+        self.centre_dir = 0.0
         self.phi = phi0
         self.r = self.r_opt
         self.feasible = True
@@ -279,7 +283,10 @@ class ConstrainedPlanner:
         The cost of a direction is its distance from the preferred one, plus ``w_travel`` times
         the angle the direction state must travel to reach it without passing the body, minus
         ``w_body`` times its angle from the body direction (the side away from the body is
-        preferred, which decides between the two sides of an arc the box excludes).
+        preferred, which decides between the two sides of an arc the box excludes), minus
+        ``w_centre`` times the cosine of its angle from the direction hand -> box centre (walking
+        at an edge of the box, the PPU gives way towards the room's middle, where the walk will turn;
+        a noisy heading otherwise decides that side by chance).
         """
         for c, h in arcs:
             if abs(wrap(pref - c)) < h:
@@ -287,11 +294,12 @@ class ConstrainedPlanner:
         else:
             return pref
         phi, w, wb = self.phi, self.w_travel, self.w_body
+        wc, cc = self.w_centre, self.centre_dir
         best, best_e = None, 1e9
         for c, h in arcs:
             for cand in (c + h + 1e-6, c - h - 1e-6):
                 e = (abs(wrap(cand - pref)) + w * abs(self._travel(phi, cand, body_c))
-                     - wb * abs(wrap(cand - body_c)))
+                     - wb * abs(wrap(cand - body_c)) - wc * _cos(cand - cc))
                 if e >= best_e:
                     continue
                 for c2, h2 in arcs:
@@ -306,6 +314,7 @@ class ConstrainedPlanner:
         bx, by = ex - px, ey - py
         d = _sqrt(bx * bx + by * by)
         body_c = _atan2(by, bx) if d > EPS_DIST else self.phi + _PI
+        self.centre_dir = _atan2(self.cy - py, self.cx - px)
         # preferred direction (C4)
         th = self.L_turn * self.k
         th = self.theta_max if th > self.theta_max else (-self.theta_max if th < -self.theta_max else th)

@@ -135,7 +135,7 @@ SIGNALS = flatten(
     P("clip_margin", "Real", "m", 0.02,
       "Method 4: the reference is clipped at least this far inside the PPU box (never onto the "
       "end stops); must stay below margin_box to matter.", 0.0, 0.5),
-    P("clear_body", "Real", "m", 0.08,
+    P("clear_body", "Real", "m", 0.09,
       "Method 4: clearance between the user's body and the PPU and links that the chosen "
       "direction keeps (eq. C3).", 0.0, 1.0),
     P("margin_box_min", "Real", "m", 0.03,
@@ -181,6 +181,11 @@ SIGNALS = flatten(
     P("w_body", "Real", "1", 1.5,
       "Method 4: weight of the angle from the body direction (counted negative) in the cost of "
       "a direction (the side away from the body is preferred, eq. C6).", 0.0, 100.0),
+    P("w_centre", "Real", "1", 1.0,
+      "Method 4: weight of the cosine of the angle between a direction and the direction from the "
+      "hand to the box centre, counted negative in the cost of a direction (where the box excludes "
+      "straight ahead, the side towards the room's middle, where a walk turns, is preferred; eq. C6).",
+      0.0, 100.0),
     P("R_circ_max", "Real", "m", 4.0,
       "Method 4: on a walked curve of radius below this, the direction must also keep the PPU's "
       "circle about the turn centre inside the box (steady-turn constraint, eq. C8).", 0.1, 100.0),

@@ -25,19 +25,20 @@ INFEASIBLE = {
 }
 
 #: (walk, step in ms) -> why method 4 does not pass it yet (docs/prepositioner.md, where it breaks down)
-_FAST = "1.4 m/s: the walk's own turn needs 0.8 rad/s of the direction, 0.64 m/s of the arm's 0.98 m/s"
-_CORNER = ("90-degree corners / inside corners: the hand sweeps faster than the direction may turn "
+_CORNER = ("90-degree corners at 1.2 m/s: the hand sweeps round faster than the direction may turn "
            "within the arm's 0.98 m/s (AD8); the user is held back and meets the links")
-_SPOT = "a turn on the spot sweeps the hand round the body at 0.7 m/s; the PPU must go round it faster"
+_EIGHT = "0.8 m lobes: the curvature reverses every lobe faster than the direction follows"
+_SPOT = ("the turn on the spot sweeps the hand round the body at 0.7 m/s, the PPU lags and the links "
+         "come within 5 cm of the body; at the end the hand stands 0.45 m beyond the box")
+_INSIDE_REV = ("no continuous PPU path: the set of good PPU positions (B1) splits after the corner and the "
+               "part the PPU can reach from the start vanishes at t = 11 s (report of issue #15)")
 NOT_YET = {
-    ("circle_r175_ccw_fast", 1.0): _FAST,
-    ("s2_outside_reverse", 1.0): "held back 0.23 s (1.5 %) at the right turn with the hand to the right",
-    ("s2_inside_reverse", 1.0): _CORNER, ("s2_inside_reverse", 10.0): _CORNER,
+    ("s2_outside_reverse", 1.0): "held back 0.23 s (1.5 %) as the hand, on the inside, sweeps round the right turn",
+    ("s2_inside_reverse", 1.0): _INSIDE_REV, ("s2_inside_reverse", 10.0): _INSIDE_REV,
     ("rectangle_cw_fast", 1.0): _CORNER, ("rectangle_cw_fast", 10.0): _CORNER,
-    ("figure_eight", 1.0): "0.8 m lobes: curvature reverses every lobe faster than the direction follows",
-    ("figure_eight", 10.0): "0.8 m lobes: curvature reverses every lobe faster than the direction follows",
+    ("figure_eight", 1.0): _EIGHT, ("figure_eight", 10.0): _EIGHT,
     ("turn_on_spot", 1.0): _SPOT, ("turn_on_spot", 10.0): _SPOT,
-    ("noisy_square", 1.0): _CORNER, ("noisy_square", 10.0): _CORNER,
+    ("noisy_square", 1.0): "5 cm noise, 1 m outliers: held back 0.3 s (2 %) and 4 mm clearance at a corner (worst seed)",
 }
 
 
