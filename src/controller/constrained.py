@@ -49,6 +49,14 @@ their values; the heading is set from the walk-off direction once the head has m
 ``s_start``: the start-up needs no rope to build up, so there is no dip towards ``r_i``
 while a long rope gathers curvature.  The choice (C2-C6, C8) is made every ``T_plan``, the
 direction (C7) and the reference (C1) every step.
+
+Where no direction keeps the full margins (C2-C5, C8 at every radius), a relaxed level (C9) lowers
+them (``margin_box_min``, ``clear_body_min``, radii within ``margin_r_min`` of ``r_i, r_e``) before
+the body alone is left.  Where the box clip would put the reference within ``r_opt - dr_slide`` of
+the hand or more than 5 cm beyond its radius ``r``, the reference slides along the box edge to
+the circle of radius ``r`` instead (C10): on the edge ``x = x_max``,
+
+    y = D_y + sgn(y - D_y) sqrt(r^2 - (x_max - D_x)^2).                                  (C10)
 """
 from __future__ import annotations
 
