@@ -40,15 +40,15 @@ Among the allowed directions the chosen one minimises (when the preference itsel
     |phi - phi_pref| + w_travel |travel(phi_now -> phi)| - w_body |phi - angle(E - D)|
         - w_centre cos(phi - angle(B - D))                                                 (C6)
 
-(``travel`` goes round the hand the way that does not pass the body; ``B`` the centre of the PPU box).  The direction state
-follows the choice with time constant ``T_phi``, at most ``omega_max`` (lifted to the walk's turn
-rate ``|v k|`` plus ``omega_lead`` on steady turns, up to ``omega_cap``) and ``alpha_max``, braking in
-time (C7): ``r_opt omega_max`` is the speed relative to the hand that turning adds, which the
-arm's own 0.98 m/s limit must absorb (Sec. IV.A).  Standing still, ``psi`` and ``k`` keep
-their values; the heading is set from the walk-off direction once the head has moved
-``s_start``: the start-up needs no rope to build up, so there is no dip towards ``r_i``
-while a long rope gathers curvature.  The choice (C2-C6, C8) is made every ``T_plan``, the
-direction (C7) and the reference (C1) every step.
+(``travel`` goes round the hand the way that does not pass the body; ``B`` the centre of the PPU
+box). The direction state follows the choice with time constant ``T_phi``, at most ``omega_max``
+(lifted to the walk's turn rate ``|v k|`` plus ``omega_lead`` on steady turns, up to
+``omega_cap``) and ``alpha_max``, braking in time (C7): ``r_opt omega_max`` is the speed
+relative to the hand that turning adds, which the arm's own 0.98 m/s limit must absorb (Sec.
+IV.A). Standing still, ``psi`` and ``k`` keep their values; the heading is set from the walk-off
+direction once the head has moved ``s_start``: the start-up needs no rope to build up, so there
+is no dip towards ``r_i`` while a long rope gathers curvature. The choice (C2-C6, C8) is made
+every ``T_plan``, the direction (C7) and the reference (C1) every step.
 
 Where no direction keeps the full margins (C2-C5, C8 at every radius), a relaxed level (C9) lowers
 them (``margin_box_min``, ``clear_body_min``, radii within ``margin_r_min`` of ``r_i, r_e``) before

@@ -38,7 +38,8 @@ NOT_YET = {
     ("rectangle_cw_fast", 1.0): _CORNER, ("rectangle_cw_fast", 10.0): _CORNER,
     ("figure_eight", 1.0): _EIGHT, ("figure_eight", 10.0): _EIGHT,
     ("turn_on_spot", 1.0): _SPOT, ("turn_on_spot", 10.0): _SPOT,
-    ("noisy_square", 1.0): "5 cm noise, 1 m outliers: held back 0.3 s (2 %) and 4 mm clearance at a corner (worst seed)",
+    ("noisy_square", 1.0): ("5 cm noise, 1 m outliers: held back 0.3 s (2 %) and 4 mm clearance at a corner "
+                            "(worst seed)"),
 }
 
 
