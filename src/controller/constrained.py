@@ -37,17 +37,26 @@ walked distance, low-passed over ``l_curv``.  Two more constraints look ahead:
 
 Among the allowed directions the chosen one minimises (when the preference itself is excluded)
 
-    |phi - phi_pref| + w_travel |travel(phi_now -> phi)| - w_body |phi - angle(E - D)|    (C6)
+    |phi - phi_pref| + w_travel |travel(phi_now -> phi)| - w_body |phi - angle(E - D)|
+        - w_centre cos(phi - angle(B - D))                                                 (C6)
 
-(``travel`` goes round the hand the way that does not pass the body).  The direction state
-follows the choice with time constant ``T_phi``, at most ``omega_max`` (lifted to 1.15 times
-the walk's turn rate ``v k`` on steady turns, up to ``omega_cap``) and ``alpha_max``, braking in
-time (C7): ``r_opt omega_max`` is the speed relative to the hand that turning adds, which the
-arm's own 0.98 m/s limit must absorb (Sec. IV.A).  Standing still, ``psi`` and ``k`` keep
-their values; the heading is set from the walk-off direction once the head has moved
-``s_start``: the start-up needs no rope to build up, so there is no dip towards ``r_i``
-while a long rope gathers curvature.  The choice (C2-C6, C8) is made every ``T_plan``, the
-direction (C7) and the reference (C1) every step.
+(``travel`` goes round the hand the way that does not pass the body; ``B`` the centre of the PPU
+box). The direction state follows the choice with time constant ``T_phi``, at most ``omega_max``
+(lifted to the walk's turn rate ``|v k|`` plus ``omega_lead`` on steady turns, up to
+``omega_cap``) and ``alpha_max``, braking in time (C7): ``r_opt omega_max`` is the speed
+relative to the hand that turning adds, which the arm's own 0.98 m/s limit must absorb (Sec.
+IV.A). Standing still, ``psi`` and ``k`` keep their values; the heading is set from the walk-off
+direction once the head has moved ``s_start``: the start-up needs no rope to build up, so there
+is no dip towards ``r_i`` while a long rope gathers curvature. The choice (C2-C6, C8) is made
+every ``T_plan``, the direction (C7) and the reference (C1) every step.
+
+Where no direction keeps the full margins (C2-C5, C8 at every radius), a relaxed level (C9) lowers
+them (``margin_box_min``, ``clear_body_min``, radii within ``margin_r_min`` of ``r_i, r_e``) before
+the body alone is left.  Where the box clip would put the reference within ``r_opt - dr_slide`` of
+the hand or more than 5 cm beyond its radius ``r``, the reference slides along the box edge to
+the circle of radius ``r`` instead (C10): on the edge ``x = x_max``,
+
+    y = D_y + sgn(y - D_y) sqrt(r^2 - (x_max - D_x)^2).                                  (C10)
 """
 from __future__ import annotations
 
@@ -165,7 +174,8 @@ class ConstrainedPlanner:
         The prepositioner's parameters (attributes ``r_opt, l1, l2, margin_box,
         clear_body, r_body, r_ppu_body, r_link, T_pred, tau_v_pred, L_heading,
         l_curv, L_turn, theta_max, omega_max, margin_r, T_box, w_travel, w_body, s_start, T_phi,
-        alpha_max, R_circ_max, omega_cap, T_plan``).
+        alpha_max, R_circ_max, omega_cap, omega_lead, T_plan, margin_box_min, clear_body_min,
+        margin_r_min, dr_slide, clip_margin``).
 
     Notes
     -----
@@ -185,12 +195,25 @@ class ConstrainedPlanner:
         self.radii = radii
         m = p.margin_box
         self.box = (box[0] + m, box[1] - m, box[2] + m, box[3] - m)
+        mc = max(float(p.clip_margin), float(getattr(p, "box_margin", 0.0)))
+        self.r_slide2 = max(self.r_opt - float(p.dr_slide), 0.0) ** 2
+        self.box_clip = (box[0] + mc, box[1] - mc, box[2] + mc, box[3] - mc)
         # Delta_min(d, r) on a grid of d (linear interpolation), one row per radius
         self._d_step = 0.02
         n = 101                                      # d in [0, 2] m
         self._tables = [[body_half_angle(i * self._d_step, rr, p.clear_body, p.l1, p.l2, p.r_body,
                                          p.r_ppu_body, p.r_link) for i in range(n)] for rr in radii]
         self._n = n
+        # relaxed level (C9): the box margin down to margin_box_min, the body's to clear_body_min,
+        # radii within margin_r_min of r_i, r_e; its own tables, indexed after the first ones
+        lo2, hi2 = r_i + p.margin_r_min, r_e - p.margin_r_min
+        radii2 = [rr for rr in (self.r_opt + dr for dr in (0.0, -0.08, 0.08, -0.16, 0.12, -0.24, -0.3))
+                  if lo2 <= rr <= hi2]
+        self.radii2 = radii2
+        m2 = min(float(p.margin_box_min), m)
+        self.box2 = (box[0] + m2, box[1] - m2, box[2] + m2, box[3] - m2)
+        self._tables += [[body_half_angle(i * self._d_step, rr, p.clear_body_min, p.l1, p.l2, p.r_body,
+                                          p.r_ppu_body, p.r_link) for i in range(n)] for rr in radii2]
         self.T_pred, self.tau_v = float(p.T_pred), float(p.tau_v_pred)
         self.L_heading, self.l_curv = float(p.L_heading), float(p.l_curv)
         self.L_turn, self.theta_max, self.omega_max = float(p.L_turn), float(p.theta_max), float(p.omega_max)
@@ -213,6 +236,7 @@ class ConstrainedPlanner:
         self.T_phi, self.alpha_max = float(p.T_phi), float(p.alpha_max)
         self.k_circ2 = 1.0 / (float(p.R_circ_max) ** 2)
         self.omega_cap = max(float(p.omega_cap), self.omega_max)
+        self.omega_lead = float(p.omega_lead)
         self.k_steady2 = 1.0 / (0.8 * 0.8)
         self.w = 0.0                                 # rate of phi, rad/s
         self._count, self._every, self._every_dt = 0, 1, None
@@ -220,6 +244,9 @@ class ConstrainedPlanner:
         self._k_dt = None
         self._plan_out = None
         self.w_body = float(p.w_body)
+        self.w_centre = float(p.w_centre)
+        self.cx, self.cy = 0.5 * (box[0] + box[1]), 0.5 * (box[2] + box[3])
+        self.centre_dir = 0.0
         self.phi = phi0
         self.r = self.r_opt
         self.feasible = True
@@ -235,12 +262,13 @@ class ConstrainedPlanner:
         f = x - i
         return tab[i] + f * (tab[i + 1] - tab[i])
 
-    def _box_arcs(self, r, px, py, shift, arcs):
+    def _box_arcs(self, r, px, py, shift, arcs, box=None):
         """Append the arcs the box excludes for a hand at ``(px, py)``, turned back by ``shift``.
 
-        Returns False when the box excludes every direction at radius ``r`` (C2).
+        Returns False when the box excludes every direction at radius ``r`` (C2).  ``box`` is
+        ``(x_min, x_max, y_min, y_max)`` already shrunk by its margin (default: ``margin_box``).
         """
-        x0, x1, y0, y1 = self.box
+        x0, x1, y0, y1 = self.box if box is None else box
         for a, c in (((x1 - px) / r, 0.0), ((px - x0) / r, _PI), ((y1 - py) / r, 0.5 * _PI),
                      ((py - y0) / r, -0.5 * _PI)):
             if a < 1.0:
@@ -263,7 +291,10 @@ class ConstrainedPlanner:
         The cost of a direction is its distance from the preferred one, plus ``w_travel`` times
         the angle the direction state must travel to reach it without passing the body, minus
         ``w_body`` times its angle from the body direction (the side away from the body is
-        preferred, which decides between the two sides of an arc the box excludes).
+        preferred, which decides between the two sides of an arc the box excludes), minus
+        ``w_centre`` times the cosine of its angle from the direction hand -> box centre (walking
+        at an edge of the box, the PPU gives way towards the room's middle, where the walk will turn;
+        a noisy heading otherwise decides that side by chance).
         """
         for c, h in arcs:
             if abs(wrap(pref - c)) < h:
@@ -271,11 +302,12 @@ class ConstrainedPlanner:
         else:
             return pref
         phi, w, wb = self.phi, self.w_travel, self.w_body
+        wc, cc = self.w_centre, self.centre_dir
         best, best_e = None, 1e9
         for c, h in arcs:
             for cand in (c + h + 1e-6, c - h - 1e-6):
                 e = (abs(wrap(cand - pref)) + w * abs(self._travel(phi, cand, body_c))
-                     - wb * abs(wrap(cand - body_c)))
+                     - wb * abs(wrap(cand - body_c)) - wc * _cos(cand - cc))
                 if e >= best_e:
                     continue
                 for c2, h2 in arcs:
@@ -290,6 +322,7 @@ class ConstrainedPlanner:
         bx, by = ex - px, ey - py
         d = _sqrt(bx * bx + by * by)
         body_c = _atan2(by, bx) if d > EPS_DIST else self.phi + _PI
+        self.centre_dir = _atan2(self.cy - py, self.cx - px)
         # preferred direction (C4)
         th = self.L_turn * self.k
         th = self.theta_max if th > self.theta_max else (-self.theta_max if th < -self.theta_max else th)
@@ -350,7 +383,19 @@ class ConstrainedPlanner:
             if target is not None:
                 break
         if target is None:
-            level = 2
+            # relaxed level (C9): smaller margins to box, body and annulus, no prediction
+            level, n1 = 2, len(self.radii)
+            for j in range(len(self.radii2)):
+                rr = self.radii2[j]
+                arcs = [(body_c, self._half_angle(n1 + j, d))]
+                if not self._box_arcs(rr, px, py, 0.0, arcs, self.box2):
+                    continue
+                target = self._choose(pref, arcs, body_c)
+                if target is not None:
+                    r_t = rr
+                    break
+        if target is None:
+            level, r_t = 3, self.r_opt
             target = self._choose(pref, [(body_c, self._half_angle(0, d))], body_c)
             if target is None:
                 target = body_c + _PI
@@ -438,7 +483,7 @@ class ConstrainedPlanner:
         # and an acceleration limit and braking in time (C7): the PPU's motion relative to the
         # hand, r phi', stays small and smooth, as the arm's own limits ask (Sec. IV.A)
         # (on a steady turn, radius above 0.8 m, the whole set-up turns at the walk's rate
-        # om = v k, so the rate limit is at least 1.15 |om|, up to omega_cap; a tight corner is
+        # om = v k, so the rate limit is at least |om| + omega_lead, up to omega_cap; a tight corner is
         # a transient, the PPU there keeps omega_max)
         phi = self.phi
         # self._travel(phi, target, body_c), written out (same operations)
@@ -448,7 +493,7 @@ class ConstrainedPlanner:
             err -= math.copysign(_TWO_PI, err)
         w_des = err / self.T_phi
         kk = self.k
-        lim = 1.15 * abs(om) if kk * kk < self.k_steady2 else 0.0
+        lim = (abs(om) + self.omega_lead) if kk * kk < self.k_steady2 else 0.0
         if lim > self.omega_cap:
             lim = self.omega_cap
         if lim < self.omega_max:
@@ -467,4 +512,38 @@ class ConstrainedPlanner:
         if r != r_t:
             r += self._k_r * (r_t - r)                  # radius changes over about 0.3 s
             self.r = r
-        return px + r * _cos(phi), py + r * _sin(phi)
+        x, y = px + r * _cos(phi), py + r * _sin(phi)
+        x0, x1, y0, y1 = self.box_clip
+        if x < x0 or x > x1 or y < y0 or y > y1:
+            cx = x0 if x < x0 else (x1 if x > x1 else x)
+            cy = y0 if y < y0 else (y1 if y > y1 else y)
+            ddx, ddy = cx - px, cy - py
+            q = ddx * ddx + ddy * ddy
+            if q < self.r_slide2 or q > (r + 0.05) * (r + 0.05):
+                return self._slide(px, py, x, y, r)
+        return x, y
+
+    def _slide(self, px, py, x, y, r):
+        """The reference kept at the radius ``r`` where the box clips it (C10).
+
+        A point ``(x, y)`` beyond an edge of the clip box (``clip_margin`` inside the PPU box) is
+        moved along that edge to where it meets the circle of radius ``r`` about the hand ``(px, py)``,
+        on the side the point was: for the edge ``x = x_max``, ``y = p_y + sgn(y - p_y) sqrt(r^2 - (x_max -
+        p_x)^2)``.  Clipping alone would move the reference towards the hand while the direction still
+        lags (the hand then walks into the PPU); where the circle does not reach the edge, the point is
+        only clipped.
+        """
+        x0, x1, y0, y1 = self.box_clip
+        if x < x0 or x > x1:
+            x = x0 if x < x0 else x1
+            q = r * r - (x - px) * (x - px)
+            if q > 0.0:
+                y = py + math.copysign(_sqrt(q), y - py)
+        if y < y0 or y > y1:
+            y = y0 if y < y0 else y1
+            q = r * r - (y - py) * (y - py)
+            if q > 0.0:
+                x2 = px + math.copysign(_sqrt(q), x - px)
+                if x0 <= x2 <= x1:
+                    x = x2
+        return x, y

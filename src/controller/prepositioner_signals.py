@@ -135,9 +135,22 @@ SIGNALS = flatten(
     P("clip_margin", "Real", "m", 0.02,
       "Method 4: the reference is clipped at least this far inside the PPU box (never onto the "
       "end stops); must stay below margin_box to matter.", 0.0, 0.5),
-    P("clear_body", "Real", "m", 0.08,
+    P("clear_body", "Real", "m", 0.09,
       "Method 4: clearance between the user's body and the PPU and links that the chosen "
       "direction keeps (eq. C3).", 0.0, 1.0),
+    P("margin_box_min", "Real", "m", 0.03,
+      "Method 4: margin to the PPU box of the relaxed level, used only when no direction keeps "
+      "margin_box (eq. C9).", 0.0, 0.5),
+    P("clear_body_min", "Real", "m", 0.06,
+      "Method 4: clearance to the body of the relaxed level, used only when no direction keeps "
+      "clear_body (eq. C9).", 0.0, 1.0),
+    P("margin_r_min", "Real", "m", 0.05,
+      "Method 4: the radii of the relaxed level keep this margin to r_i and r_e (eq. C9).",
+      0.0, 0.3),
+    P("dr_slide", "Real", "m", 0.2,
+      "Method 4: where the box clips the reference to less than r_opt - dr_slide from the hand (or "
+      "more than 5 cm beyond its radius), the reference slides along the box edge to its radius "
+      "instead (eq. C10).", 0.0, 1.0),
     P("r_body", "Real", "m", 0.25,
       "Method 4: radius of the user's body disc about the head (as the plant's r_body).", 0.0, 1.0),
     P("r_ppu_body", "Real", "m", 0.15,
@@ -168,15 +181,23 @@ SIGNALS = flatten(
     P("w_body", "Real", "1", 1.5,
       "Method 4: weight of the angle from the body direction (counted negative) in the cost of "
       "a direction (the side away from the body is preferred, eq. C6).", 0.0, 100.0),
+    P("w_centre", "Real", "1", 1.0,
+      "Method 4: weight of the cosine of the angle between a direction and the direction from the "
+      "hand to the box centre, counted negative in the cost of a direction (where the box excludes "
+      "straight ahead, the side towards the room's middle, where a walk turns, is preferred; eq. C6).",
+      0.0, 100.0),
     P("R_circ_max", "Real", "m", 4.0,
       "Method 4: on a walked curve of radius below this, the direction must also keep the PPU's "
       "circle about the turn centre inside the box (steady-turn constraint, eq. C8).", 0.1, 100.0),
     P("omega_max", "Real", "rad/s", 0.7,
       "Method 4: largest rate of the direction hand -> PPU reference (eq. C7; r_opt omega_max "
       "is the largest speed of the PPU relative to the hand that turning adds).", 0.01, 100.0),
-    P("omega_cap", "Real", "rad/s", 1.0,
-      "Method 4: on a steady turn the rate limit grows to 1.15 times the walk's turn rate, up "
+    P("omega_cap", "Real", "rad/s", 1.1,
+      "Method 4: on a steady turn the rate limit grows to the walk's turn rate plus omega_lead, up "
       "to omega_cap (eq. C7).", 0.01, 100.0),
+    P("omega_lead", "Real", "rad/s", 0.25,
+      "Method 4: on a steady turn the direction may turn this much faster than the walk itself, "
+      "to catch up with a lag (eq. C7).", 0.0, 100.0),
     P("alpha_max", "Real", "rad/s2", 3.0,
       "Method 4: largest angular acceleration of the direction hand -> PPU reference (eq. C7).",
       0.01, 1000.0),
