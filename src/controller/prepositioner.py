@@ -130,6 +130,7 @@ class Prepositioner(Component):
         self._psi = None                               # direction-rate-limit state
         self._rx, self._ry = self.x_L0_x, self.x_L0_y  # reference state (rate limited)
         self._vx = self._vy = 0.0
+        self._aux = self._auy = 0.0                        # reference velocity (acceleration limited)
         # method 4 never commands the PPU onto its end stops: clip at least clip_margin inside
         bm = max(self.box_margin, self.clip_margin) if self.method == Method.CONSTRAINED else self.box_margin
         self._lo_x, self._hi_x = self.x_L_min + bm, self.x_L_max - bm
@@ -209,8 +210,38 @@ class Prepositioner(Component):
         r_opt = self.r_opt
         self._track(dx + r_opt * ux, dy + r_opt * uy, dt)
 
-    def _track(self, tx, ty, dt):
-        """Box clip, rate limit, velocity low-pass and PD of the target ``(tx, ty)``; sets the outputs."""
+    def _accel_limited(self, ex, ey, n, a, dt):
+        """The reference's step towards the clipped target ``e = (ex, ey)`` (distance ``n``) with
+        speed and acceleration limited.
+
+        The wanted velocity points at the target with speed
+        ``min(v_L_ref_max, a dt (sqrt(1/4 + 2 n / (a dt^2)) - 1/2), n / dt)``: braking in time, the
+        discrete form of ``sqrt(2 a n)`` (the speed ``m a dt`` from which steps of ``k a dt^2``,
+        ``k = m .. 1``, cover ``n``); the reference velocity ``u`` moves towards it by at most
+        ``a dt``, and the step is ``u dt``.
+        """
+        s = self.v_L_ref_max
+        adt = a * dt
+        b = adt * (_sqrt(0.25 + 2.0 * n / (adt * dt)) - 0.5)
+        if b < s:
+            s = b
+        if n < s * dt:
+            s = n / dt
+        wx, wy = (ex * s / n, ey * s / n) if n > 0.0 else (0.0, 0.0)
+        ux, uy = self._aux, self._auy
+        gx, gy = wx - ux, wy - uy
+        g = _sqrt(gx * gx + gy * gy)
+        lim = a * dt
+        if g > lim:
+            gx, gy = gx * lim / g, gy * lim / g
+        ux += gx
+        uy += gy
+        self._aux, self._auy = ux, uy
+        return ux * dt, uy * dt
+
+    def _track(self, tx, ty, dt, a_max=0.0):
+        """Box clip, rate limit (with acceleration limit ``a_max`` if positive), velocity low-pass and PD
+        of the target ``(tx, ty)``; sets the outputs."""
         lo, hi = self._lo_x, self._hi_x
         cx = lo if tx < lo else (hi if tx > hi else tx)
         lo, hi = self._lo_y, self._hi_y
@@ -220,9 +251,12 @@ class Prepositioner(Component):
         rx, ry = self._rx, self._ry
         ex, ey = cx - rx, cy - ry
         n = _sqrt(ex * ex + ey * ey)
-        lim = self.v_L_ref_max * dt
-        if n > lim:
-            ex, ey = ex * lim / n, ey * lim / n
+        if a_max > 0.0:
+            ex, ey = self._accel_limited(ex, ey, n, a_max, dt)
+        else:
+            lim = self.v_L_ref_max * dt
+            if n > lim:
+                ex, ey = ex * lim / n, ey * lim / n
         rx += ex
         ry += ey
         self._rx, self._ry = rx, ry
@@ -257,7 +291,7 @@ class Prepositioner(Component):
         self._tx, self._ty = pl.fx, pl.fy
         self.rope_slack = False
         self.kappa_bounded = not pl.feasible
-        self._track(tx, ty, dt)
+        self._track(tx, ty, dt, self.a_L_ref_max)
 
     # ------------------------------------------------------------------ helpers
     def _update_geometry(self):

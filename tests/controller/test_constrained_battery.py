@@ -27,8 +27,9 @@ INFEASIBLE: dict = {}
 _CORNER = ("90-degree corners at 1.2 m/s: the hand sweeps round faster than the direction may turn "
            "within the arm's 0.98 m/s (AD8); the user is held back and meets the links")
 _EIGHT = "0.8 m lobes: the curvature reverses every lobe faster than the direction follows"
-_SPOT = ("the turn on the spot sweeps the hand round the body at 0.7 m/s, the PPU lags and the links "
-         "come within 5 cm of the body; at the end the hand stands 0.45 m beyond the box")
+_SPOT = ("the turn on the spot sweeps the hand round the body at 0.7 m/s; with the reference's acceleration "
+         "limit the user is not held back, but the links come within 0-1 cm of the body (AD8: translate "
+         "sideways before the turn, then hold)")
 _INSIDE = ("the hand goes 0.4 m into the room corner beyond the box; the feasibility bound shows a motion "
            "that keeps the criteria (handle lagging <= 0.15 m, or arm turned 1.7 rad away from the user)")
 _INSIDE_REV = ("after the corner the good PPU positions split into one ahead of the hand and two behind it at "
@@ -37,12 +38,11 @@ _INSIDE_REV = ("after the corner the good PPU positions split into one ahead of 
                "letting the handle lag <= 0.15 m, finds one)")
 NOT_YET = {
     ("s2_inside", 1.0): _INSIDE, ("s2_inside", 10.0): _INSIDE,
-    ("s2_outside_reverse", 1.0): "held back 0.23 s (1.5 %) as the hand, on the inside, sweeps round the right turn",
     ("s2_inside_reverse", 1.0): _INSIDE_REV, ("s2_inside_reverse", 10.0): _INSIDE_REV,
     ("rectangle_cw_fast", 1.0): _CORNER, ("rectangle_cw_fast", 10.0): _CORNER,
     ("figure_eight", 1.0): _EIGHT, ("figure_eight", 10.0): _EIGHT,
     ("turn_on_spot", 1.0): _SPOT, ("turn_on_spot", 10.0): _SPOT,
-    ("noisy_square", 1.0): ("5 cm noise, 1 m outliers: held back 0.3 s (2 %) and 4 mm clearance at a corner "
+    ("noisy_square", 1.0): ("5 cm noise, 1 m outliers: held back 0.5 s (3 %) and 10 mm clearance at a corner "
                             "(worst seed)"),
 }
 

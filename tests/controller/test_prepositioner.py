@@ -261,3 +261,34 @@ def test_bad_parameters_are_refused_naming_the_variable(kw, name):
 
 def test_method0_accepts_zero_rope():
     Prepositioner(method=0, L_tail=0.0)
+
+
+def test_method4_reference_acceleration_is_limited_and_brakes_in_time():
+    """Method 4's reference x_L_ref accelerates at most a_L_ref_max (and moves at most v_L_ref_max);
+    without the limit the same start (user turned 90 degrees from the walk) steps it far harder."""
+    rows = circle_walk(R=1.2, phi0=math.pi, s_end=6.0, mismatch=math.pi / 2, t_turn=0.5)
+    acc = {}
+    for a in (4.0, 0.0):
+        p = make(int(Method.CONSTRAINED), rows, a_L_ref_max=a)
+        res = run(p, rows)
+        v = np.diff(res[:, 4:6], axis=0) / DT
+        assert np.hypot(v[:, 0], v[:, 1]).max() <= p.v_L_ref_max * (1 + 1e-9)
+        acc[a] = np.hypot(*np.diff(v, axis=0).T).max() / DT
+    assert acc[4.0] <= 4.0 * (1 + 1e-9)
+    assert acc[0.0] > 10.0 * 4.0
+
+
+def test_reference_acceleration_limit_stops_at_a_fixed_target_in_the_least_time():
+    """Rest to rest over 1 m with v = 1.5 m/s, a = 4 m/s^2: the trapezoid's d/v + v/a = 1.04 s,
+    no overshoot beyond 1 um (braking in time, in discrete steps)."""
+    p = Prepositioner(x_L0_x=2.0, x_L0_y=2.0)
+    p.initialize()
+    t, d = 0.0, []
+    while t < 1.5:
+        p._track(3.0, 2.0, 1e-3, 4.0)
+        d.append(3.0 - p.x_L_ref_x)
+        t += 1e-3
+    d = np.array(d)
+    assert d.min() >= -1e-6                 # (the continuous sqrt(2 a n) overshoots 0.75 mm)
+    t_arrive = (np.argmax(d < 1e-6) + 1) * 1e-3
+    assert 1.0 / 1.5 + 1.5 / 4.0 - 0.01 <= t_arrive <= 1.1 * (1.0 / 1.5 + 1.5 / 4.0)
