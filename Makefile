@@ -54,6 +54,9 @@ $(CMASTER): src/cosim/engine/native/cmaster.c src/cosim/engine/native/Makefile
 .SECONDEXPANSION:
 build/fmus/%.fmu: $$(shell $(PYTHON) fmus/build.py --list-sources $$* --stamp build/fmus) | $(STAMP)
 	$(PY) fmus/build.py --out build/fmus $*
+# The stamp is written while make expands the line above, after make may have read the folder: this rule
+# tells make a missing stamp needs no recipe (else a clean build stops at "No rule to make target").
+build/fmus/.%.sources: ;
 
 ssp: $(SSP_STAMP)
 
