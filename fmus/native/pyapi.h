@@ -26,6 +26,7 @@
     X(PyThreadState *, PyEval_SaveThread, (void))                                             \
     X(PyGILState_STATE, PyGILState_Ensure, (void))                                            \
     X(void, PyGILState_Release, (PyGILState_STATE))                                           \
+    X(PyThreadState *, PyGILState_GetThisThreadState, (void))                                 \
     X(const char *, Py_GetVersion, (void))                                                    \
     X(PyObject *, PyImport_ImportModule, (const char *))                                      \
     X(PyObject *, PyObject_GetAttrString, (PyObject *, const char *))                        \

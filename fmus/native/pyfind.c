@@ -50,6 +50,26 @@ static int is_file(const char *p)
     return p && stat(p, &st) == 0 && S_ISREG(st.st_mode);
 }
 
+/*
+ * PyGILState_Ensure for the FMI calls.  A host that calls from threads of its own (libcosim's and
+ * Ecos's worker pools) would otherwise have CPython create and destroy a thread state on every
+ * call (PyGILState_Release deletes the state it created, with its 16 kB frame stack mapped and
+ * unmapped each time: ~5 mmap/munmap pairs a step, TLB shoot-downs on every core).  The first call
+ * from such a thread makes it a thread state that lives as long as the thread (one unreleased
+ * count); every later call only takes the GIL.  Python's own threads are unchanged.  The state of
+ * a thread that ends stays in the interpreter's list (a few kB per host worker thread).
+ */
+static PyGILState_STATE (*python_gil_ensure)(void);
+
+static PyGILState_STATE gil_ensure_keeping_state(void)
+{
+    if (!py.PyGILState_GetThisThreadState()) {
+        python_gil_ensure();    /* creates this thread's state and takes the GIL; count 1, kept */
+        py.PyEval_SaveThread(); /* releases the GIL, keeps the state */
+    }
+    return python_gil_ensure();
+}
+
 static int fill_table(void *handle)
 {
 #define HMI_PYAPI_LOAD(ret, name, args)                                                      \
@@ -60,6 +80,8 @@ static int fill_table(void *handle)
     }
     HMI_PYAPI(HMI_PYAPI_LOAD)
 #undef HMI_PYAPI_LOAD
+    python_gil_ensure = py.PyGILState_Ensure;
+    py.PyGILState_Ensure = gil_ensure_keeping_state;
     py.None = (PyObject *)dlsym(handle, "_Py_NoneStruct");
     if (!py.None) {
         snprintf(why, sizeof why, "symbol _Py_NoneStruct not found in the Python runtime");
