@@ -27,6 +27,8 @@ from . import metrics as _metrics
 
 #: Rows per chunk (about 4 MB for the 120 columns of a full run).
 CHUNK_ROWS = 4096
+#: rows per chunk when a result file is read back (:func:`from_file`)
+FILE_CHUNK_ROWS = 65536
 
 _MIN, _MAX, _SUM = "min", "max", "sum"
 
@@ -141,7 +143,7 @@ class StreamingMetrics:
         return out
 
 
-def from_file(path, chunk_rows: int = 65536, **kwargs) -> dict:
+def from_file(path, chunk_rows: int = FILE_CHUNK_ROWS, **kwargs) -> dict:
     """The metrics of a CSV or Parquet result, read chunk by chunk."""
     from .record import iter_result
 

@@ -39,6 +39,16 @@ def _materialise(ssp) -> Path:
     return target
 
 
+class _Discard:
+    """The recorder of a run whose rows are not kept (its metrics are computed as it goes)."""
+
+    def write(self, t, values) -> None:
+        pass
+
+    def close(self) -> None:
+        pass
+
+
 def execute_run(task: dict, ssp) -> dict:
     """Run one point of a study and return its journal record; never raises for a failed run.
 
@@ -65,12 +75,17 @@ def execute_run(task: dict, ssp) -> dict:
                       link=task["link"], seed_parameters=task["seed_parameters"])
         overrides = run_overrides(study, task["point"], task["seed"])
         path = _materialise(ssp)
+        # The metrics are computed as the run goes, in chunks of the rows metrics_stream.from_file
+        # reads a result file in (the same numbers, bit for bit, as reading the CSV back); a run
+        # whose CSV is not kept writes none (no writer process, no file read back).
+        metrics = {"startup_distance": task["startup_distance"], "chunk_rows": metrics_stream.FILE_CHUNK_ROWS}
+        csv = Path(task["csv_dir"]) / f"{task['run_id']}.csv" if task["csv_dir"] else None
         with tempfile.TemporaryDirectory(prefix="hmi_study_") as tmp:
-            csv = Path(task["csv_dir"]) / f"{task['run_id']}.csv" if task["csv_dir"] else Path(tmp) / "run.csv"
             res = master.simulate(path, csv, backend=task["backend"], algorithm=task["algorithm"],
                                   stop_time=task["stop_time"], step_size=task["step_size"], overrides=overrides,
-                                  workdir=tmp)
-            m = metrics_stream.from_file(csv, startup_distance=task["startup_distance"])
+                                  workdir=tmp, metrics=metrics,
+                                  make_recorder=None if csv else (lambda _master: _Discard()))
+        m = res.metrics
         rec["metrics"] = {p: m[p] for p in PARTS}
         rec["steps"] = res.steps
     except Exception as err:  # recorded, the study goes on
