@@ -326,6 +326,12 @@ def run_all(ssp_dir: Path, out: Path, horizon: float = 5.0, repeat: int = 3) -> 
 
     result["recording"] = runner_targets.recording_cost(ssp_dir, rows=max(2000, int(horizon * 4000)))
     result["memory_growth"] = runner_targets.memory_growth(ssp_dir, max(0.5, horizon / 2))
+    from . import hosts
+
+    result["hosts"] = hosts.host_rows(ssp_dir, horizon, repeat)
+    from .components import component_rows
+
+    result["components"] = component_rows(ssp_dir, horizon, repeat)
     extra = _study_rows(ssp_dir, horizon)
     if extra:
         result["study"] = extra
@@ -341,6 +347,8 @@ def run_all(ssp_dir: Path, out: Path, horizon: float = 5.0, repeat: int = 3) -> 
                                          "stepping_us_per_step_min", "stepping_real_time_factor", "error"]),
           _goals(result["closed_loop"]),
           runner_targets.targets(result["closed_loop"], result["recording"], result["memory_growth"], SCENARIOS),
+          "\n## libcosim and Ecos: our archives beside their floor (trivial C FMUs, same archives)\n",
+          hosts.DOC, hosts.host_table(result["hosts"]), hosts.host_targets(result["hosts"]),
           "\n## Recording alone (every output of S1)\n",
           _table(result["recording"], ["format", "columns", "rows", "us_per_step", "us_per_step_with_writer",
                                         "bytes_per_row"]),
@@ -357,6 +365,10 @@ def run_all(ssp_dir: Path, out: Path, horizon: float = 5.0, repeat: int = 3) -> 
           _table(result["fmi_calls"], ["fmu", "getReal_all_outputs_us", "real_outputs", "doStep_us",
                                        "component_step_us", "doStep_minus_component_us", "target_getReal_lt_1us",
                                        "target_doStep_within_2us"]),
+          "\n## Per component: its own step in the closed loop, and its hottest functions (direct runner)\n",
+          "`step_us`: `do_step` timed inside the S1/S2 loop, best of the repeats; the hottest functions by "
+          "cProfile self time, a second run (cProfile's overhead inflates them: for ranking only).\n",
+          _table(result["components"], ["scenario", "component", "step_us", "hottest (cProfile self us a step)"]),
           "\n## Memory\n", _table([result["memory"]], ["run", "max_rss_MiB", "exit_code"]),
           "\n## Where our runner's time goes (cProfile self time, s1_rope)\n",
           _table([{"category": k, "share": v["share"], "seconds": v["seconds"]}
@@ -365,8 +377,10 @@ def run_all(ssp_dir: Path, out: Path, horizon: float = 5.0, repeat: int = 3) -> 
           "<= 2x rope)\n",
           _table(result["prepositioner"], ["method", "us_per_step", "ratio_to_rope"])]
     if extra:
+        from .study import study_targets
+
         md += ["\n## Studies (runs per minute, 1 vs 2 workers)\n", _table(extra, list(extra[0].keys())),
-               "\n" + runner_targets.study_targets(extra)]
+               "\n" + study_targets(extra)]
     (out / "bench.md").write_text("\n".join(md) + "\n")
     return result
 
@@ -384,9 +398,14 @@ def _study_rows(ssp_dir: Path, horizon: float):
     for where in ("local", "dask"):
         r = res.get(where)
         if r:
+            loads = [v for k, v in res.get("load", {}).items() if k.startswith(where)]
             rows.append({"executor": where, "horizon_s": h, "runs": res.get("runs"),
                          "runs_per_min_1_worker": r["1"], "runs_per_min_2_workers": r["2"],
-                         "ratio_2_to_1": r["ratio"]})
+                         "ratio_2_to_1": r["ratio"], "cpus": res.get("cpus"),
+                         "max_load_1min": max(loads) if loads else None,
+                         "run_s_1_worker": res.get("run_s", {}).get(f"{where} 1"),
+                         "run_s_2_workers": res.get("run_s", {}).get(f"{where} 2"),
+                         "busy_2_workers": res.get("busy", {}).get(f"{where} 2")})
     return rows
 
 

@@ -36,21 +36,29 @@ def bench_study(ssp=None, horizon: float = 1.0, runs: int = 6, out=None, cluster
     Returns
     -------
     dict
-        ``{"local": {"1": rpm, "2": rpm, "ratio": rpm2 / rpm1}, "dask": {...}, "runs", "horizon_s", "cpus"}``.
+        ``{"local": {"1": rpm, "2": rpm, "ratio": rpm2 / rpm1}, "dask": {...}, "runs", "horizon_s", "cpus",
+        "load": {"local 1": 1-minute load average, ...}}`` (the higher of before and after each measurement).
     """
     root = Path(__file__).resolve().parents[3]
     ssp = Path(ssp) if ssp else root / "build" / "ssp" / "s1_rope.ssp"
     doc = {"study": {"name": "bench", "ssp": str(ssp), "stop_time": float(horizon), "seeds": int(runs),
                      "metrics": ["all.margin_m"]}}
     study = study_from_dict(doc)
-    result = {"runs": int(runs), "horizon_s": float(horizon), "cpus": os.cpu_count(), "local": {}}
+    result = {"runs": int(runs), "horizon_s": float(horizon), "cpus": os.cpu_count(), "local": {}, "load": {}}
 
     def measure(ex, tag):
         with tempfile.TemporaryDirectory(prefix="hmi_bench_") as tmp:
             ex.warm()
+            before = os.getloadavg()[0]
             res = run_study(study, tmp, progress=progress, plots=False, _executor_obj=ex)
+            result["load"][tag] = max(before, os.getloadavg()[0])
             if res.failed:
                 raise CosimError(f"bench: {res.failed} run(s) failed ({tag})")
+            walls = [r["wall_time_s"] for r in res.rows if r.get("wall_time_s")]
+            # how a run's own time and the workers' busy share change with the number of workers:
+            # a run slower with 2 workers is the machine (cores, caches); idle workers are the pool
+            result.setdefault("run_s", {})[tag] = sum(walls) / len(walls) if walls else None
+            result.setdefault("busy", {})[tag] = sum(walls) / (ex.workers * res.elapsed_s) if walls else None
             return 60.0 * res.executed / res.elapsed_s
 
     for n in (1, 2):
@@ -73,3 +81,37 @@ def bench_study(ssp=None, horizon: float = 1.0, runs: int = 6, out=None, cluster
         Path(out).mkdir(parents=True, exist_ok=True)
         (Path(out) / "bench_study.json").write_text(json.dumps(result, indent=2) + "\n")
     return result
+
+
+#: runs per minute with 2 workers / with 1 (issue 17), on a quiet machine
+STUDY_RATIO_TARGET = 1.8
+
+
+def quiet(load: float, cpus: int) -> bool:
+    """Whether a measurement saw a quiet machine: a 1-minute load of at most the bench's own workers + 0.5."""
+    return load <= min(2, cpus) + 0.5
+
+
+def study_targets(rows) -> str:
+    """The studies' scaling target, with the machine load it was measured under."""
+    lines = []
+    for r in rows or []:
+        if "ratio_2_to_1" not in r:
+            continue
+        g = r["ratio_2_to_1"]
+        ok = g >= STUDY_RATIO_TARGET
+        load = r.get("max_load_1min")
+        where = ""
+        if load is not None:
+            where = (f"; 1-minute load up to {load:.1f} on {r.get('cpus')} cores: "
+                     + ("a quiet machine" if quiet(load, r.get("cpus") or 1) else
+                        "a shared machine, where 2 workers cannot get 2 cores and the ratio cannot show 1.8"))
+        why = ""
+        if r.get("run_s_1_worker") and r.get("run_s_2_workers") and r.get("busy_2_workers"):
+            why = (f"; where it goes: a run takes {r['run_s_1_worker']:.2f} s alone and {r['run_s_2_workers']:.2f} s "
+                   f"beside another (x{r['run_s_2_workers'] / r['run_s_1_worker']:.2f}: the machine), the 2 workers "
+                   f"are busy {100 * r['busy_2_workers']:.0f}% of the study (the rest: the pool and the parent)")
+        lines.append(f"- studies ({r['executor']}): {r['runs_per_min_1_worker']:.1f} runs/min with 1 worker, "
+                     f"{r['runs_per_min_2_workers']:.1f} with 2, ratio {g:.2f} (target >= {STUDY_RATIO_TARGET} on a "
+                     f"quiet machine: {'met' if ok else 'MISSED'}){where}{why}")
+    return "\n".join(lines) + ("\n" if lines else "")

@@ -1,0 +1,18 @@
+"""The bench's per-component rows: every component of S1 and S2, its step and its hottest functions
+(no timing is asserted)."""
+from __future__ import annotations
+
+from cosim.bench.components import component_rows
+from cosim.model.catalog import INSTANCES
+
+
+def test_every_component_is_timed_and_profiled(ssp_dir):
+    rows = component_rows(ssp_dir, 0.1, 1)
+    for scenario in ("s1_rope", "s2_virtual"):
+        got = {r["component"]: r for r in rows if r["scenario"] == scenario}
+        assert set(got) == set(INSTANCES)
+        for r in got.values():
+            assert r["step_us"] > 0
+            assert r["hottest (cProfile self us a step)"]   # at least one function of its own
+    plant = next(r for r in rows if r["component"] == "Plant")
+    assert "_steps" in plant["hottest (cProfile self us a step)"]   # the linkage's sub-step loop
