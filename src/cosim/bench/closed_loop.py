@@ -405,7 +405,9 @@ def _study_rows(ssp_dir: Path, horizon: float):
                          "max_load_1min": max(loads) if loads else None,
                          "run_s_1_worker": res.get("run_s", {}).get(f"{where} 1"),
                          "run_s_2_workers": res.get("run_s", {}).get(f"{where} 2"),
-                         "busy_2_workers": res.get("busy", {}).get(f"{where} 2")})
+                         "busy_2_workers": res.get("busy", {}).get(f"{where} 2"),
+                         "on_cpu_1_worker": res.get("on_cpu", {}).get(f"{where} 1"),
+                         "on_cpu_2_workers": res.get("on_cpu", {}).get(f"{where} 2")})
     return rows
 
 

@@ -8,6 +8,7 @@ from pathlib import Path
 
 from ..errors import CosimError
 from ..study.executors import _Dask, _Pool
+from ..study.journal import JOURNAL, read_journal
 from ..study.run import run_study
 from ..study.spec import study_from_dict
 
@@ -55,6 +56,10 @@ def bench_study(ssp=None, horizon: float = 1.0, runs: int = 6, out=None, cluster
             if res.failed:
                 raise CosimError(f"bench: {res.failed} run(s) failed ({tag})")
             walls = [r["wall_time_s"] for r in res.rows if r.get("wall_time_s")]
+            recs = [r for r in read_journal(Path(tmp) / JOURNAL) if r.get("cpu_time_s") and r.get("wall_time_s")]
+            # the share of a run's time its worker had a core (1.0 on a quiet machine)
+            result.setdefault("on_cpu", {})[tag] = (sum(r["cpu_time_s"] for r in recs)
+                                                    / sum(r["wall_time_s"] for r in recs)) if recs else None
             # how a run's own time and the workers' busy share change with the number of workers:
             # a run slower with 2 workers is the machine (cores, caches); idle workers are the pool
             result.setdefault("run_s", {})[tag] = sum(walls) / len(walls) if walls else None
@@ -111,6 +116,9 @@ def study_targets(rows) -> str:
             why = (f"; where it goes: a run takes {r['run_s_1_worker']:.2f} s alone and {r['run_s_2_workers']:.2f} s "
                    f"beside another (x{r['run_s_2_workers'] / r['run_s_1_worker']:.2f}: the machine), the 2 workers "
                    f"are busy {100 * r['busy_2_workers']:.0f}% of the study (the rest: the pool and the parent)")
+            if r.get("on_cpu_1_worker") and r.get("on_cpu_2_workers"):
+                why += (f"; a run had a core {100 * r['on_cpu_1_worker']:.0f}% of its time with 1 worker, "
+                        f"{100 * r['on_cpu_2_workers']:.0f}% with 2 (CPU / wall time of the worker)")
         lines.append(f"- studies ({r['executor']}): {r['runs_per_min_1_worker']:.1f} runs/min with 1 worker, "
                      f"{r['runs_per_min_2_workers']:.1f} with 2, ratio {g:.2f} (target >= {STUDY_RATIO_TARGET} on a "
                      f"quiet machine: {'met' if ok else 'MISSED'}){where}{why}")

@@ -63,11 +63,12 @@ def execute_run(task: dict, ssp) -> dict:
     -------
     dict
         ``run_id, point, seed, config_hash, status ("ok" | "error"), error, error_kind, metrics
-        ({"all": ..., "after_startup": ...} or None), steps, wall_time_s, backend, host, pid``.
+        ({"all": ..., "after_startup": ...} or None), steps, wall_time_s, cpu_time_s (the worker process's
+        CPU time: below the wall time when it waited for a core), backend, host, pid``.
     """
     from ..engine import master, metrics_stream
 
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     rec = {k: task[k] for k in ("run_id", "point", "seed", "config_hash", "backend")}
     rec.update(status="ok", error=None, error_kind=None, metrics=None, steps=None)
     try:
@@ -91,6 +92,7 @@ def execute_run(task: dict, ssp) -> dict:
     except Exception as err:  # recorded, the study goes on
         rec.update(status="error", error=f"{type(err).__name__}: {err}", error_kind="run")
     rec["wall_time_s"] = time.perf_counter() - t0
+    rec["cpu_time_s"] = time.process_time() - c0   # below the wall time: the worker waited for a core
     rec["host"], rec["pid"] = socket.gethostname(), os.getpid()
     return rec
 
