@@ -17,6 +17,7 @@ measured about 1x).
 """
 from __future__ import annotations
 
+import os
 import tempfile
 import time
 from pathlib import Path
@@ -102,6 +103,7 @@ def host_rows(ssp_dir: Path, horizon: float, repeat: int, scenarios=("s1_rope", 
                     runs[(host, which, "stepping")] = _stepping(host, ssp, horizon)
             best: Dict[tuple, float] = {}
             errors: Dict[tuple, str] = {}
+            load = os.getloadavg()[0]
             for _ in range(repeat):
                 for key, fn in runs.items():
                     if key in errors:
@@ -113,8 +115,9 @@ def host_rows(ssp_dir: Path, horizon: float, repeat: int, scenarios=("s1_rope", 
                         best[key] = min(best.get(key, dt), dt)
                     except Exception as err:  # a host missing here is reported, not fatal
                         errors[key] = f"{type(err).__name__}: {str(err).splitlines()[0][:160]}"
+            load = max(load, os.getloadavg()[0])
             for host in HOSTS:
-                row = {"scenario": name, "host": host}
+                row = {"scenario": name, "host": host, "max_load_1min": load, "cpus": os.cpu_count()}
                 for which in archives:
                     for kind in ("whole", "stepping"):
                         key = (host, which, kind)
@@ -146,6 +149,10 @@ def host_targets(rows: List[dict]) -> str:
                      f"{r['ours_whole_us'] - r['ours_stepping_us']:.1f} us; "
                      f"floor whole run {r['floor_whole_us']:.0f} us a step "
                      f"({1e3 / r['floor_whole_us']:.1f}x real time)")
+        if r.get("max_load_1min") is not None:
+            line += (f"; measured under a 1-minute load of up to {r['max_load_1min']:.1f} on {r.get('cpus')} cores"
+                     + (" (a shared machine: compare the rows' ratios, not their times)"
+                        if r["max_load_1min"] > (r.get("cpus") or 1) else ""))
         lines.append(line)
     return "\n".join(lines) + "\n"
 
