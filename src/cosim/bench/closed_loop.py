@@ -36,6 +36,7 @@ from typing import Callable, Dict, List
 
 from ..engine import master
 from ..ssp.read import open_ssp
+from .components import time_do_step
 from .fmi_calls import per_fmu_calls
 
 SCENARIOS = ("s1_rope", "s2_virtual")
@@ -173,15 +174,7 @@ def arm_models(ssp_dir: Path, horizon: float, repeat: int) -> List[dict]:
                 desc = open_ssp(ssp, tmp)
                 desc.components["Plant"].parameters["arm_model"] = model
                 units = master.build_units(desc, "direct", Path(tmp))
-                plant = units["Plant"].model
-                spent = [0.0]
-                step = plant.do_step
-
-                def timed(t, dt, _step=step, _spent=spent, _clock=time.perf_counter):
-                    c = _clock()
-                    _step(t, dt)
-                    _spent[0] += _clock() - c
-                plant.do_step = timed
+                spent = time_do_step(units["Plant"].model)
                 m = master.Master(units, desc.connections, "jacobi")
                 try:
                     m.run(0.0, horizon, 1e-3, None)

@@ -24,6 +24,19 @@ _OWNER = {"Plant": ("/plant/", "pymunk", "cffi"), "Admittance": ("/controller/ad
           "Target": ("/environment/",)}
 
 
+def time_do_step(model) -> List[float]:
+    """Wrap ``model.do_step`` with a clock; returns the one-element list it adds its seconds to."""
+    step = model.do_step
+    spent = [0.0]
+
+    def timed(t, dt, _step=step, _acc=spent, _clock=time.perf_counter):
+        c = _clock()
+        _step(t, dt)
+        _acc[0] += _clock() - c
+    model.do_step = timed
+    return spent
+
+
 def _units(ssp: Path, tmp: str):
     desc = open_ssp(ssp, tmp)
     units = master.build_units(desc, "direct", Path(tmp))
@@ -34,17 +47,7 @@ def step_times(ssp: Path, horizon: float) -> Dict[str, float]:
     """Microseconds a step of each component's ``do_step`` in the closed loop (direct runner)."""
     with tempfile.TemporaryDirectory() as tmp:
         desc, units = _units(ssp, tmp)
-        spent = {}
-        for name, u in units.items():
-            model = u.model
-            step = model.do_step
-            spent[name] = [0.0]
-
-            def timed(t, dt, _step=step, _acc=spent[name], _clock=time.perf_counter):
-                c = _clock()
-                _step(t, dt)
-                _acc[0] += _clock() - c
-            model.do_step = timed
+        spent = {name: time_do_step(u.model) for name, u in units.items()}
         m = master.Master(units, desc.connections, "jacobi")
         try:
             m.run(0.0, horizon, 1e-3, None)
