@@ -11,6 +11,7 @@ from ..study.executors import _Dask, _Pool
 from ..study.journal import JOURNAL, read_journal
 from ..study.run import run_study
 from ..study.spec import study_from_dict
+from .runner_targets import STUDY_RATIO_TARGET
 
 
 def bench_study(ssp=None, horizon: float = 1.0, runs: int = 6, out=None, cluster: bool = True,
@@ -87,9 +88,6 @@ def bench_study(ssp=None, horizon: float = 1.0, runs: int = 6, out=None, cluster
         (Path(out) / "bench_study.json").write_text(json.dumps(result, indent=2) + "\n")
     return result
 
-
-#: runs per minute with 2 workers / with 1 (issue 17), on a quiet machine
-STUDY_RATIO_TARGET = 1.8
 
 
 def quiet(load: float, cpus: int) -> bool:
