@@ -14,5 +14,13 @@ def test_every_component_is_timed_and_profiled(ssp_dir):
         for r in got.values():
             assert r["step_us"] > 0
             assert r["hottest (cProfile self us a step)"]   # at least one function of its own
-    plant = next(r for r in rows if r["component"] == "Plant")
-    assert "_steps" in plant["hottest (cProfile self us a step)"]   # the linkage's sub-step loop
+    # the functions are charged to the component whose package they are in
+    pymunk = ("body.", "space.", "vec2d.", "constraints.", "shapes.", "arbiter.", "bb.", "_")
+    own = {"Plant": ("plant.", "linkage.", "mechanics.", "sensors.", "kinematics.", "capability.",
+                     "pymunk_state.", *pymunk),
+           "Admittance": ("admittance.",), "Target": ("environment.", "motion_compression.", "walls."),
+           "UserModel": ("user.", "hand.", "tracker.", "speed_profile.", "paths.", "scenarios.", "replay.")}
+    for r in rows:
+        for entry in r["hottest (cProfile self us a step)"].split("; "):
+            if r["component"] in own:
+                assert entry.startswith(own[r["component"]]), (r["component"], entry)
