@@ -95,6 +95,20 @@ def quiet(load: float, cpus: int) -> bool:
     return load <= min(2, cpus) + 0.5
 
 
+def ratio_with_a_core_each(r: dict):
+    """The 2/1 ratio the runs' CPU times allow when each worker has a core of its own (None if unknown).
+
+    Runs per minute are ``workers * busy / (wall time a run)``; with a core each, a run's wall time
+    is its CPU time, so the ratio is ``2 busy_2 / busy_1 * cpu_1 / cpu_2`` (busy_1 taken as 1).
+    """
+    keys = ("run_s_1_worker", "run_s_2_workers", "on_cpu_1_worker", "on_cpu_2_workers", "busy_2_workers")
+    if not all(r.get(k) for k in keys):
+        return None
+    cpu1 = r["run_s_1_worker"] * r["on_cpu_1_worker"]
+    cpu2 = r["run_s_2_workers"] * r["on_cpu_2_workers"]
+    return 2.0 * r["busy_2_workers"] * cpu1 / cpu2
+
+
 def study_targets(rows) -> str:
     """The studies' scaling target, with the machine load it was measured under."""
     lines = []
@@ -117,6 +131,10 @@ def study_targets(rows) -> str:
             if r.get("on_cpu_1_worker") and r.get("on_cpu_2_workers"):
                 why += (f"; a run had a core {100 * r['on_cpu_1_worker']:.0f}% of its time with 1 worker, "
                         f"{100 * r['on_cpu_2_workers']:.0f}% with 2 (CPU / wall time of the worker)")
+                est = ratio_with_a_core_each(r)
+                if est:
+                    why += (f"; with a core for each worker the CPU times give a ratio of about {est:.2f} "
+                            "(2 x the workers' busy share x a run's CPU time with 1 worker / with 2: an estimate)")
         lines.append(f"- studies ({r['executor']}): {r['runs_per_min_1_worker']:.1f} runs/min with 1 worker, "
                      f"{r['runs_per_min_2_workers']:.1f} with 2, ratio {g:.2f} (target >= {STUDY_RATIO_TARGET} on a "
                      f"quiet machine: {'met' if ok else 'MISSED'}){where}{why}")
