@@ -119,3 +119,50 @@ def test_bench_study_measures_both_executors():
     for where in ("local", "dask"):
         assert res[where]["1"] > 0 and res[where]["2"] > 0
         assert res[where]["ratio"] == res[where]["2"] / res[where]["1"]
+
+
+def test_recommend_refuses_a_folder_whose_runs_were_made_with_another_archive(tuned, ssp_dir, tmp_path):
+    """The parameter studies' empty tables: the archive was rebuilt after 'study run' (its hash is
+    part of a run's configuration), so no journal record matched and recommend wrote nothing.
+    Now it says so."""
+    from cosim.errors import CosimError
+    from cosim.study.journal import JOURNAL
+
+    res, _ = tuned
+    out = res.parquet.parent
+    path = out.parent / "tune.toml"
+    with pytest.raises(CosimError, match="none of the .* runs .* was made with this configuration"):
+        recommend(path, out, ssp=ssp_dir / "s1_virtual.ssp")
+    empty = tmp_path / "empty"
+    empty.mkdir()
+    with pytest.raises(CosimError, match="no runs in"):
+        recommend(path, empty)
+    assert (out / JOURNAL).is_file()
+
+
+def test_limits_and_constraint_min_exclude_candidates(tuned, tmp_path):
+    """[recommend] limits (largest value of a kept metric in every run) and constraint_min: a limit
+    no run can keep leaves every class without a recommendation; a loose one changes nothing."""
+    res, recs = tuned
+    out = res.parquet.parent
+    base = (out.parent / "tune.toml").read_text()
+    strict = tmp_path / "strict.toml"
+    strict.write_text(base + 'limits = { "after_startup.margin_m" = -1.0 }\n')
+    none = recommend(strict, out)
+    assert none and all(r.values is None and r.n_feasible == 0 and r.ssv is None for r in none)
+    loose = tmp_path / "loose.toml"
+    loose.write_text(base + 'constraint_min = 0.0\nlimits = { "after_startup.margin_m" = 10.0 }\n')
+    same = recommend(loose, out)
+    assert [r.values for r in same] == [r.values for r in recs]
+    recommend(out.parent / "tune.toml", out)         # the fixture's folder as it was
+
+
+def test_a_rerun_recommendation_leaves_no_stale_parameter_set(tuned, tmp_path):
+    res, recs = tuned
+    out = res.parquet.parent
+    strict = tmp_path / "strict2.toml"
+    strict.write_text((out.parent / "tune.toml").read_text() + 'limits = { "after_startup.margin_m" = -1.0 }\n')
+    recommend(strict, out)
+    assert not list((out / "recommend").glob("*.ssv"))
+    again = recommend(out.parent / "tune.toml", out)      # the fixture's folder as it was
+    assert sorted(p.name for p in (out / "recommend").glob("*.ssv")) == sorted(r.ssv.name for r in again if r.ssv)

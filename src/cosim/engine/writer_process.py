@@ -37,25 +37,59 @@ class WriterProcess:
         Appended to the message of a failed write.
     """
 
+    #: chunks waiting for the sending thread at most (then :meth:`send` waits: the writer sets the pace)
+    QUEUE = 2
+
     def __init__(self, module: str, args: Sequence[str], path, ncols: int, note: str = ""):
+        import queue
+        import threading
+
         self.path, self.ncols, self.note = path, ncols, note
         self.proc = subprocess.Popen([sys.executable, "-m", module, *args], stdin=subprocess.PIPE, bufsize=0,
                                      env={**os.environ, "PYTHONPATH": os.pathsep.join(p for p in sys.path if p)})
+        # The pipe is written by a thread: a hand-over (megabytes through a 64 KiB pipe, as fast as the
+        # writer reads) then overlaps the stepping (the C loop runs without the GIL) instead of stopping it.
+        self._queue: "queue.Queue" = queue.Queue(self.QUEUE)
+        self._broken = False
+        self._thread = threading.Thread(target=self._pump, name="writer-pipe", daemon=True)
+        self._thread.start()
 
     @property
     def closed(self) -> bool:
         return self.proc.stdin.closed
 
+    def _pump(self) -> None:
+        """The sending thread: chunks from the queue into the pipe, until ``None``."""
+        while True:
+            buf = self._queue.get()
+            try:
+                if buf is None:
+                    return
+                if not self._broken:
+                    _write_all(self.proc.stdin, struct.pack("<Q", len(buf) // self.ncols))
+                    _write_all(self.proc.stdin, buf)
+            except (BrokenPipeError, ValueError):  # the writer stopped (full disk): finish() says why
+                self._broken = True
+            finally:
+                self._queue.task_done()
+
     def send(self, buf: array) -> None:
-        """Hand over the rows in ``buf`` (a flat array of doubles)."""
-        try:
-            self.proc.stdin.write(struct.pack("<Q", len(buf) // self.ncols) + buf.tobytes())
-        except BrokenPipeError:  # the writer stopped (full disk): say why
-            self.proc.stdin.close()
-            self._failed(self.proc.wait())
+        """Hand over the rows in ``buf`` (a flat array of doubles; not to be changed afterwards)."""
+        if self._broken:
+            self.finish()
+        self._queue.put(buf)
+
+    def drain(self) -> None:
+        """Wait until every chunk handed over is in the pipe (the writer then writes it even if we die)."""
+        self._queue.join()
+        if self._broken:
+            self.finish()
 
     def finish(self) -> None:
-        """Close the pipe and wait for the writer; raise if it failed."""
+        """Send what is queued, close the pipe and wait for the writer; raise if it failed."""
+        if self._thread.is_alive():
+            self._queue.put(None)
+            self._thread.join()
         if not self.proc.stdin.closed:
             try:
                 self.proc.stdin.close()
@@ -63,10 +97,19 @@ class WriterProcess:
                 pass
         if self.proc.wait() != 0:
             self._failed(self.proc.returncode)
+        if self._broken:  # the writer ended well but did not read everything: should not happen
+            self._failed(self.proc.returncode)
 
     def _failed(self, code: int):
         why = os.strerror(code - ERRNO_BASE) if code > ERRNO_BASE else f"exit code {code}"
         raise CosimError(f"writing {self.path} failed: {why}{self.note}")
+
+
+def _write_all(f, data) -> None:
+    """Write every byte (an unbuffered pipe may take part of a write, e.g. when a signal arrives)."""
+    view = memoryview(data).cast("B")
+    while view:
+        view = view[f.write(view):]
 
 
 def chunks(ncols: int) -> Iterator[array]:
@@ -104,9 +147,29 @@ class RowBuffer:
         if self._n % self._every == 0:
             self._hand_over()
 
+    def write_rows(self, rows) -> None:
+        """A block of rows at once: a float64 array ``(rows, 1 + columns)``, time first (Booleans 0/1).
+
+        The same bytes, handed over at the same rows, as :meth:`write` row by row: the files are equal
+        byte for byte (a Parquet row group per hand-over).
+        """
+        import numpy as np
+
+        rows = np.ascontiguousarray(rows, dtype=np.float64)
+        i, n = 0, len(rows)
+        while i < n:
+            take = min(n - i, self._every - self._n % self._every)
+            self._buf.frombytes(rows[i:i + take].tobytes())
+            self._n += take
+            i += take
+            if self._n % self._every == 0:
+                self._hand_over()
+
     def flush(self) -> None:
-        """Hand the buffered rows over to the writer now (before a checkpoint)."""
+        """Hand the buffered rows over to the writer now, into its pipe (before a checkpoint)."""
         self._hand_over()
+        if self._proc is not None:
+            self._proc.drain()
 
     def _hand_over(self) -> None:
         """Send the buffered rows to the writer process (``_proc``), or write them here (``_write_here``)."""

@@ -45,6 +45,9 @@ class _Discard:
     def write(self, t, values) -> None:
         pass
 
+    def write_rows(self, rows) -> None:
+        pass
+
     def close(self) -> None:
         pass
 
