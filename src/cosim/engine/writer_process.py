@@ -46,7 +46,7 @@ class WriterProcess:
 
         self.path, self.ncols, self.note = path, ncols, note
         self.proc = subprocess.Popen([sys.executable, "-m", module, *args], stdin=subprocess.PIPE, bufsize=0,
-                                     env={**os.environ, "PYTHONPATH": os.pathsep.join(p for p in sys.path if p)})
+                                     env={**os.environ, "PYTHONPATH": _python_path()})
         # The pipe is written by a thread: a hand-over (megabytes through a 64 KiB pipe, as fast as the
         # writer reads) then overlaps the stepping (the C loop runs without the GIL) instead of stopping it.
         self._queue: "queue.Queue" = queue.Queue(self.QUEUE)
@@ -183,3 +183,15 @@ class RowBuffer:
 
     def _write_here(self, buf: array) -> None:
         raise NotImplementedError
+
+
+def _python_path() -> str:
+    """This process's ``sys.path`` for the writer: existing folders, each once.
+
+    Every FMU instance puts its extracted ``resources`` folder on ``sys.path`` (5 entries a run,
+    removed with the folder, not from the list); a long process (a test session, a study worker)
+    would otherwise pass thousands of dead folders and hit the kernel's limit on the environment
+    ("Argument list too long").
+    """
+    return os.pathsep.join(dict.fromkeys(p for p in sys.path if p and os.path.isdir(p)))
+
