@@ -38,6 +38,7 @@ from typing import Callable, Dict, List
 
 from ..engine import master
 from ..ssp.read import open_ssp
+from .components import time_do_step
 from .fmi_calls import per_fmu_calls
 
 SCENARIOS = ("s1_rope", "s2_virtual")
@@ -202,15 +203,7 @@ def arm_models(ssp_dir: Path, horizon: float, repeat: int) -> List[dict]:
                 desc = open_ssp(ssp, tmp)
                 desc.components["Plant"].parameters["arm_model"] = model
                 units = master.build_units(desc, "direct", Path(tmp))
-                plant = units["Plant"].model
-                spent = [0.0]
-                step = plant.do_step
-
-                def timed(t, dt, _step=step, _spent=spent, _clock=time.perf_counter):
-                    c = _clock()
-                    _step(t, dt)
-                    _spent[0] += _clock() - c
-                plant.do_step = timed
+                spent = time_do_step(units["Plant"].model)
                 m = master.Master(units, desc.connections, "jacobi")
                 try:
                     m.run(0.0, horizon, 1e-3, None)
@@ -359,6 +352,12 @@ def run_all(ssp_dir: Path, out: Path, horizon: float = 5.0, repeat: int = 3) -> 
     result["c_loop_profile"] = runner_targets.c_loop_profile(ssp_dir, horizon, SCENARIOS, repeat)
     # whole runs to the scenarios' own stop times (32 s, 16 s); a short bench (the tests) runs its horizon
     result["whole_runs"] = runner_targets.whole_runs(ssp_dir, SCENARIOS, repeat, None if horizon >= 1.0 else horizon)
+    from . import hosts
+
+    result["hosts"] = hosts.host_rows(ssp_dir, horizon, repeat)
+    from .components import component_rows
+
+    result["components"] = component_rows(ssp_dir, horizon, repeat)
     extra = _study_rows(ssp_dir, horizon)
     if extra:
         result["study"] = extra
@@ -378,6 +377,8 @@ def run_all(ssp_dir: Path, out: Path, horizon: float = 5.0, repeat: int = 3) -> 
           "\n## Whole runs to the scenario's stop time (`cosim run`: open, instantiate, step, record, metrics)\n",
           _table(result["whole_runs"], ["scenario", "loop", "format", "stop_s", "steps", "wall_s_min", "us_per_step",
                                         "real_time_factor_best", "before_first_step_s", "after_last_step_s"]),
+          "\n## libcosim and Ecos: our archives beside their floor (trivial C FMUs, same archives)\n",
+          hosts.DOC, hosts.host_table(result["hosts"]), hosts.host_targets(result["hosts"]),
           "\n## Recording every output of S1, in a run through the FMUs (the recorder's calls timed alone)\n",
           _table(result["recording"], ["format", "columns", "rows", "us_per_step", "us_per_step_rows",
                                         "us_per_step_with_writer", "bytes_per_row"]),
@@ -397,6 +398,10 @@ def run_all(ssp_dir: Path, out: Path, horizon: float = 5.0, repeat: int = 3) -> 
           _table(result["fmi_calls"], ["fmu", "getReal_all_outputs_us", "real_outputs", "doStep_us",
                                        "component_step_us", "doStep_minus_component_us", "journal_pickle_us_per_step",
                                        "target_getReal_lt_1us", "target_doStep_within_2us"]),
+          "\n## Per component: its own step in the closed loop, and its hottest functions (direct runner)\n",
+          "`step_us`: `do_step` timed inside the S1/S2 loop, best of the repeats; the hottest functions by "
+          "cProfile self time, a second run (cProfile's overhead inflates them: for ranking only).\n",
+          _table(result["components"], ["scenario", "component", "step_us", "hottest (cProfile self us a step)"]),
           "\n## Memory\n", _table([result["memory"]], ["run", "max_rss_MiB", "exit_code"]),
           "\n## Where our runner's time goes (cProfile self time, s1_rope)\n",
           _table([{"category": k, "share": v["share"], "seconds": v["seconds"]}
@@ -405,8 +410,10 @@ def run_all(ssp_dir: Path, out: Path, horizon: float = 5.0, repeat: int = 3) -> 
           "<= 2x rope)\n",
           _table(result["prepositioner"], ["method", "us_per_step", "ratio_to_rope"])]
     if extra:
+        from .study import study_targets
+
         md += ["\n## Studies (runs per minute, 1 vs 2 workers)\n", _table(extra, list(extra[0].keys())),
-               "\n" + runner_targets.study_targets(extra)]
+               "\n" + study_targets(extra)]
     (out / "bench.md").write_text("\n".join(md) + "\n")
     return result
 
@@ -424,9 +431,16 @@ def _study_rows(ssp_dir: Path, horizon: float):
     for where in ("local", "dask"):
         r = res.get(where)
         if r:
+            loads = [v for k, v in res.get("load", {}).items() if k.startswith(where)]
             rows.append({"executor": where, "horizon_s": h, "runs": res.get("runs"),
                          "runs_per_min_1_worker": r["1"], "runs_per_min_2_workers": r["2"],
-                         "ratio_2_to_1": r["ratio"]})
+                         "ratio_2_to_1": r["ratio"], "cpus": res.get("cpus"),
+                         "max_load_1min": max(loads) if loads else None,
+                         "run_s_1_worker": res.get("run_s", {}).get(f"{where} 1"),
+                         "run_s_2_workers": res.get("run_s", {}).get(f"{where} 2"),
+                         "busy_2_workers": res.get("busy", {}).get(f"{where} 2"),
+                         "on_cpu_1_worker": res.get("on_cpu", {}).get(f"{where} 1"),
+                         "on_cpu_2_workers": res.get("on_cpu", {}).get(f"{where} 2")})
     return rows
 
 

@@ -223,7 +223,8 @@ def targets(closed: List[dict], recording: List[dict], memory: dict, scenarios, 
                      + (f"; the Python loop {py['real_time_factor_best']:.1f}x" if py else ""))
         if "before_first_step_s" in w:
             before, after = w["before_first_step_s"], w["after_last_step_s"]
-            lines.append(f"  setup of that run, outside the stepping: {before + after:.2f} s of its {w['wall_s_min']:.2f} s "
+            lines.append(f"  setup of that run, outside the stepping: {before + after:.2f} s of its "
+                         f"{w['wall_s_min']:.2f} s "
                          f"({before:.2f} s before the first step: open, extract, check, instantiate, writer start; "
                          f"{after:.2f} s after the last: the writer's last rows and footer, terminate, clean up)")
     for name in scenarios:
@@ -277,15 +278,3 @@ def targets(closed: List[dict], recording: List[dict], memory: dict, scenarios, 
                      "is `make slow`")
     return "\n".join(lines) + "\n"
 
-
-def study_targets(rows: List[dict]) -> str:
-    """The studies' scaling target: runs per minute with 2 workers over 1, locally and on Dask."""
-    lines = []
-    for r in rows or []:
-        if "ratio_2_to_1" not in r:
-            continue
-        g = r["ratio_2_to_1"]
-        lines.append(f"- studies ({r['executor']}): {r['runs_per_min_1_worker']:.1f} runs/min with 1 worker, "
-                     f"{r['runs_per_min_2_workers']:.1f} with 2, ratio {g:.2f} (target >= {STUDY_RATIO_TARGET} on a "
-                     f"quiet machine: {_mark(g >= STUDY_RATIO_TARGET)})")
-    return "\n".join(lines) + ("\n" if lines else "")

@@ -8,8 +8,10 @@ from pathlib import Path
 
 from ..errors import CosimError
 from ..study.executors import _Dask, _Pool
+from ..study.journal import JOURNAL, read_journal
 from ..study.run import run_study
 from ..study.spec import study_from_dict
+from .runner_targets import STUDY_RATIO_TARGET
 
 
 def bench_study(ssp=None, horizon: float = 1.0, runs: int = 6, out=None, cluster: bool = True,
@@ -36,21 +38,33 @@ def bench_study(ssp=None, horizon: float = 1.0, runs: int = 6, out=None, cluster
     Returns
     -------
     dict
-        ``{"local": {"1": rpm, "2": rpm, "ratio": rpm2 / rpm1}, "dask": {...}, "runs", "horizon_s", "cpus"}``.
+        ``{"local": {"1": rpm, "2": rpm, "ratio": rpm2 / rpm1}, "dask": {...}, "runs", "horizon_s", "cpus",
+        "load": {"local 1": 1-minute load average, ...}}`` (the higher of before and after each measurement).
     """
     root = Path(__file__).resolve().parents[3]
     ssp = Path(ssp) if ssp else root / "build" / "ssp" / "s1_rope.ssp"
     doc = {"study": {"name": "bench", "ssp": str(ssp), "stop_time": float(horizon), "seeds": int(runs),
                      "metrics": ["all.margin_m"]}}
     study = study_from_dict(doc)
-    result = {"runs": int(runs), "horizon_s": float(horizon), "cpus": os.cpu_count(), "local": {}}
+    result = {"runs": int(runs), "horizon_s": float(horizon), "cpus": os.cpu_count(), "local": {}, "load": {}}
 
     def measure(ex, tag):
         with tempfile.TemporaryDirectory(prefix="hmi_bench_") as tmp:
             ex.warm()
+            before = os.getloadavg()[0]
             res = run_study(study, tmp, progress=progress, plots=False, _executor_obj=ex)
+            result["load"][tag] = max(before, os.getloadavg()[0])
             if res.failed:
                 raise CosimError(f"bench: {res.failed} run(s) failed ({tag})")
+            walls = [r["wall_time_s"] for r in res.rows if r.get("wall_time_s")]
+            recs = [r for r in read_journal(Path(tmp) / JOURNAL) if r.get("cpu_time_s") and r.get("wall_time_s")]
+            # the share of a run's time its worker had a core (1.0 on a quiet machine)
+            result.setdefault("on_cpu", {})[tag] = (sum(r["cpu_time_s"] for r in recs)
+                                                    / sum(r["wall_time_s"] for r in recs)) if recs else None
+            # how a run's own time and the workers' busy share change with the number of workers:
+            # a run slower with 2 workers is the machine (cores, caches); idle workers are the pool
+            result.setdefault("run_s", {})[tag] = sum(walls) / len(walls) if walls else None
+            result.setdefault("busy", {})[tag] = sum(walls) / (ex.workers * res.elapsed_s) if walls else None
             return 60.0 * res.executed / res.elapsed_s
 
     for n in (1, 2):
@@ -73,3 +87,55 @@ def bench_study(ssp=None, horizon: float = 1.0, runs: int = 6, out=None, cluster
         Path(out).mkdir(parents=True, exist_ok=True)
         (Path(out) / "bench_study.json").write_text(json.dumps(result, indent=2) + "\n")
     return result
+
+
+
+def quiet(load: float, cpus: int) -> bool:
+    """Whether a measurement saw a quiet machine: a 1-minute load of at most the bench's own workers + 0.5."""
+    return load <= min(2, cpus) + 0.5
+
+
+def ratio_with_a_core_each(r: dict):
+    """The 2/1 ratio the runs' CPU times allow when each worker has a core of its own (None if unknown).
+
+    Runs per minute are ``workers * busy / (wall time a run)``; with a core each, a run's wall time
+    is its CPU time, so the ratio is ``2 busy_2 / busy_1 * cpu_1 / cpu_2`` (busy_1 taken as 1).
+    """
+    keys = ("run_s_1_worker", "run_s_2_workers", "on_cpu_1_worker", "on_cpu_2_workers", "busy_2_workers")
+    if not all(r.get(k) for k in keys):
+        return None
+    cpu1 = r["run_s_1_worker"] * r["on_cpu_1_worker"]
+    cpu2 = r["run_s_2_workers"] * r["on_cpu_2_workers"]
+    return 2.0 * r["busy_2_workers"] * cpu1 / cpu2
+
+
+def study_targets(rows) -> str:
+    """The studies' scaling target, with the machine load it was measured under."""
+    lines = []
+    for r in rows or []:
+        if "ratio_2_to_1" not in r:
+            continue
+        g = r["ratio_2_to_1"]
+        ok = g >= STUDY_RATIO_TARGET
+        load = r.get("max_load_1min")
+        where = ""
+        if load is not None:
+            where = (f"; 1-minute load up to {load:.1f} on {r.get('cpus')} cores: "
+                     + ("a quiet machine" if quiet(load, r.get("cpus") or 1) else
+                        "a shared machine, where 2 workers cannot get 2 cores and the ratio cannot show 1.8"))
+        why = ""
+        if r.get("run_s_1_worker") and r.get("run_s_2_workers") and r.get("busy_2_workers"):
+            why = (f"; where it goes: a run takes {r['run_s_1_worker']:.2f} s alone and {r['run_s_2_workers']:.2f} s "
+                   f"beside another (x{r['run_s_2_workers'] / r['run_s_1_worker']:.2f}: the machine), the 2 workers "
+                   f"are busy {100 * r['busy_2_workers']:.0f}% of the study (the rest: the pool and the parent)")
+            if r.get("on_cpu_1_worker") and r.get("on_cpu_2_workers"):
+                why += (f"; a run had a core {100 * r['on_cpu_1_worker']:.0f}% of its time with 1 worker, "
+                        f"{100 * r['on_cpu_2_workers']:.0f}% with 2 (CPU / wall time of the worker)")
+                est = ratio_with_a_core_each(r)
+                if est:
+                    why += (f"; with a core for each worker the CPU times give a ratio of about {est:.2f} "
+                            "(2 x the workers' busy share x a run's CPU time with 1 worker / with 2: an estimate)")
+        lines.append(f"- studies ({r['executor']}): {r['runs_per_min_1_worker']:.1f} runs/min with 1 worker, "
+                     f"{r['runs_per_min_2_workers']:.1f} with 2, ratio {g:.2f} (target >= {STUDY_RATIO_TARGET} on a "
+                     f"quiet machine: {'met' if ok else 'MISSED'}){where}{why}")
+    return "\n".join(lines) + ("\n" if lines else "")

@@ -38,7 +38,7 @@ _early = threading.local()
 
 def _spawn(module: str, args: Sequence[str]) -> subprocess.Popen:
     return subprocess.Popen([sys.executable, "-c", _BOOT, module, *args], stdin=subprocess.PIPE, bufsize=0,
-                            env={**os.environ, "PYTHONPATH": os.pathsep.join(p for p in sys.path if p)})
+                            env={**os.environ, "PYTHONPATH": _python_path()})
 
 
 @contextmanager
@@ -240,3 +240,15 @@ class RowBuffer:
 
     def _write_here(self, buf: array) -> None:
         raise NotImplementedError
+
+
+def _python_path() -> str:
+    """This process's ``sys.path`` for the writer: existing folders, each once.
+
+    Every FMU instance puts its extracted ``resources`` folder on ``sys.path`` (5 entries a run,
+    removed with the folder, not from the list); a long process (a test session, a study worker)
+    would otherwise pass thousands of dead folders and hit the kernel's limit on the environment
+    ("Argument list too long").
+    """
+    return os.pathsep.join(dict.fromkeys(p for p in sys.path if p and os.path.isdir(p)))
+

@@ -39,6 +39,19 @@ def _materialise(ssp) -> Path:
     return target
 
 
+class _Discard:
+    """The recorder of a run whose rows are not kept (its metrics are computed as it goes)."""
+
+    def write(self, t, values) -> None:
+        pass
+
+    def write_rows(self, rows) -> None:
+        pass
+
+    def close(self) -> None:
+        pass
+
+
 def execute_run(task: dict, ssp) -> dict:
     """Run one point of a study and return its journal record; never raises for a failed run.
 
@@ -53,11 +66,12 @@ def execute_run(task: dict, ssp) -> dict:
     -------
     dict
         ``run_id, point, seed, config_hash, status ("ok" | "error"), error, error_kind, metrics
-        ({"all": ..., "after_startup": ...} or None), steps, wall_time_s, backend, host, pid``.
+        ({"all": ..., "after_startup": ...} or None), steps, wall_time_s, cpu_time_s (the worker process's
+        CPU time: below the wall time when it waited for a core), backend, host, pid``.
     """
     from ..engine import master, metrics_stream
 
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     rec = {k: task[k] for k in ("run_id", "point", "seed", "config_hash", "backend")}
     rec.update(status="ok", error=None, error_kind=None, metrics=None, steps=None)
     try:
@@ -65,17 +79,23 @@ def execute_run(task: dict, ssp) -> dict:
                       link=task["link"], seed_parameters=task["seed_parameters"])
         overrides = run_overrides(study, task["point"], task["seed"])
         path = _materialise(ssp)
+        # The metrics are computed as the run goes, in chunks of the rows metrics_stream.from_file
+        # reads a result file in (the same numbers, bit for bit, as reading the CSV back); a run
+        # whose CSV is not kept writes none (no writer process, no file read back).
+        metrics = {"startup_distance": task["startup_distance"], "chunk_rows": metrics_stream.FILE_CHUNK_ROWS}
+        csv = Path(task["csv_dir"]) / f"{task['run_id']}.csv" if task["csv_dir"] else None
         with tempfile.TemporaryDirectory(prefix="hmi_study_") as tmp:
-            csv = Path(task["csv_dir"]) / f"{task['run_id']}.csv" if task["csv_dir"] else Path(tmp) / "run.csv"
             res = master.simulate(path, csv, backend=task["backend"], algorithm=task["algorithm"],
                                   stop_time=task["stop_time"], step_size=task["step_size"], overrides=overrides,
-                                  workdir=tmp)
-            m = metrics_stream.from_file(csv, startup_distance=task["startup_distance"])
+                                  workdir=tmp, metrics=metrics,
+                                  make_recorder=None if csv else (lambda _master: _Discard()))
+        m = res.metrics
         rec["metrics"] = {p: m[p] for p in PARTS}
         rec["steps"] = res.steps
     except Exception as err:  # recorded, the study goes on
         rec.update(status="error", error=f"{type(err).__name__}: {err}", error_kind="run")
     rec["wall_time_s"] = time.perf_counter() - t0
+    rec["cpu_time_s"] = time.process_time() - c0   # below the wall time: the worker waited for a core
     rec["host"], rec["pid"] = socket.gethostname(), os.getpid()
     return rec
 
