@@ -57,6 +57,7 @@ build/fmus/%.fmu: $$(shell $(PYTHON) fmus/build.py --list-sources $$* --stamp bu
 # The stamp is written while make expands the line above, after make may have read the folder: this rule
 # tells make a missing stamp needs no recipe (else a clean build stops at "No rule to make target").
 build/fmus/.%.sources: ;
+.SECONDARY: $(FMU_NAMES:%=build/fmus/.%.sources)
 
 ssp: $(SSP_STAMP)
 
