@@ -43,6 +43,19 @@ for _t in ("Real", "Integer", "Boolean", "String"):
     _SIGS[f"fmi2Set{_t}"] = (c_int, [c_void_p, POINTER(c_uint), c_size_t, c_void_p])
 
 
+def logging_callbacks(messages: list) -> fmi2CallbackFunctions:
+    """FMI 2.0 callbacks whose logger appends ``(status, message)`` to ``messages``; no allocator."""
+
+    def log(env, instance, status, category, message):
+        messages.append((status, message.decode("utf-8", "replace")))
+
+    cb = fmi2CallbackFunctions()
+    cb.logger = fmi2CallbackLoggerTYPE(log)
+    cb.allocateMemory = ctypes.cast(None, type(cb.allocateMemory))
+    cb.freeMemory = ctypes.cast(None, type(cb.freeMemory))
+    return cb
+
+
 class Raw:
     """An FMU binary and at most one live instance of it.
 
@@ -69,14 +82,7 @@ class Raw:
         self.vars = {v.name: v for v in self.md.modelVariables}
         self.messages: List[tuple] = []
         self.c = None
-
-        def log(env, instance, status, category, message):
-            self.messages.append((status, message.decode("utf-8", "replace")))
-
-        self._cb = fmi2CallbackFunctions()
-        self._cb.logger = fmi2CallbackLoggerTYPE(log)
-        self._cb.allocateMemory = ctypes.cast(None, type(self._cb.allocateMemory))
-        self._cb.freeMemory = ctypes.cast(None, type(self._cb.freeMemory))
+        self._cb = logging_callbacks(self.messages)
 
     # ------------------------------------------------------------ life
     def instantiate(self, name: str = "x", guid: Optional[str] = None, resources: Optional[str] = None,

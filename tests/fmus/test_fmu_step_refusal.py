@@ -11,14 +11,14 @@ force of about 12 kN, so a layer that did not undo it would continue visibly dif
 """
 from __future__ import annotations
 
-import ctypes
 import json
 import zipfile
 
 import pytest
 from fmpy import extract, read_model_description
 from fmpy.fmi1 import FMICallException
-from fmpy.fmi2 import FMU2Slave, fmi2CallbackFunctions, fmi2CallbackLoggerTYPE
+from fmpy.fmi2 import FMU2Slave
+from fmi_raw import logging_callbacks
 
 from test_fmu_state import drive
 
@@ -65,14 +65,7 @@ class Slave:
     def __init__(self, fmu, tmp, name="s"):
         self.md = read_model_description(str(fmu))
         self.messages = []
-
-        def log(env, instance, status, category, message):
-            self.messages.append((status, message.decode("utf-8", "replace")))
-
-        self._cb = fmi2CallbackFunctions()
-        self._cb.logger = fmi2CallbackLoggerTYPE(log)
-        self._cb.allocateMemory = ctypes.cast(None, type(self._cb.allocateMemory))
-        self._cb.freeMemory = ctypes.cast(None, type(self._cb.freeMemory))
+        self._cb = logging_callbacks(self.messages)
         d = extract(str(fmu), unzipdir=str(tmp / name))
         self.s = FMU2Slave(guid=self.md.guid, unzipDirectory=d, modelIdentifier=self.md.coSimulation.modelIdentifier,
                            instanceName=name)
