@@ -47,7 +47,7 @@ def test_bench_writes_every_row(ssp_dir, tmp_path):
     md = (tmp_path / "bench.md").read_text()
     assert all(0 < r["before_first_step_s"] < r["wall_s_min"] and 0 < r["after_last_step_s"] < r["wall_s_min"]
                for r in data["whole_runs"])
-    for target in ("whole run over the bench's horizon", "every output in Parquet, metrics as it goes",
+    for target in ("over the bench's short horizon", "every output in Parquet, metrics as it goes",
                    "setup of that run, outside the stepping",
                    "ours through the FMUs / direct",
                    "recording every output", "memory flat in run length"):

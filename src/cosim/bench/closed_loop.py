@@ -424,7 +424,8 @@ def _study_rows(ssp_dir: Path, horizon: float):
 
     h = min(3.0, horizon)
     try:
-        res = bench_study(ssp=ssp_dir / "s1_rope.ssp", horizon=h, runs=8 if h >= 3.0 else 2)
+        # a study has many runs: 8 a worker keep the tail of the 2-worker study short
+        res = bench_study(ssp=ssp_dir / "s1_rope.ssp", horizon=h, runs=16 if h >= 3.0 else 2)
     except Exception as err:  # reported, not fatal: the closed-loop rows stand on their own
         return [{"executor": "error", "error": f"{type(err).__name__}: {err}"}]
     rows = []

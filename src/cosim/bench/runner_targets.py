@@ -235,10 +235,9 @@ def targets(closed: List[dict], recording: List[dict], memory: dict, scenarios, 
         if pq:
             rtf = pq["real_time_factor_best"]
             with_csv = f"; with CSV {csv['real_time_factor_best']:.1f}x" if csv else ""
-            lines.append(f"- {name}: our runner through the FMUs, whole run over the bench's horizon, every output in "
-                         "Parquet: "
-                         f"{rtf:.1f}x real time (target >= {RTF_TARGET:.0f}x: {_mark(rtf >= RTF_TARGET)}; stretch "
-                         f"{RTF_STRETCH:.0f}x: {_mark(rtf >= RTF_STRETCH)}){with_csv}")
+            lines.append(f"- {name}: our runner through the FMUs over the bench's short horizon, every output in "
+                         f"Parquet: {rtf:.1f}x real time{with_csv} (for comparison only: the set-up weighs several "
+                         "times more than in the scenario's whole run, which the target above is about)")
         if norec and dnorec:
             ratio = norec["stepping_us_per_step_min"] / dnorec["stepping_us_per_step_min"]
             lines.append(f"- {name}: cost per step, ours through the FMUs / direct, no recording: {ratio:.2f} "

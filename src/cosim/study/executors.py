@@ -33,10 +33,19 @@ class _Pool:
         self.workers = workers
         self.pool = None
 
+    #: one BLAS/OpenMP thread per worker, as Dask's workers have: the components' matrices are 2x2-4x4,
+    #: and OpenBLAS's extra thread spins after start-up on the core the other worker needs (a 3 s run
+    #: alone: 0.29 s CPU for 0.19 s wall with the default, 0.19 s with one thread, the same results)
+    SINGLE_THREADED = {"OPENBLAS_NUM_THREADS": "1", "OMP_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}
+
     def _start(self):
         from concurrent.futures import ProcessPoolExecutor
         import multiprocessing
 
+        # spawned workers take this process's environment when they start (on demand, also after a
+        # crash), so it stays set here; only what the user has not set is set
+        for k, v in self.SINGLE_THREADED.items():
+            os.environ.setdefault(k, v)
         self.pool = ProcessPoolExecutor(self.workers, mp_context=multiprocessing.get_context("spawn"),
                                         initializer=_worker_init)
 
