@@ -105,8 +105,9 @@ def unsupported(master, recorder, observer, clock) -> Optional[str]:
     return None
 
 
-def _addr(f) -> int:
-    return ctypes.cast(f, _P).value
+def address(fn) -> int:
+    """The address of a ctypes foreign function (to pass it to a C loop)."""
+    return ctypes.cast(fn, _P).value
 
 
 class CLoop:
@@ -154,12 +155,12 @@ class CLoop:
 
     def _compile(self, cu: _Unit, u, first_col: int, feeds, offsets) -> None:
         cu.comp = u.fmu.component.value if hasattr(u.fmu.component, "value") else u.fmu.component
-        cu.do_step = _addr(u._raw["fmi2DoStep"])
+        cu.do_step = address(u._raw["fmi2DoStep"])
         variables = {v.name: v for v in u.md.modelVariables}
         largest = 1
         for j, t in enumerate(TYPES):
-            cu.get[j] = _addr(u._raw["fmi2Get" + t])
-            cu.set[j] = _addr(u._raw["fmi2Set" + t])
+            cu.get[j] = address(u._raw["fmi2Get" + t])
+            cu.set[j] = address(u._raw["fmi2Set" + t])
             out = [(variables[n].valueReference, first_col + p) for p, (n, tt) in enumerate(u.output_names) if tt == t]
             cu.n_out[j] = len(out)
             cu.out_vr[j] = self._arr([vr for vr, _ in out], np.uintc)
@@ -218,7 +219,7 @@ class CLoop:
         done = self.lib.cm_run(ctypes.addressof(self._c), len(self.units), self._order.ctypes.data, int(self.gs),
                                t0, h, k0, n, self.vals.ctypes.data, self.ncols,
                                None if rows is None else rows.ctypes.data, self._err.ctypes.data,
-                               self._flag, None if self._cb is None else _addr(self._cb),
+                               self._flag, None if self._cb is None else address(self._cb),
                                None if self.prof is None else self.prof.ctypes.data)
         self.stopped = int(self._err[0]) == -2
         for u in self.units:
