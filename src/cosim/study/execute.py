@@ -106,12 +106,33 @@ def _worker_init() -> None:
     _warm()
 
 
+#: what a run imports on first use (:func:`cosim.engine.master.simulate`, the archive's schema check,
+#: the units, the streaming metrics): about 55 ms that a cold worker would otherwise pay in its first
+#: run, inside the study's clock, once per worker -- twice the share of a 2-worker study's time as of a
+#: 1-worker one (tests/study/test_warm_imports.py checks that a run after :func:`_warm` imports nothing)
+RUN_MODULES = ("cosim.engine.master", "cosim.engine.metrics", "cosim.engine.metrics_stream",
+               "cosim.engine.checkpoint", "cosim.engine.cloop", "cosim.engine.consistency",
+               "cosim.engine.fmu_log", "cosim.engine.parquet_record", "cosim.engine.record",
+               "cosim.engine.recording", "cosim.engine.stop_flag", "cosim.engine.units",
+               "cosim.engine.writer_process", "cosim.model.scenarios", "cosim.model.walks",
+               "fmpy.ssp.ssd", "fmpy.validation", "fmpy.fmi2", "fmpy.simulation", "runpy", "encodings.cp437")
+
+
 def _warm(*_) -> int:
-    from ..engine import master, metrics  # noqa: F401 (imported to warm the worker)
+    """Import what a run needs and load every component class (a worker's start, before its first run)."""
+    import importlib
+
     from ..model import system
 
+    for name in RUN_MODULES:
+        importlib.import_module(name)
     for inst in system.COMPONENTS:
         system.component_class(inst)
     return os.getpid()
 
 
+def _warm_hold(hold_s: float) -> int:
+    """:func:`_warm`, then keep this worker busy ``hold_s`` seconds (so that the next warm-up goes to another)."""
+    pid = _warm()
+    time.sleep(hold_s)
+    return pid

@@ -6,7 +6,7 @@ from pathlib import Path
 from typing import Dict, Iterator, Optional
 
 from ..errors import CosimError
-from .execute import _warm, _worker_init, execute_run
+from .execute import _warm, _warm_hold, _worker_init, execute_run
 
 
 class _Serial:
@@ -49,10 +49,22 @@ class _Pool:
         self.pool = ProcessPoolExecutor(self.workers, mp_context=multiprocessing.get_context("spawn"),
                                         initializer=_worker_init)
 
-    def warm(self):
+    def warm(self, timeout: float = 120.0):
+        """Start every worker and import what a run needs in each, before a clock starts.
+
+        One ``map`` of ``workers`` warm-ups is not enough: the first worker up can take them all while
+        the other is still starting its interpreter, which then happens inside the measured study
+        (a 2-worker study whose second worker came up 0.1-0.2 s late: busy 93 % instead of 99 %).
+        Each warm-up holds its worker a moment, and the round repeats until every worker has answered.
+        """
+        import time
+
         if self.pool is None:
             self._start()
-        list(self.pool.map(_warm, range(self.workers)))
+        seen = set()
+        until = time.monotonic() + timeout
+        while len(seen) < self.workers and time.monotonic() < until:
+            seen.update(self.pool.map(_warm_hold, [0.05] * self.workers))
 
     def run(self, tasks, ssp) -> Iterator[dict]:
         from concurrent.futures import as_completed
