@@ -20,7 +20,8 @@ def bench_study(ssp=None, horizon: float = 1.0, runs: int = 6, out=None, cluster
 
     Every measurement runs the same ``runs`` runs (seeds of one point of S1, ``horizon``
     simulated seconds each) through :func:`run_study` into a fresh folder, with warmed-up
-    workers (processes started and modules imported before the clock starts).
+    workers (processes started, modules imported and the archive opened in each before the clock starts:
+    what every worker of a study pays once, not per run).
 
     Parameters
     ----------
@@ -50,7 +51,7 @@ def bench_study(ssp=None, horizon: float = 1.0, runs: int = 6, out=None, cluster
 
     def measure(ex, tag):
         with tempfile.TemporaryDirectory(prefix="hmi_bench_") as tmp:
-            ex.warm()
+            ex.warm(str(ssp))
             before = os.getloadavg()[0]
             res = run_study(study, tmp, progress=progress, plots=False, _executor_obj=ex)
             result["load"][tag] = max(before, os.getloadavg()[0])

@@ -319,7 +319,7 @@ def simulate(ssp, out_csv, backend: str = "fmu", algorithm: str = "jacobi", stop
              make_recorder: Optional[Callable[["Master"], object]] = None, record: Optional[str] = None,
              record_every: int = 1, fmt: str = "csv", metrics: Optional[dict] = None,
              checkpoint_every: Optional[float] = None, resume: bool = False,
-             log_level: str = "none") -> RunResult:
+             log_level: str = "none", open_archive: Optional[Callable[..., SystemDescription]] = None) -> RunResult:
     """Run an .ssp end to end and write its result file.
 
     Parameters
@@ -363,6 +363,10 @@ def simulate(ssp, out_csv, backend: str = "fmu", algorithm: str = "jacobi", stop
         (``[status] instance (category): text``, formatted with their arguments).  Every
         message of a run that fails, or any warning or worse of a run that succeeds, is kept
         in ``<csv stem>.log`` beside the CSV (see :mod:`cosim.engine.fmu_log`).
+    open_archive : callable, optional
+        ``open_archive(ssp, folder, parameter_set=...)`` instead of :func:`cosim.ssp.read.open_ssp`
+        (a study's worker opens each archive once: :mod:`cosim.study.archive_cache`); it returns a
+        description of its own, which the run changes (overrides, experiment).
 
     Returns
     -------
@@ -394,7 +398,7 @@ def simulate(ssp, out_csv, backend: str = "fmu", algorithm: str = "jacobi", stop
     extraction = tempfile.TemporaryDirectory(prefix="hmi_run_", dir=workdir)
     with extraction as tmp, started_early(writer):
         tmp = Path(tmp)
-        desc = open_ssp(ssp, tmp, parameter_set=parameter_set)
+        desc = (open_archive or open_ssp)(ssp, tmp, parameter_set=parameter_set)
         parsed = parse_overrides(overrides)
         apply_overrides(desc, parsed)
         reconcile(desc, parsed, allow_inconsistent)

@@ -70,6 +70,7 @@ def execute_run(task: dict, ssp) -> dict:
         CPU time: below the wall time when it waited for a core), backend, host, pid``.
     """
     from ..engine import master, metrics_stream
+    from .archive_cache import open_cached
 
     t0, c0 = time.perf_counter(), time.process_time()
     rec = {k: task[k] for k in ("run_id", "point", "seed", "config_hash", "backend")}
@@ -81,13 +82,14 @@ def execute_run(task: dict, ssp) -> dict:
         path = _materialise(ssp)
         # The metrics are computed as the run goes, in chunks of the rows metrics_stream.from_file
         # reads a result file in (the same numbers, bit for bit, as reading the CSV back); a run
-        # whose CSV is not kept writes none (no writer process, no file read back).
+        # whose CSV is not kept writes none (no writer process, no file read back). The archive is
+        # opened once per worker (archive_cache: the same description, ~21 ms a run less).
         metrics = {"startup_distance": task["startup_distance"], "chunk_rows": metrics_stream.FILE_CHUNK_ROWS}
         csv = Path(task["csv_dir"]) / f"{task['run_id']}.csv" if task["csv_dir"] else None
         with tempfile.TemporaryDirectory(prefix="hmi_study_") as tmp:
             res = master.simulate(path, csv, backend=task["backend"], algorithm=task["algorithm"],
                                   stop_time=task["stop_time"], step_size=task["step_size"], overrides=overrides,
-                                  workdir=tmp, metrics=metrics,
+                                  workdir=tmp, metrics=metrics, open_archive=open_cached,
                                   make_recorder=None if csv else (lambda _master: _Discard()))
         m = res.metrics
         rec["metrics"] = {p: m[p] for p in PARTS}
@@ -114,8 +116,9 @@ RUN_MODULES = ("cosim.engine.master", "cosim.engine.metrics", "cosim.engine.metr
                "cosim.engine.checkpoint", "cosim.engine.cloop", "cosim.engine.consistency",
                "cosim.engine.fmu_log", "cosim.engine.parquet_record", "cosim.engine.record",
                "cosim.engine.recording", "cosim.engine.stop_flag", "cosim.engine.units",
-               "cosim.engine.writer_process", "cosim.model.scenarios", "cosim.model.walks",
-               "fmpy.ssp.ssd", "fmpy.validation", "fmpy.fmi2", "fmpy.simulation", "runpy", "encodings.cp437")
+               "cosim.engine.writer_process", "cosim.study.archive_cache", "cosim.model.scenarios",
+               "cosim.model.walks", "fmpy.ssp.ssd", "fmpy.validation", "fmpy.fmi2", "fmpy.simulation", "runpy",
+               "encodings.cp437")
 
 
 def _warm(*_) -> int:
@@ -131,8 +134,13 @@ def _warm(*_) -> int:
     return os.getpid()
 
 
-def _warm_hold(hold_s: float) -> int:
-    """:func:`_warm`, then keep this worker busy ``hold_s`` seconds (so that the next warm-up goes to another)."""
+def _warm_hold(hold_s: float, ssp=None) -> int:
+    """:func:`_warm` (and open ``ssp`` into this worker's :mod:`.archive_cache`), then keep this worker
+    busy ``hold_s`` seconds (so that the next warm-up goes to another)."""
     pid = _warm()
+    if ssp is not None:
+        from .archive_cache import open_cached
+
+        open_cached(ssp)
     time.sleep(hold_s)
     return pid

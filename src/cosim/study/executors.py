@@ -6,7 +6,7 @@ from pathlib import Path
 from typing import Dict, Iterator, Optional
 
 from ..errors import CosimError
-from .execute import _warm, _warm_hold, _worker_init, execute_run
+from .execute import _warm_hold, _worker_init, execute_run
 
 
 class _Serial:
@@ -19,8 +19,8 @@ class _Serial:
         for task in tasks:
             yield execute_run(task, ssp)
 
-    def warm(self):
-        _warm()
+    def warm(self, ssp=None):
+        _warm_hold(0.0, ssp)
 
     def close(self, cancel=False):
         pass
@@ -49,8 +49,8 @@ class _Pool:
         self.pool = ProcessPoolExecutor(self.workers, mp_context=multiprocessing.get_context("spawn"),
                                         initializer=_worker_init)
 
-    def warm(self, timeout: float = 120.0):
-        """Start every worker and import what a run needs in each, before a clock starts.
+    def warm(self, ssp=None, timeout: float = 120.0):
+        """Start every worker and import what a run needs in each (and open ``ssp``), before a clock starts.
 
         One ``map`` of ``workers`` warm-ups is not enough: the first worker up can take them all while
         the other is still starting its interpreter, which then happens inside the measured study
@@ -64,7 +64,7 @@ class _Pool:
         seen = set()
         until = time.monotonic() + timeout
         while len(seen) < self.workers and time.monotonic() < until:
-            seen.update(self.pool.map(_warm_hold, [0.05] * self.workers))
+            seen.update(self.pool.map(_warm_hold, [0.05] * self.workers, [ssp] * self.workers))
 
     def run(self, tasks, ssp) -> Iterator[dict]:
         from concurrent.futures import as_completed
@@ -124,8 +124,9 @@ class _Dask:
         self.futures = []
         self.workers = max(1, len(self.client.scheduler_info().get("workers", {})))
 
-    def warm(self):
-        self.client.run(_warm)
+    def warm(self, ssp=None):
+        """Import what a run needs on every worker (and open ``ssp``, a path the workers can read)."""
+        self.client.run(_warm_hold, 0.0, ssp)
 
     def run(self, tasks, ssp) -> Iterator[dict]:
         from distributed import as_completed
