@@ -25,3 +25,8 @@ def test_the_line_says_whether_the_machine_was_quiet():
     assert "a shared machine" in busy and "MISSED" in busy
     assert "a quiet machine" in calm and "met" in calm
     assert quiet(2.4, 2) and not quiet(2.6, 2)
+
+
+def test_the_line_says_what_the_coordinating_process_took():
+    assert "used 1.5% of a core with 2 workers" in study_targets([_row(parent_cpu_2_workers=0.015)])
+    assert "coordinating process" not in study_targets([_row()])

@@ -441,7 +441,8 @@ def _study_rows(ssp_dir: Path, horizon: float):
                          "run_s_2_workers": res.get("run_s", {}).get(f"{where} 2"),
                          "busy_2_workers": res.get("busy", {}).get(f"{where} 2"),
                          "on_cpu_1_worker": res.get("on_cpu", {}).get(f"{where} 1"),
-                         "on_cpu_2_workers": res.get("on_cpu", {}).get(f"{where} 2")})
+                         "on_cpu_2_workers": res.get("on_cpu", {}).get(f"{where} 2"),
+                         "parent_cpu_2_workers": res.get("parent_cpu", {}).get(f"{where} 2")})
     return rows
 
 

@@ -4,6 +4,7 @@ from __future__ import annotations
 import json
 import os
 import tempfile
+import time
 from pathlib import Path
 
 from ..errors import CosimError
@@ -40,7 +41,8 @@ def bench_study(ssp=None, horizon: float = 1.0, runs: int = 6, out=None, cluster
     -------
     dict
         ``{"local": {"1": rpm, "2": rpm, "ratio": rpm2 / rpm1}, "dask": {...}, "runs", "horizon_s", "cpus",
-        "load": {"local 1": 1-minute load average, ...}}`` (the higher of before and after each measurement).
+        "load": {"local 1": 1-minute load average, ...}, "parent_cpu": {"local 1": the coordinating process's
+        CPU time / the study's wall time, ...}}`` (load: the higher of before and after each measurement).
     """
     root = Path(__file__).resolve().parents[3]
     ssp = Path(ssp) if ssp else root / "build" / "ssp" / "s1_rope.ssp"
@@ -53,7 +55,11 @@ def bench_study(ssp=None, horizon: float = 1.0, runs: int = 6, out=None, cluster
         with tempfile.TemporaryDirectory(prefix="hmi_bench_") as tmp:
             ex.warm(str(ssp))
             before = os.getloadavg()[0]
+            cpu0 = time.process_time()
             res = run_study(study, tmp, progress=progress, plots=False, _executor_obj=ex)
+            # the coordinating process's own CPU (its pool threads, unpickling, the journal's lines):
+            # with 2 workers on 2 cores every share of it is taken from a worker
+            result.setdefault("parent_cpu", {})[tag] = (time.process_time() - cpu0) / res.elapsed_s
             result["load"][tag] = max(before, os.getloadavg()[0])
             if res.failed:
                 raise CosimError(f"bench: {res.failed} run(s) failed ({tag})")
@@ -136,6 +142,9 @@ def study_targets(rows) -> str:
                 if est:
                     why += (f"; with a core for each worker the CPU times give a ratio of about {est:.2f} "
                             "(2 x the workers' busy share x a run's CPU time with 1 worker / with 2: an estimate)")
+        if r.get("parent_cpu_2_workers") is not None:
+            why += (f"; the coordinating process used {100 * r['parent_cpu_2_workers']:.1f}% of a core "
+                    "with 2 workers (taken from them)")
         lines.append(f"- studies ({r['executor']}): {r['runs_per_min_1_worker']:.1f} runs/min with 1 worker, "
                      f"{r['runs_per_min_2_workers']:.1f} with 2, ratio {g:.2f} (target >= {STUDY_RATIO_TARGET} on a "
                      f"quiet machine: {'met' if ok else 'MISSED'}){where}{why}")
