@@ -30,3 +30,35 @@ def test_the_line_says_whether_the_machine_was_quiet():
 def test_the_line_says_what_the_coordinating_process_took():
     assert "used 1.5% of a core with 2 workers" in study_targets([_row(parent_cpu_2_workers=0.015)])
     assert "coordinating process" not in study_targets([_row()])
+
+
+def test_the_other_processes_decide_whether_the_machine_was_quiet():
+    # the bench's own workers raise the load average; what others took is the witness when known
+    own_load = study_targets([_row(max_load_1min=2.9, max_others_cores=0.03, ratio_2_to_1=1.9)])
+    assert "a quiet machine" in own_load and "up to 0.03 cores busy" in own_load
+    assert "a shared machine" in study_targets([_row(max_load_1min=1.0, max_others_cores=0.6)])
+    assert quiet(9.0, 2, 0.05) and not quiet(0.0, 2, 0.5)
+
+
+def test_other_processes_cpu_is_measured_apart_from_our_own(tmp_path):
+    import subprocess
+    import sys
+    import time
+
+    from cosim.bench.cpu_share import OthersCPU
+
+    burn = "import time\nt = time.process_time()\nwhile time.process_time() - t < 0.6: pass\n"
+    with OthersCPU() as own:          # a child of ours (waited for): our own CPU
+        subprocess.run([sys.executable, "-c", burn], check=True)
+    if own.cores is None:
+        return  # no /proc here
+    assert own.own_s >= 0.55
+    done = tmp_path / "done"
+    # a grandchild left to init (its parent exits at once): another process, not of our tree
+    orphan = ("import os, sys\nif os.fork():\n    os._exit(0)\n" + burn
+              + f"open({str(done)!r}, 'w').close()\n")
+    with OthersCPU() as other:
+        subprocess.run([sys.executable, "-c", orphan], check=True)
+        while not done.exists():
+            time.sleep(0.02)
+    assert other.machine_s - other.own_s >= 0.5 and other.own_s < 0.4

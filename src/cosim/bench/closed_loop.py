@@ -433,10 +433,12 @@ def _study_rows(ssp_dir: Path, horizon: float):
         r = res.get(where)
         if r:
             loads = [v for k, v in res.get("load", {}).items() if k.startswith(where)]
+            others = [v for k, v in res.get("others_cores", {}).items() if k.startswith(where)]
             rows.append({"executor": where, "horizon_s": h, "runs": res.get("runs"),
                          "runs_per_min_1_worker": r["1"], "runs_per_min_2_workers": r["2"],
                          "ratio_2_to_1": r["ratio"], "cpus": res.get("cpus"),
                          "max_load_1min": max(loads) if loads else None,
+                         "max_others_cores": max(others) if others and None not in others else None,
                          "run_s_1_worker": res.get("run_s", {}).get(f"{where} 1"),
                          "run_s_2_workers": res.get("run_s", {}).get(f"{where} 2"),
                          "busy_2_workers": res.get("busy", {}).get(f"{where} 2"),

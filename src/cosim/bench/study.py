@@ -6,12 +6,14 @@ import os
 import tempfile
 import time
 from pathlib import Path
+from typing import Optional
 
 from ..errors import CosimError
 from ..study.executors import _Dask, _Pool
 from ..study.journal import JOURNAL, read_journal
 from ..study.run import run_study
 from ..study.spec import study_from_dict
+from .cpu_share import OthersCPU
 from .runner_targets import STUDY_RATIO_TARGET
 
 
@@ -42,7 +44,9 @@ def bench_study(ssp=None, horizon: float = 1.0, runs: int = 6, out=None, cluster
     dict
         ``{"local": {"1": rpm, "2": rpm, "ratio": rpm2 / rpm1}, "dask": {...}, "runs", "horizon_s", "cpus",
         "load": {"local 1": 1-minute load average, ...}, "parent_cpu": {"local 1": the coordinating process's
-        CPU time / the study's wall time, ...}}`` (load: the higher of before and after each measurement).
+        CPU time / the study's wall time, ...}, "others_cores": {"local 1": cores kept busy by processes
+        other than this one and its workers, ...}}`` (load: the higher of before and after each measurement;
+        others_cores: :class:`cosim.bench.cpu_share.OthersCPU`, None off Linux).
     """
     root = Path(__file__).resolve().parents[3]
     ssp = Path(ssp) if ssp else root / "build" / "ssp" / "s1_rope.ssp"
@@ -56,7 +60,9 @@ def bench_study(ssp=None, horizon: float = 1.0, runs: int = 6, out=None, cluster
             ex.warm(str(ssp))
             before = os.getloadavg()[0]
             cpu0 = time.process_time()
-            res = run_study(study, tmp, progress=progress, plots=False, _executor_obj=ex)
+            with OthersCPU() as others:
+                res = run_study(study, tmp, progress=progress, plots=False, _executor_obj=ex)
+            result.setdefault("others_cores", {})[tag] = others.cores
             # the coordinating process's own CPU (its pool threads, unpickling, the journal's lines):
             # with 2 workers on 2 cores every share of it is taken from a worker
             result.setdefault("parent_cpu", {})[tag] = (time.process_time() - cpu0) / res.elapsed_s
@@ -97,8 +103,18 @@ def bench_study(ssp=None, horizon: float = 1.0, runs: int = 6, out=None, cluster
 
 
 
-def quiet(load: float, cpus: int) -> bool:
-    """Whether a measurement saw a quiet machine: a 1-minute load of at most the bench's own workers + 0.5."""
+#: other processes may keep this much of a core busy, on average, for the machine to count as quiet
+QUIET_OTHERS_CORES = 0.1
+
+
+def quiet(load: float, cpus: int, others_cores: Optional[float] = None) -> bool:
+    """Whether a measurement saw a quiet machine.
+
+    By what other processes took meanwhile (``others_cores``, at most :data:`QUIET_OTHERS_CORES`) when
+    known; else by a 1-minute load of at most the bench's own workers + 0.5 (which lags by a minute).
+    """
+    if others_cores is not None:
+        return others_cores <= QUIET_OTHERS_CORES
     return load <= min(2, cpus) + 0.5
 
 
@@ -124,12 +140,14 @@ def study_targets(rows) -> str:
             continue
         g = r["ratio_2_to_1"]
         ok = g >= STUDY_RATIO_TARGET
-        load = r.get("max_load_1min")
+        load, others = r.get("max_load_1min"), r.get("max_others_cores")
         where = ""
         if load is not None:
-            where = (f"; 1-minute load up to {load:.1f} on {r.get('cpus')} cores: "
-                     + ("a quiet machine" if quiet(load, r.get("cpus") or 1) else
-                        "a shared machine, where 2 workers cannot get 2 cores and the ratio cannot show 1.8"))
+            where = f"; 1-minute load up to {load:.1f} on {r.get('cpus')} cores"
+            if others is not None:
+                where += f", other processes kept up to {others:.2f} cores busy during a measurement"
+            where += (": a quiet machine" if quiet(load, r.get("cpus") or 1, others) else
+                      ": a shared machine, where 2 workers cannot get 2 cores and the ratio cannot show 1.8")
         why = ""
         if r.get("run_s_1_worker") and r.get("run_s_2_workers") and r.get("busy_2_workers"):
             why = (f"; where it goes: a run takes {r['run_s_1_worker']:.2f} s alone and {r['run_s_2_workers']:.2f} s "
