@@ -27,7 +27,10 @@ the curve in proportion to the walked curvature ``k`` (eq. 6: ``1/rho``),
 
 with ``psi`` the direction of a short heading rope (length ``L_heading``) dragged by
 the head (the tractrix rule of eq. 7) and ``k`` the rate of change of ``psi`` per
-walked distance, low-passed over ``l_curv``.  Two more constraints look ahead:
+walked distance, low-passed over ``l_curv``.  Below the walking speed ``v_hold`` (standing,
+turning on the spot) the preference is the direction the reference has now (hold): a user who
+does not walk needs no PPU motion, and the heading of the last steps says nothing about where
+the hand goes next.  Two more constraints look ahead:
 
 * the box for the hand predicted ``T_box`` ahead on the walked curvature, the whole set-up
   turned by ``rot = v k T_box`` (the arcs are turned back by ``rot``)                     (C5)
@@ -41,7 +44,11 @@ Among the allowed directions the chosen one minimises (when the preference itsel
         - w_centre cos(phi - angle(B - D))                                                 (C6)
 
 (``travel`` goes round the hand the way that does not pass the body; ``B`` the centre of the PPU
-box). The direction state follows the choice with time constant ``T_phi``, at most ``omega_max``
+box), over all radii of a level at once with ``w_radius |r - r_opt|`` added (the preference itself
+at ``r_opt`` is taken when allowed): taking the first radius with any allowed direction made the
+choice flip sides as ``r_opt``'s allowed set came and went.  ``travel`` and the hold start from the
+direction the reference really has after the box (C10, C11: ``phi_out``), not from a direction
+state that the box holds back. The direction state follows the choice with time constant ``T_phi``, at most ``omega_max``
 (lifted to the walk's turn rate ``|v k|`` plus ``omega_lead`` on steady turns, up to
 ``omega_cap``) and ``alpha_max``, braking in time (C7): ``r_opt omega_max`` is the speed
 relative to the hand that turning adds, which the arm's own 0.98 m/s limit must absorb (Sec.
@@ -175,7 +182,7 @@ class ConstrainedPlanner:
         clear_body, r_body, r_ppu_body, r_link, T_pred, tau_v_pred, L_heading,
         l_curv, L_turn, theta_max, omega_max, margin_r, T_box, w_travel, w_body, s_start, T_phi,
         alpha_max, R_circ_max, omega_cap, omega_lead, T_plan, margin_box_min, clear_body_min,
-        margin_r_min, dr_slide, clip_margin``).
+        margin_r_min, dr_slide, clip_margin, w_radius, v_hold``).
 
     Notes
     -----
@@ -245,9 +252,10 @@ class ConstrainedPlanner:
         self._plan_out = None
         self.w_body = float(p.w_body)
         self.w_centre = float(p.w_centre)
+        self.w_radius, self.v_hold = float(p.w_radius), float(p.v_hold)
         self.cx, self.cy = 0.5 * (box[0] + box[1]), 0.5 * (box[2] + box[3])
         self.centre_dir = 0.0
-        self.phi = phi0
+        self.phi = self.phi_out = phi0
         self.r = self.r_opt
         self.feasible = True
         self.phi_pref = phi0
@@ -286,7 +294,12 @@ class ConstrainedPlanner:
         return step
 
     def _choose(self, pref, arcs, body_c):
-        """The allowed direction with the least cost (C6), or None if the arcs cover the circle.
+        """The allowed direction with the least cost (C6), or None if the arcs cover the circle."""
+        return self._choose_cost(pref, arcs, body_c)[0]
+
+    def _choose_cost(self, pref, arcs, body_c):
+        """The allowed direction with the least cost (C6) and that cost: ``(phi, cost)``, ``(None, inf)``
+        if the arcs cover the circle.
 
         The cost of a direction is its distance from the preferred one, plus ``w_travel`` times
         the angle the direction state must travel to reach it without passing the body, minus
@@ -294,14 +307,15 @@ class ConstrainedPlanner:
         preferred, which decides between the two sides of an arc the box excludes), minus
         ``w_centre`` times the cosine of its angle from the direction hand -> box centre (walking
         at an edge of the box, the PPU gives way towards the room's middle, where the walk will turn;
-        a noisy heading otherwise decides that side by chance).
+        a noisy heading otherwise decides that side by chance).  The preference itself, when allowed,
+        is chosen with cost 0.
         """
         for c, h in arcs:
             if abs(wrap(pref - c)) < h:
                 break
         else:
-            return pref
-        phi, w, wb = self.phi, self.w_travel, self.w_body
+            return pref, 0.0
+        phi, w, wb = self.phi_out, self.w_travel, self.w_body
         wc, cc = self.w_centre, self.centre_dir
         best, best_e = None, 1e9
         for c, h in arcs:
@@ -315,7 +329,7 @@ class ConstrainedPlanner:
                         break
                 else:
                     best, best_e = cand, e
-        return best
+        return best, best_e
 
     def _plan(self, px, py, ex, ey):
         """The chosen direction: ``(target, r_t, body_c, om)`` (C2-C6, C8); sets ``level, feasible``."""
@@ -327,6 +341,8 @@ class ConstrainedPlanner:
         th = self.L_turn * self.k
         th = self.theta_max if th > self.theta_max else (-self.theta_max if th < -self.theta_max else th)
         pref = self.psi + th
+        if self.v_walk < self.v_hold:
+            pref = self.phi_out
         self.phi_pref = pref
         # hand predicted T_box ahead on the current curvature (C5); the whole set-up turns by rot
         v = self.v_walk
@@ -362,9 +378,14 @@ class ConstrainedPlanner:
         # allowed direction closest to the preference (C2, C3, C5): radius r_opt first, then the
         # other radii; if none, without the predicted box, then with the body only
         target, r_t, level = None, self.r_opt, 0
+        wr = self.w_radius
         for level in (0, 1):
+            best_e = 1e9
             for j in range(len(self.radii)):
                 rr = self.radii[j]
+                pen = wr * abs(rr - self.r_opt)
+                if pen >= best_e:
+                    continue
                 arcs = [(body_c, self._half_angle(j, d))]
                 if not self._box_arcs(rr, px, py, 0.0, arcs):
                     continue
@@ -376,24 +397,28 @@ class ConstrainedPlanner:
                         c0 = (rho_c2 - rho_d2 - rr * rr) / (2.0 * rho_d * rr)
                         if c0 < 1.0 and c0 > -1.0:
                             arcs.append((away, _acos(c0)))
-                target = self._choose(pref, arcs, body_c)
-                if target is not None:
-                    r_t = rr
-                    break
+                cand, e = self._choose_cost(pref, arcs, body_c)
+                if cand is not None and (j == 0 or e + pen < best_e):
+                    target, r_t, best_e = cand, rr, e + pen
+                    if j == 0:
+                        break
             if target is not None:
                 break
         if target is None:
             # relaxed level (C9): smaller margins to box, body and annulus, no prediction
             level, n1 = 2, len(self.radii)
+            best_e = 1e9
             for j in range(len(self.radii2)):
                 rr = self.radii2[j]
+                pen = wr * abs(rr - self.r_opt)
+                if pen >= best_e:
+                    continue
                 arcs = [(body_c, self._half_angle(n1 + j, d))]
                 if not self._box_arcs(rr, px, py, 0.0, arcs, self.box2):
                     continue
-                target = self._choose(pref, arcs, body_c)
-                if target is not None:
-                    r_t = rr
-                    break
+                cand, e = self._choose_cost(pref, arcs, body_c)
+                if cand is not None and e + pen < best_e:
+                    target, r_t, best_e = cand, rr, e + pen
         if target is None:
             level, r_t = 3, self.r_opt
             target = self._choose(pref, [(body_c, self._half_angle(0, d))], body_c)
@@ -520,7 +545,13 @@ class ConstrainedPlanner:
             ddx, ddy = cx - px, cy - py
             q = ddx * ddx + ddy * ddy
             if q < self.r_slide2 or q > (r + 0.05) * (r + 0.05):
-                return self._slide(px, py, x, y, r)
+                x, y = self._slide(px, py, x, y, r)
+                ddx, ddy = x - px, y - py
+            # the direction the box lets the reference have: a choice and its travel start from there (C11)
+            if ddx * ddx + ddy * ddy > 1e-12:
+                self.phi_out = _atan2(ddy, ddx)
+            return x, y
+        self.phi_out = phi
         return x, y
 
     def _slide(self, px, py, x, y, r):

@@ -27,9 +27,10 @@ INFEASIBLE: dict = {}
 _CORNER = ("90-degree corners at 1.2 m/s: the hand sweeps round faster than the direction may turn "
            "within the arm's 0.98 m/s (AD8); the user is held back and meets the links")
 _EIGHT = "0.8 m lobes: the curvature reverses every lobe faster than the direction follows"
-_SPOT = ("the turn on the spot sweeps the hand round the body at 0.7 m/s; with the reference's acceleration "
-         "limit the user is not held back, but the links come within 0-1 cm of the body (AD8: translate "
-         "sideways before the turn, then hold)")
+_SPOT = ("the user walks head-on to the box edge, stops with the hand beyond it and turns on the spot: the PPU "
+         "must pass to one side of the body before the hand crosses the edge, about 1.6 s before the turn shows "
+         "which way it goes; on the other side the body comes between hand and PPU (a guess no causal "
+         "prepositioner can make; the clairvoyant bound knows the turn)")
 _INSIDE = ("the hand goes 0.4 m into the room corner beyond the box; the feasibility bound shows a motion "
            "that keeps the criteria (handle lagging <= 0.15 m, or arm turned 1.7 rad away from the user)")
 _INSIDE_REV = ("after the corner the good PPU positions split into one ahead of the hand and two behind it at "
@@ -42,8 +43,6 @@ NOT_YET = {
     ("rectangle_cw_fast", 1.0): _CORNER, ("rectangle_cw_fast", 10.0): _CORNER,
     ("figure_eight", 1.0): _EIGHT, ("figure_eight", 10.0): _EIGHT,
     ("turn_on_spot", 1.0): _SPOT, ("turn_on_spot", 10.0): _SPOT,
-    ("noisy_square", 1.0): ("5 cm noise, 1 m outliers: held back 0.5 s (3 %) and 10 mm clearance at a corner "
-                            "(worst seed)"),
 }
 
 
