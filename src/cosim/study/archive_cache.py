@@ -16,7 +16,6 @@ from __future__ import annotations
 
 import atexit
 import dataclasses
-import hashlib
 import os
 import shutil
 import sys
@@ -27,6 +26,7 @@ from pathlib import Path
 from typing import Optional, Tuple
 
 from ..ssp.read import SystemDescription, open_ssp
+from .spec import _sha256_file
 
 #: archives kept per process (a study uses one; a few more cost only their extracted files)
 KEEP = 4
@@ -71,14 +71,6 @@ def _folder() -> Path:
     return _root
 
 
-def _digest(path: Path) -> str:
-    h = hashlib.sha256()
-    with open(path, "rb") as f:
-        for block in iter(lambda: f.read(1 << 20), b""):
-            h.update(block)
-    return h.hexdigest()
-
-
 def copy_description(desc: SystemDescription, path: Path) -> SystemDescription:
     """A description sharing ``desc``'s read-only parts (FMU variables, model descriptions, connectors)."""
     comps = {n: dataclasses.replace(c, parameters=dict(c.parameters)) for n, c in desc.components.items()}
@@ -97,7 +89,7 @@ def open_cached(ssp, workdir=None, parameter_set: Optional[str] = None) -> Syste
     if not path.is_file():
         return open_ssp(path, workdir, parameter_set=parameter_set)  # its own error
     with _lock:
-        return _open_locked(path, (_digest(path), parameter_set))
+        return _open_locked(path, (_sha256_file(path), parameter_set))
 
 
 def _open_locked(path: Path, key) -> SystemDescription:
