@@ -24,3 +24,14 @@ def test_every_component_is_timed_and_profiled(ssp_dir):
         for entry in r["hottest (cProfile self us a step)"].split("; "):
             if r["component"] in own:
                 assert entry.startswith(own[r["component"]]), (r["component"], entry)
+
+
+def test_the_replays_are_the_loops_steps(ssp_dir):
+    # the interleaving rows compare like with like only if replaying the recorded inputs into fresh
+    # components reproduces the closed loop's outputs exactly (no hidden input, no state outside)
+    from cosim.bench.interleave import interleave_rows
+
+    rows = interleave_rows(ssp_dir, 0.2, 1)
+    assert {r["component"] for r in rows} == set(INSTANCES) | {"(the five)"}
+    assert all(r["same_outputs"] is True for r in rows)
+    assert all(r["alone_us"] > 0 and r["interleaved_us"] > 0 and r["in_loop_us"] > 0 for r in rows)

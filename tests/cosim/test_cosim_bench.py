@@ -54,4 +54,7 @@ def test_bench_writes_every_row(ssp_dir, tmp_path):
         assert target in md, target
     assert md.count("(target") >= 2 * len(bench.SCENARIOS) + 2
     assert "## Closed loop" in md and "## Per FMU" in md and "## Where our runner's time goes" in md
+    assert {r["component"] for r in data["interleave"]} == {"UserModel", "Plant", "Admittance", "Prepositioner",
+                                                             "Target", "(the five)"}
+    assert "between the others' steps" in md
     assert "FMI calls timed in C" in md and "C master loop against the Python loop" in md

@@ -358,6 +358,9 @@ def run_all(ssp_dir: Path, out: Path, horizon: float = 5.0, repeat: int = 3) -> 
     from .components import component_rows
 
     result["components"] = component_rows(ssp_dir, horizon, repeat)
+    from .interleave import interleave_rows
+
+    result["interleave"] = interleave_rows(ssp_dir, min(horizon, 3.0), repeat)
     extra = _study_rows(ssp_dir, horizon)
     if extra:
         result["study"] = extra
@@ -402,6 +405,13 @@ def run_all(ssp_dir: Path, out: Path, horizon: float = 5.0, repeat: int = 3) -> 
           "`step_us`: `do_step` timed inside the S1/S2 loop, best of the repeats; the hottest functions by "
           "cProfile self time, a second run (cProfile's overhead inflates them: for ranking only).\n",
           _table(result["components"], ["scenario", "component", "step_us", "hottest (cProfile self us a step)"]),
+          "\n## Per component: alone and between the others' steps (the loop's inputs replayed, no master, no FMI)\n",
+          "Why the closed loop's steps cost about twice the per-FMU table's: the same steps on the same inputs "
+          "(`same_outputs`: the replays reproduce the loop bit for bit), one component at a time (`alone_us`) and "
+          "the five in turn every step (`interleaved_us`): the difference is what the other four's steps leave "
+          "in the caches and predictors, not FMI or the GIL (about 35 ns a doStep).\n",
+          _table(result["interleave"], ["scenario", "component", "in_loop_us", "alone_us", "interleaved_us",
+                                        "interleaved_to_alone", "same_outputs"]),
           "\n## Memory\n", _table([result["memory"]], ["run", "max_rss_MiB", "exit_code"]),
           "\n## Where our runner's time goes (cProfile self time, s1_rope)\n",
           _table([{"category": k, "share": v["share"], "seconds": v["seconds"]}
