@@ -44,11 +44,12 @@ Among the allowed directions the chosen one minimises (when the preference itsel
         - w_centre cos(phi - angle(B - D))                                                 (C6)
 
 (``travel`` goes round the hand the way that does not pass the body; ``B`` the centre of the PPU
-box), over all radii of a level at once with ``w_radius |r - r_opt|`` added (the preference itself
-at ``r_opt`` is taken when allowed): taking the first radius with any allowed direction made the
-choice flip sides as ``r_opt``'s allowed set came and went.  ``travel`` and the hold start from the
-direction the reference really has after the box (C10, C11: ``phi_out``), not from a direction
-state that the box holds back. The direction state follows the choice with time constant ``T_phi``, at most ``omega_max``
+box).  ``travel`` and the hold start from the direction the reference really has after the box
+(C10, C11: ``phi_out``), not from a direction state that the box holds back; and the direction
+state may lead ``phi_out`` by at most ``wind_max`` (anti-windup, C11), enough to carry it across an
+arc the box excludes (C10) but not to wind a right angle past the box while the target lies back
+where the reference is.  The direction state
+follows the choice with time constant ``T_phi``, at most ``omega_max``
 (lifted to the walk's turn rate ``|v k|`` plus ``omega_lead`` on steady turns, up to
 ``omega_cap``) and ``alpha_max``, braking in time (C7): ``r_opt omega_max`` is the speed
 relative to the hand that turning adds, which the arm's own 0.98 m/s limit must absorb (Sec.
@@ -182,7 +183,7 @@ class ConstrainedPlanner:
         clear_body, r_body, r_ppu_body, r_link, T_pred, tau_v_pred, L_heading,
         l_curv, L_turn, theta_max, omega_max, margin_r, T_box, w_travel, w_body, s_start, T_phi,
         alpha_max, R_circ_max, omega_cap, omega_lead, T_plan, margin_box_min, clear_body_min,
-        margin_r_min, dr_slide, clip_margin, w_radius, v_hold``).
+        margin_r_min, dr_slide, clip_margin, v_hold, wind_max``).
 
     Notes
     -----
@@ -252,7 +253,7 @@ class ConstrainedPlanner:
         self._plan_out = None
         self.w_body = float(p.w_body)
         self.w_centre = float(p.w_centre)
-        self.w_radius, self.v_hold = float(p.w_radius), float(p.v_hold)
+        self.v_hold, self.wind_max = float(p.v_hold), float(p.wind_max)
         self.cx, self.cy = 0.5 * (box[0] + box[1]), 0.5 * (box[2] + box[3])
         self.centre_dir = 0.0
         self.phi = self.phi_out = phi0
@@ -294,12 +295,7 @@ class ConstrainedPlanner:
         return step
 
     def _choose(self, pref, arcs, body_c):
-        """The allowed direction with the least cost (C6), or None if the arcs cover the circle."""
-        return self._choose_cost(pref, arcs, body_c)[0]
-
-    def _choose_cost(self, pref, arcs, body_c):
-        """The allowed direction with the least cost (C6) and that cost: ``(phi, cost)``, ``(None, inf)``
-        if the arcs cover the circle.
+        """The allowed direction with the least cost (C6), or None if the arcs cover the circle.
 
         The cost of a direction is its distance from the preferred one, plus ``w_travel`` times
         the angle the direction state must travel to reach it without passing the body, minus
@@ -307,14 +303,13 @@ class ConstrainedPlanner:
         preferred, which decides between the two sides of an arc the box excludes), minus
         ``w_centre`` times the cosine of its angle from the direction hand -> box centre (walking
         at an edge of the box, the PPU gives way towards the room's middle, where the walk will turn;
-        a noisy heading otherwise decides that side by chance).  The preference itself, when allowed,
-        is chosen with cost 0.
+        a noisy heading otherwise decides that side by chance).
         """
         for c, h in arcs:
             if abs(wrap(pref - c)) < h:
                 break
         else:
-            return pref, 0.0
+            return pref
         phi, w, wb = self.phi_out, self.w_travel, self.w_body
         wc, cc = self.w_centre, self.centre_dir
         best, best_e = None, 1e9
@@ -329,7 +324,7 @@ class ConstrainedPlanner:
                         break
                 else:
                     best, best_e = cand, e
-        return best, best_e
+        return best
 
     def _plan(self, px, py, ex, ey):
         """The chosen direction: ``(target, r_t, body_c, om)`` (C2-C6, C8); sets ``level, feasible``."""
@@ -378,14 +373,9 @@ class ConstrainedPlanner:
         # allowed direction closest to the preference (C2, C3, C5): radius r_opt first, then the
         # other radii; if none, without the predicted box, then with the body only
         target, r_t, level = None, self.r_opt, 0
-        wr = self.w_radius
         for level in (0, 1):
-            best_e = 1e9
             for j in range(len(self.radii)):
                 rr = self.radii[j]
-                pen = wr * abs(rr - self.r_opt)
-                if pen >= best_e:
-                    continue
                 arcs = [(body_c, self._half_angle(j, d))]
                 if not self._box_arcs(rr, px, py, 0.0, arcs):
                     continue
@@ -397,28 +387,24 @@ class ConstrainedPlanner:
                         c0 = (rho_c2 - rho_d2 - rr * rr) / (2.0 * rho_d * rr)
                         if c0 < 1.0 and c0 > -1.0:
                             arcs.append((away, _acos(c0)))
-                cand, e = self._choose_cost(pref, arcs, body_c)
-                if cand is not None and (j == 0 or e + pen < best_e):
-                    target, r_t, best_e = cand, rr, e + pen
-                    if j == 0:
-                        break
+                target = self._choose(pref, arcs, body_c)
+                if target is not None:
+                    r_t = rr
+                    break
             if target is not None:
                 break
         if target is None:
             # relaxed level (C9): smaller margins to box, body and annulus, no prediction
             level, n1 = 2, len(self.radii)
-            best_e = 1e9
             for j in range(len(self.radii2)):
                 rr = self.radii2[j]
-                pen = wr * abs(rr - self.r_opt)
-                if pen >= best_e:
-                    continue
                 arcs = [(body_c, self._half_angle(n1 + j, d))]
                 if not self._box_arcs(rr, px, py, 0.0, arcs, self.box2):
                     continue
-                cand, e = self._choose_cost(pref, arcs, body_c)
-                if cand is not None and e + pen < best_e:
-                    target, r_t, best_e = cand, rr, e + pen
+                target = self._choose(pref, arcs, body_c)
+                if target is not None:
+                    r_t = rr
+                    break
         if target is None:
             level, r_t = 3, self.r_opt
             target = self._choose(pref, [(body_c, self._half_angle(0, d))], body_c)
@@ -549,7 +535,14 @@ class ConstrainedPlanner:
                 ddx, ddy = x - px, y - py
             # the direction the box lets the reference have: a choice and its travel start from there (C11)
             if ddx * ddx + ddy * ddy > 1e-12:
-                self.phi_out = _atan2(ddy, ddx)
+                po = _atan2(ddy, ddx)
+                self.phi_out = po
+                # anti-windup (C11): the direction state leads phi_out by at most wind_max
+                lead, wm = wrap(phi - po), self.wind_max
+                if lead > wm:
+                    self.phi = phi - (lead - wm)
+                elif lead < -wm:
+                    self.phi = phi - (lead + wm)
             return x, y
         self.phi_out = phi
         return x, y

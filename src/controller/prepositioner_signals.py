@@ -185,10 +185,10 @@ SIGNALS = flatten(
     P("w_body", "Real", "1", 1.5,
       "Method 4: weight of the angle from the body direction (counted negative) in the cost of "
       "a direction (the side away from the body is preferred, eq. C6).", 0.0, 100.0),
-    P("w_radius", "Real", "rad/m", 5.0,
-      "Method 4: cost per metre of a radius away from r_opt when the preference is not allowed there "
-      "(eq. C6): the choice weighs all radii at once, so it does not flip sides when r_opt's allowed "
-      "set changes.", 0.0, 1000.0),
+    P("wind_max", "Real", "rad", 0.8,
+      "Method 4: the direction state may lead the direction the box lets the reference have by at most "
+      "this much (anti-windup, eq. C11); enough to carry it across an arc the box excludes (C10).",
+      0.0, 3.2),
     P("v_hold", "Real", "m/s", 0.15,
       "Method 4: below this walking speed the preferred direction is the one the reference has now "
       "(eq. C4, hold): a standing or turning-on-the-spot user needs no PPU motion.", 0.0, 10.0),

@@ -221,3 +221,53 @@ def test_the_reference_slides_along_the_box_edge_instead_of_onto_the_hand():
         assert (sy - py) * (y - py) >= 0.0                                           # on the side it was
         n += 1
     assert n > 100
+
+
+def _ref_dir(x, y, D):
+    return math.atan2(y - D[1], x - D[0])
+
+
+def test_a_user_who_stands_keeps_the_ppu_where_it_is_and_one_who_walks_off_turns_it():
+    # hold (C4): standing in the middle of the floor, facing +y, with the PPU ahead-left of the hand
+    # (allowed: the body arc ends about 1.0 rad from the heading): 3 s of 2 mm tracker jitter leave
+    # the direction alone; the preference of a walking user (the heading) would turn it by 0.9 rad
+    p = _pp()
+    D, E = (2.0, 1.25), (2.0, 0.8)
+    box = (g.BOX_X_MIN, g.BOX_X_MAX, g.BOX_Y_MIN, g.BOX_Y_MAX)
+    a0 = 0.5 * math.pi + 0.9
+    pl = C.ConstrainedPlanner(E[0], E[1], D[0], D[1], 0.0, 1.0, a0, box, p)
+    rng = random.Random(11)
+    for _ in range(3000):
+        x, y = pl.step(D[0], D[1], 0.0, 0.0, E[0] + rng.gauss(0, 0.002), E[1] + rng.gauss(0, 0.002), 1e-3)
+    assert abs(C.wrap(_ref_dir(x, y, D) - a0)) < 0.05
+    # walking off along +y at 0.6 m/s, far from the box's edges: the direction comes round
+    # towards the heading
+    for k in range(1500):
+        s = 0.6e-3 * (k + 1)
+        x, y = pl.step(D[0], D[1] + s, 0.0, 0.6, E[0], E[1] + s, 1e-3)
+    assert abs(C.wrap(_ref_dir(x, y, (D[0], D[1] + s)) - 0.5 * math.pi)) < 0.3
+
+
+def test_the_direction_state_never_leads_the_reference_by_more_than_wind_max():
+    # anti-windup (C11): a hand walking along and into the box's edges, the direction chasing
+    # preferences beyond them; the state may lead the direction the box lets the reference have by
+    # wind_max at most, after every step
+    rng = random.Random(13)
+    for trial in range(6):
+        p = _pp()
+        pl = p._planner
+        x0, x1, y0, y1 = pl.box_clip
+        hx, hy = rng.uniform(x0 + 0.5, x1 - 0.5), rng.uniform(y0 + 0.5, y1 - 0.5)
+        a = rng.uniform(-math.pi, math.pi)
+        led = 0
+        for k in range(4000):
+            a += rng.gauss(0.0, 0.05)
+            vx, vy = 0.9 * math.cos(a), 0.9 * math.sin(a)
+            hx = min(max(hx + vx * 1e-3, x0 - 0.5), x1 + 0.5)
+            hy = min(max(hy + vy * 1e-3, y0 - 0.5), y1 + 0.5)
+            pl.step(hx + 0.4 * math.cos(a), hy + 0.4 * math.sin(a), vx, vy, hx, hy, 1e-3)
+            lead = abs(C.wrap(pl.phi - pl.phi_out))
+            assert lead <= pl.wind_max + 1e-9
+            led += lead > 0.05
+        assert led > 0 or trial > 0       # the box did hold the direction back (first trial at least)
+

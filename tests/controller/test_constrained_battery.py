@@ -26,11 +26,14 @@ INFEASIBLE: dict = {}
 #: (walk, step in ms) -> why method 4 does not pass it yet (docs/prepositioner.md, where it breaks down)
 _CORNER = ("90-degree corners at 1.2 m/s: the hand sweeps round faster than the direction may turn "
            "within the arm's 0.98 m/s (AD8); the user is held back and meets the links")
-_EIGHT = "0.8 m lobes: the curvature reverses every lobe faster than the direction follows"
-_SPOT = ("the user walks head-on to the box edge, stops with the hand beyond it and turns on the spot: the PPU "
-         "must pass to one side of the body before the hand crosses the edge, about 1.6 s before the turn shows "
-         "which way it goes; on the other side the body comes between hand and PPU (a guess no causal "
-         "prepositioner can make; the clairvoyant bound knows the turn)")
+_EIGHT = ("0.8 m lobes near the box edges: the direction must swing about 1.6 rad per lobe (AD8); it reaches "
+          "the inside of the lobe too late, the PPU trails along the box edge and the links pass over the body "
+          "(no stop since the anti-windup C11, held back 0.9-1.5 s)")
+_SPOT = ("walking head-on to the box edge, the user stops with the hand beyond it and turns on the spot: the PPU "
+         "must already be on the side the hand will sweep through (once the hand is beyond the edge the body "
+         "separates the two sides), a side chosen about 1.6 s before the turn shows its direction; at 1 ms the "
+         "planner takes the other side and the links meet the body, at 10 ms the right one, and standing at the "
+         "end with the hand 0.4 m beyond x_min it keeps 3.3 cm (5 cm needed)")
 _INSIDE = ("the hand goes 0.4 m into the room corner beyond the box; the feasibility bound shows a motion "
            "that keeps the criteria (handle lagging <= 0.15 m, or arm turned 1.7 rad away from the user)")
 _INSIDE_REV = ("after the corner the good PPU positions split into one ahead of the hand and two behind it at "

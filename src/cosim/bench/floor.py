@@ -14,13 +14,12 @@ from __future__ import annotations
 import hashlib
 import importlib.util
 import shutil
-import subprocess
 import uuid
 import zipfile
 from pathlib import Path
 from typing import Iterable, List
 
-from ..errors import CosimError
+from ..cbuild import compile_shared
 from ..model.catalog import INSTANCES, fmu_class
 
 ROOT = Path(__file__).resolve().parents[3]
@@ -62,8 +61,6 @@ def _fmi_include() -> str:
 
 def build_trivial_fmu(name: str, out_dir: Path) -> Path:
     """Build the trivial twin of FMU ``name`` (``HmiPlant``, ...) into ``out_dir/<name>.fmu``."""
-    if shutil.which("gcc") is None:
-        raise CosimError("gcc not found (Debian: apt-get install gcc): the floor FMUs are compiled C")
     md_gen = _load(ROOT / "fmus" / "model_description.py", "_hmi_floor_model_description")
     script = _load(ROOT / "fmus" / f"{name}.py", f"_hmi_floor_script_{name}")
     signals = fmu_class(name).SIGNALS
@@ -74,10 +71,7 @@ def build_trivial_fmu(name: str, out_dir: Path) -> Path:
     (work / "binaries" / "linux64").mkdir(parents=True)
     (work / "trivial_table.h").write_text(table_header(signals, guid))
     so = work / "binaries" / "linux64" / f"{name}.so"
-    proc = subprocess.run(["gcc", "-std=c99", "-O2", "-Wall", "-Wextra", "-shared", "-fPIC", f"-I{_fmi_include()}",
-                           f"-I{work}", "-o", str(so), str(SOURCE)], capture_output=True, text=True)
-    if proc.returncode != 0:
-        raise CosimError(f"gcc failed on the floor FMU {name}:\n{proc.stderr}")
+    compile_shared(SOURCE, so, includes=(_fmi_include(), work), what=f"the floor FMU {name}")
     md = md_gen.model_description(name, signals, guid, "Trivial twin of " + name + " (make bench, floor): "
                                   "same variables, no model.", script.STEP_SIZE, script.STOP_TIME,
                                   generation_tool="hmi-sim src/cosim/bench/floor.py")
