@@ -283,6 +283,42 @@ def cell_costs(grid: Grid, g, E, dg: float, dEg: float, dt: float, e_tol: float,
     return bad, margin
 
 
+def _relax(C, foot, extra=None):
+    """One step of the dynamic programme: ``best[i, j] = min_o C[(i, j) - foot[o]] (+ extra(o))``.
+
+    Returns ``(best, which)``, ``which`` the index of the move that attains the minimum.
+    """
+    best = np.full(C.shape, np.inf)
+    which = np.zeros(C.shape, dtype=np.uint8 if len(foot) <= 256 else np.uint16)
+    for o, (a, b) in enumerate(foot):
+        cand = np.roll(C, (a, b), axis=(0, 1))        # cand[i, j] = C[i - a, j - b]
+        if extra is not None:
+            cand = cand + extra(o)
+        m = cand < best
+        best[m] = cand[m]
+        which[m] = o
+    return best, which
+
+
+def bad_counts(grid: Grid, hand, head, dg, dEg, dt: float, e_tol: float, c_min: float = 0.05,
+               time_relax: bool = True, C0=None):
+    """Per end cell, the least number of bad samples over the lattice paths through the samples.
+
+    The same programme as :func:`bound` without its tie-breaks (exact integers): ``C0`` the counts
+    before the first sample (default 0 everywhere: any start), the first sample's own cost added.
+    The moves are symmetric, so the samples given in reverse order yield, per cell, the least count
+    from that cell at the last sample to the end of the walk.
+    """
+    foot = grid.footprint(dt)
+    C = np.zeros(grid.shape) if C0 is None else np.array(C0, float)
+    for k in range(len(hand)):
+        bad, _ = cell_costs(grid, hand[k], head[k], float(dg[k]), float(dEg[k]), dt, e_tol, c_min, time_relax)
+        if k:
+            C, _ = _relax(C, foot)
+        C = C + bad
+    return C
+
+
 def bound(t, hand, head, dg, dEg, start: Optional[Tuple[Sequence[float], Sequence[float]]] = None,
           arm: Optional[Arm] = None, e_tol: float = 0.15, duration: Optional[float] = None,
           allowance: float = ALLOWANCE, band: float = 0.02, c_min: float = 0.05,
@@ -355,15 +391,9 @@ def bound(t, hand, head, dg, dEg, start: Optional[Tuple[Sequence[float], Sequenc
                 C[(i0 + a) % nt, (j0 + b) % nd] = cost[(i0 + a) % nt, (j0 + b) % nd]
     arg = np.zeros((n, nt, nd), dtype=np.uint8 if len(foot) <= 256 else np.uint16)
     for k in range(1, n):
-        best = np.full((nt, nd), np.inf)
-        which = np.zeros((nt, nd), dtype=arg.dtype)
         dgx, dgy = hand[k, 0] - hand[k - 1, 0], hand[k, 1] - hand[k - 1, 1]
-        for o, (a, b) in enumerate(foot):
-            cand = np.roll(C, (a, b), axis=(0, 1)) + move[o]      # cand[i, j] = C[i - a, j - b]
-            cand += (0.3 * eps) * np.minimum(np.hypot(dgx - dz[o][0], dgy - dz[o][1]) / (v_ref * dt), 1.0)
-            m = cand < best
-            best[m] = cand[m]
-            which[m] = o
+        best, which = _relax(C, foot, lambda o: move[o] + (0.3 * eps) * np.minimum(
+            np.hypot(dgx - dz[o][0], dgy - dz[o][1]) / (v_ref * dt), 1.0))
         cost, bads[k] = step_cost(k)
         C = best + cost
         arg[k] = which
@@ -461,3 +491,68 @@ def walk_bound(name: str, dt: float = 0.01, e_tol: Optional[float] = None, omega
         arm.k_omega = float(k_omega)
     return bound(w["t"], w["hand"], w["head"], w["dg"], w["dEg"], start=w["start"], arm=arm,
                  e_tol=w["e_tol"] if e_tol is None else e_tol, duration=w["duration"], **kw)
+
+
+def causal_pair_bound(walk_a: str, walk_b: str, dt: float = 0.01, e_tol: Optional[float] = None,
+                      arm: Optional[Arm] = None, n: int = 120, band: float = 0.02, c_min: float = 0.05,
+                      allowance: float = ALLOWANCE) -> dict:
+    """Whether one causal prepositioner can pass both of two walks that agree up to a time (F6).
+
+    A prepositioner that sees only the walk so far (every method of this project) is in the same
+    state on both walks until their user models first differ, at sample ``k_s``: the arm's state at
+    ``t_(k_s - 1)`` is one state for both.  With ``N_pre`` the least bad samples (F5) of the common
+    prefix ending in a cell and ``N_a``, ``N_b`` the least of each walk's rest starting from it
+    (:func:`bad_counts`, forwards and backwards; the cell's own sample counted once), one causal
+    prepositioner can meet both walks' criteria only if some cell has
+
+        max(N_pre + N_a - 2, 0) dt <= allowance_a   and   max(N_pre + N_b - 2, 0) dt <= allowance_b     (F6)
+
+    (less the first and last samples, as in :func:`bound`).  No such cell: **no causal prepositioner
+    passes both walks**, though each alone may be feasible (the clairvoyant bound knows which it is).
+    The relaxations of :func:`bound` (handle within ``e_tol``, the gantry free, joints at
+    ``k_omega omega_max``) keep it a necessary condition.
+
+    Returns
+    -------
+    dict
+        ``walks``, ``t_split_s`` (the time of the last common sample), ``infeasible`` (no cell meets
+        F6), ``best_bad_s`` (over the cells, the smaller of the two walks' larger bad time),
+        ``allowance_s`` (per walk) and ``alone_bad_s`` (each walk's least bad time on its own, with the
+        common start).
+    """
+    wa, wb = walk_samples(walk_a, dt), walk_samples(walk_b, dt)
+    m = min(len(wa["t"]), len(wb["t"]))
+    diff = ((np.hypot(*(wa["hand"][:m] - wb["hand"][:m]).T) > 1e-9)
+            | (np.hypot(*(wa["head"][:m] - wb["head"][:m]).T) > 1e-9))
+    ks = int(np.argmax(diff)) if diff.any() else 0
+    if ks < 2:
+        raise ValueError(f"walks {walk_a} and {walk_b} must start alike and differ later")
+    arm = arm or Arm(r_body=max(wa["r_body"], wb["r_body"]))
+    grid = Grid(arm, n, band)
+    et = max(wa["e_tol"], wb["e_tol"]) if e_tol is None else e_tol
+    nt, nd = grid.shape
+    C0 = np.full((nt, nd), np.inf)
+    i0, j0 = grid.cell_of(*joint_coordinates(arm, wa["start"][0], wa["start"][1]))
+    for a in (-1, 0, 1):
+        for b in (-1, 0, 1):
+            C0[(i0 + a) % nt, (j0 + b) % nd] = 0.0
+    sl = slice(0, ks)
+    pre = bad_counts(grid, wa["hand"][sl], wa["head"][sl], wa["dg"][sl], wa["dEg"][sl], dt, et, c_min, True, C0)
+    bad_s, _ = cell_costs(grid, wa["hand"][ks - 1], wa["head"][ks - 1], float(wa["dg"][ks - 1]),
+                          float(wa["dEg"][ks - 1]), dt, et, c_min, True)
+    out = dict(walks=(walk_a, walk_b), t_split_s=float(wa["t"][ks - 1]), allowance_s={}, alone_bad_s={})
+    ok = np.ones((nt, nd), dtype=bool)
+    worst = np.zeros((nt, nd))
+    for name, w in ((walk_a, wa), (walk_b, wb)):
+        r = slice(len(w["t"]) - 1, ks - 2 if ks >= 2 else None, -1)      # the rest, backwards, to k_s - 1
+        rest = bad_counts(grid, w["hand"][r], w["head"][r], w["dg"][r], w["dEg"][r], dt, et, c_min, True)
+        total = pre + rest - bad_s
+        b = np.maximum(total - 2.0, 0.0) * dt
+        allow = allowance * (float(w["duration"]) + dt)
+        ok &= b <= allow + 1e-12
+        worst = np.maximum(worst, b)
+        out["allowance_s"][name] = allow
+        out["alone_bad_s"][name] = float(b.min()) if np.isfinite(b.min()) else float("inf")
+    out["infeasible"] = not bool(ok.any())
+    out["best_bad_s"] = float(worst.min()) if np.isfinite(worst.min()) else float("inf")
+    return out

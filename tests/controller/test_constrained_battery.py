@@ -29,11 +29,12 @@ _CORNER = ("90-degree corners at 1.2 m/s: the hand sweeps round faster than the 
 _EIGHT = ("0.8 m lobes near the box edges: the direction must swing about 1.6 rad per lobe (AD8); it reaches "
           "the inside of the lobe too late, the PPU trails along the box edge and the links pass over the body "
           "(no stop since the anti-windup C11, held back 0.9-1.5 s)")
-_SPOT = ("walking head-on to the box edge, the user stops with the hand beyond it and turns on the spot: the PPU "
-         "must already be on the side the hand will sweep through (once the hand is beyond the edge the body "
-         "separates the two sides), a side chosen about 1.6 s before the turn shows its direction; at 1 ms the "
-         "planner takes the other side and the links meet the body, at 10 ms the right one, and standing at the "
-         "end with the hand 0.4 m beyond x_min it keeps 3.3 cm (5 cm needed)")
+_SPOT = ("walking head-on to the box edge, the user stops with the hand beyond it and turns on the spot: method 4 "
+         "puts the PPU to one side of the body about 1.6 s before the turn shows its direction, and keeps it "
+         "there (at 1 ms the right side for a right turn, at 10 ms for a left one); on the other side the links "
+         "meet the body; on the right side, standing at the end with the hand 0.4 m beyond x_min, it keeps "
+         "2.8-3.3 cm (5 cm needed).  The causal pair bound (F6) finds one state, at the last moment the two "
+         "walks agree, from which both turns can be met: the guess is method 4's, not the device's")
 _INSIDE = ("the hand goes 0.4 m into the room corner beyond the box; the feasibility bound shows a motion "
            "that keeps the criteria (handle lagging <= 0.15 m, or arm turned 1.7 rad away from the user)")
 _INSIDE_REV = ("after the corner the good PPU positions split into one ahead of the hand and two behind it at "
@@ -46,6 +47,7 @@ NOT_YET = {
     ("rectangle_cw_fast", 1.0): _CORNER, ("rectangle_cw_fast", 10.0): _CORNER,
     ("figure_eight", 1.0): _EIGHT, ("figure_eight", 10.0): _EIGHT,
     ("turn_on_spot", 1.0): _SPOT, ("turn_on_spot", 10.0): _SPOT,
+    ("turn_on_spot_right", 1.0): _SPOT, ("turn_on_spot_right", 10.0): _SPOT,
 }
 
 

@@ -102,6 +102,9 @@ WALKS: Dict[str, dict] = {
     "turn_on_spot": _walk("walk 2.2 m, stop, turn 180 degrees on the spot (1.5 rad/s), walk back",
                           dict(path_kind=int(PathKind.POLYLINE), waypoints="0.8,2.0;3.0,2.0;3.0,2.1;0.8,2.1",
                                r_turn=0.05, psi_dot_max=1.5, v_walk=0.8, hand_lateral=0.0)),
+    "turn_on_spot_right": _walk("as turn_on_spot until the turn, then turning the other way (right)",
+                                dict(path_kind=int(PathKind.POLYLINE), waypoints="0.8,2.0;3.0,2.0;3.0,1.9;0.8,1.9",
+                                     r_turn=0.05, psi_dot_max=1.5, v_walk=0.8, hand_lateral=0.0)),
     # -- tracker: scheduled loss, noisy trackers over seeds ---------------------------------------
     "tracker_loss_5s": _walk("1.5 m circle, the tracker loses the head for 5 s from t = 12 s",
                              _circle(dropout_schedule="12,5"), mapping=_MC),
