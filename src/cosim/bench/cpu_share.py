@@ -6,8 +6,8 @@ nobody else uses).  Here the machine's busy CPU time (``/proc/stat``) over the m
 the CPU time of this process and all its descendants (``/proc/<pid>/stat``, their waited-for
 children included), is what the rest of the machine took:
 
-.. math:: \\text{others} = \\frac{\\Delta t_\\text{busy, machine} - \\Delta t_\\text{cpu, own tree}}{\\Delta t_\\text{wall}}
-          \\quad\\text{(cores)}
+.. math:: \\text{others} = (\\Delta t_\\text{busy, machine} - \\Delta t_\\text{cpu, own tree})
+          / \\Delta t_\\text{wall} \\quad\\text{(cores)}
 """
 from __future__ import annotations
 

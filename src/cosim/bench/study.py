@@ -152,8 +152,8 @@ def study_targets(rows) -> str:
         if r.get("run_s_1_worker") and r.get("run_s_2_workers") and r.get("busy_2_workers"):
             why = (f"; where it goes: a run takes {r['run_s_1_worker']:.2f} s alone and {r['run_s_2_workers']:.2f} s "
                    f"beside another (x{r['run_s_2_workers'] / r['run_s_1_worker']:.2f}: the machine), the 2 workers "
-                   f"are busy {100 * r['busy_2_workers']:.0f}% of the study (the rest: the pool's dispatch, and the end, "
-                   "when one worker has done its last run and the other has not)")
+                   f"are busy {100 * r['busy_2_workers']:.0f}% of the study (the rest: the pool's dispatch, and "
+                   "the end, when one worker has done its last run and the other has not)")
             if r.get("on_cpu_1_worker") and r.get("on_cpu_2_workers"):
                 why += (f"; a run had a core {100 * r['on_cpu_1_worker']:.0f}% of its time with 1 worker, "
                         f"{100 * r['on_cpu_2_workers']:.0f}% with 2 (CPU / wall time of the worker)")
