@@ -283,6 +283,17 @@ def cell_costs(grid: Grid, g, E, dg: float, dEg: float, dt: float, e_tol: float,
     return bad, margin
 
 
+def _start_cells(grid: Grid, start) -> np.ndarray:
+    """The cell of the start configuration ``(PPU, handle)`` and its eight neighbours (a mask)."""
+    i0, j0 = grid.cell_of(*joint_coordinates(grid.arm, start[0], start[1]))
+    nt, nd = grid.shape
+    mask = np.zeros(grid.shape, dtype=bool)
+    for a in (-1, 0, 1):
+        for b in (-1, 0, 1):
+            mask[(i0 + a) % nt, (j0 + b) % nd] = True
+    return mask
+
+
 def _relax(C, foot, extra=None):
     """One step of the dynamic programme: ``best[i, j] = min_o C[(i, j) - foot[o]] (+ extra(o))``.
 
@@ -381,14 +392,7 @@ def bound(t, hand, head, dg, dEg, start: Optional[Tuple[Sequence[float], Sequenc
     cost, bad0 = step_cost(0)
     bads = np.zeros((n, nt, nd), dtype=bool)
     bads[0] = bad0
-    C = np.full((nt, nd), np.inf)
-    if start is None:
-        C = cost.copy()
-    else:
-        i0, j0 = grid.cell_of(*joint_coordinates(arm, start[0], start[1]))
-        for a in (-1, 0, 1):
-            for b in (-1, 0, 1):
-                C[(i0 + a) % nt, (j0 + b) % nd] = cost[(i0 + a) % nt, (j0 + b) % nd]
+    C = cost.copy() if start is None else np.where(_start_cells(grid, start), cost, np.inf)
     arg = np.zeros((n, nt, nd), dtype=np.uint8 if len(foot) <= 256 else np.uint16)
     for k in range(1, n):
         dgx, dgy = hand[k, 0] - hand[k - 1, 0], hand[k, 1] - hand[k - 1, 1]
@@ -530,23 +534,18 @@ def causal_pair_bound(walk_a: str, walk_b: str, dt: float = 0.01, e_tol: Optiona
     arm = arm or Arm(r_body=max(wa["r_body"], wb["r_body"]))
     grid = Grid(arm, n, band)
     et = max(wa["e_tol"], wb["e_tol"]) if e_tol is None else e_tol
-    nt, nd = grid.shape
-    C0 = np.full((nt, nd), np.inf)
-    i0, j0 = grid.cell_of(*joint_coordinates(arm, wa["start"][0], wa["start"][1]))
-    for a in (-1, 0, 1):
-        for b in (-1, 0, 1):
-            C0[(i0 + a) % nt, (j0 + b) % nd] = 0.0
+    C0 = np.where(_start_cells(grid, wa["start"]), 0.0, np.inf)
     sl = slice(0, ks)
     pre = bad_counts(grid, wa["hand"][sl], wa["head"][sl], wa["dg"][sl], wa["dEg"][sl], dt, et, c_min, True, C0)
-    bad_s, _ = cell_costs(grid, wa["hand"][ks - 1], wa["head"][ks - 1], float(wa["dg"][ks - 1]),
-                          float(wa["dEg"][ks - 1]), dt, et, c_min, True)
+    shared, _ = cell_costs(grid, wa["hand"][ks - 1], wa["head"][ks - 1], float(wa["dg"][ks - 1]),
+                           float(wa["dEg"][ks - 1]), dt, et, c_min, True)     # the last common sample
     out = dict(walks=(walk_a, walk_b), t_split_s=float(wa["t"][ks - 1]), allowance_s={}, alone_bad_s={})
-    ok = np.ones((nt, nd), dtype=bool)
-    worst = np.zeros((nt, nd))
+    ok = np.ones(grid.shape, dtype=bool)
+    worst = np.zeros(grid.shape)
     for name, w in ((walk_a, wa), (walk_b, wb)):
-        r = slice(len(w["t"]) - 1, ks - 2 if ks >= 2 else None, -1)      # the rest, backwards, to k_s - 1
+        r = slice(len(w["t"]) - 1, ks - 2, -1)      # the rest, backwards, down to k_s - 1 (k_s >= 2)
         rest = bad_counts(grid, w["hand"][r], w["head"][r], w["dg"][r], w["dEg"][r], dt, et, c_min, True)
-        total = pre + rest - bad_s
+        total = pre + rest - shared
         b = np.maximum(total - 2.0, 0.0) * dt
         allow = allowance * (float(w["duration"]) + dt)
         ok &= b <= allow + 1e-12
