@@ -215,11 +215,17 @@ def _refused(proc, cwd: Path, out: Path, before: dict, *watched):
     return err[-1]
 
 
-def _cli(args, cwd):
+def _cli(args, cwd, fsize=None):
+    """The CLI in a child process; with ``fsize`` every write past that many bytes fails (RLIMIT_FSIZE)."""
     env = {**os.environ, "PYTHONPATH": os.pathsep.join(p for p in sys.path if p)}
     env.pop("HMI_TRACEBACK", None)
+
+    def limit():
+        import resource
+
+        resource.setrlimit(resource.RLIMIT_FSIZE, (fsize, fsize))
     return subprocess.run([sys.executable, "-m", "cosim", *map(str, args)], capture_output=True, text=True,
-                          cwd=cwd, timeout=300, env=env)
+                          cwd=cwd, timeout=300, env=env, preexec_fn=limit if fsize is not None else None)
 
 
 @pytest.fixture
@@ -358,19 +364,11 @@ def test_study_with_a_stop_time_that_is_not_a_number(ssp_dir, work):
 
 def test_full_disk_ends_the_run_with_one_line_and_complete_rows(ssp_dir, work):
     """RLIMIT_FSIZE makes every write past 1.2 MB fail (EFBIG), as a full disk does (ENOSPC)."""
-    import resource
-
     cwd, _ = work
     out = cwd / "out"
     before = _snapshot(cwd)
-
-    def limit():
-        resource.setrlimit(resource.RLIMIT_FSIZE, (1_200_000, 1_200_000))
-
-    env = {**os.environ, "PYTHONPATH": os.pathsep.join(p for p in sys.path if p)}
-    proc = subprocess.run([sys.executable, "-m", "cosim", "run", str(ssp_dir / S1), "--out", str(out),
-                           "--stop-time", "2", "--no-progress", "--backend", "direct"], capture_output=True,
-                          text=True, cwd=cwd, timeout=300, env=env, preexec_fn=limit)
+    proc = _cli(["run", ssp_dir / S1, "--out", out, "--stop-time", "2", "--no-progress", "--backend", "direct"],
+                cwd, fsize=1_200_000)
     line = _refused(proc, cwd, out, before)
     assert "s1_rope.csv" in line
     text = (out / "s1_rope.csv").read_text()
@@ -381,19 +379,11 @@ def test_full_disk_ends_the_run_with_one_line_and_complete_rows(ssp_dir, work):
 
 def test_full_disk_with_a_parquet_result_is_one_line(ssp_dir, work):
     """As above, the Parquet writer process: its failed write becomes the master's one error line."""
-    import resource
-
     cwd, _ = work
     out = cwd / "out"
     before = _snapshot(cwd)
-
-    def limit():
-        resource.setrlimit(resource.RLIMIT_FSIZE, (300_000, 300_000))
-
-    env = {**os.environ, "PYTHONPATH": os.pathsep.join(p for p in sys.path if p)}
-    proc = subprocess.run([sys.executable, "-m", "cosim", "run", str(ssp_dir / S1), "--out", str(out),
-                           "--stop-time", "20", "--no-progress", "--backend", "direct", "--format", "parquet"],
-                          capture_output=True, text=True, cwd=cwd, timeout=300, env=env, preexec_fn=limit)
+    proc = _cli(["run", ssp_dir / S1, "--out", out, "--stop-time", "20", "--no-progress", "--backend", "direct",
+                 "--format", "parquet"], cwd, fsize=300_000)
     line = _refused(proc, cwd, out, before)
     assert "s1_rope.parquet" in line and "File too large" in line
 
