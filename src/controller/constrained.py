@@ -58,11 +58,12 @@ direction once the head has moved ``s_start``: the start-up needs no rope to bui
 is no dip towards ``r_i`` while a long rope gathers curvature. The choice (C2-C6, C8) is made
 every ``T_plan``, the direction (C7) and the reference (C1) every step.
 
-Where no direction keeps the full margins (C2-C5, C8 at every radius), a relaxed level (C9) lowers
-them (``margin_box_min``, ``clear_body_min``, radii within ``margin_r_min`` of ``r_i, r_e``) before
-the body alone is left.  Where the box clip would put the reference within ``r_opt - dr_slide`` of
-the hand or more than 5 cm beyond its radius ``r``, the reference slides along the box edge to
-the circle of radius ``r`` instead (C10): on the edge ``x = x_max``,
+Where no direction keeps the full margins (C2-C5, C8 at every radius), the relaxed level (C9)
+searches directions and radii for the reference with the largest true margin to body, annulus and
+box, judged where the step really puts it (after the clip or slide) now and ``T_relax`` ahead.
+Where the box clip would put the reference within ``r_opt - dr_slide`` of the hand or more than
+5 cm beyond its radius ``r``, the reference slides along the box edge to the circle of radius ``r``
+instead (C10): on the edge ``x = x_max``,
 
     y = D_y + sgn(y - D_y) sqrt(r^2 - (x_max - D_x)^2).                                  (C10)
 """
@@ -182,7 +183,7 @@ class ConstrainedPlanner:
         The prepositioner's parameters (attributes ``r_opt, l1, l2, margin_box,
         clear_body, r_body, r_ppu_body, r_link, T_pred, tau_v_pred, L_heading,
         l_curv, L_turn, theta_max, omega_max, margin_r, T_box, w_travel, w_body, s_start, T_phi,
-        alpha_max, R_circ_max, omega_cap, omega_lead, T_plan, margin_box_min, clear_body_min,
+        alpha_max, R_circ_max, omega_cap, omega_lead, T_plan, clear_body_min,
         margin_r_min, dr_slide, clip_margin, v_hold, wind_max``).
 
     Notes
@@ -212,16 +213,18 @@ class ConstrainedPlanner:
         self._tables = [[body_half_angle(i * self._d_step, rr, p.clear_body, p.l1, p.l2, p.r_body,
                                          p.r_ppu_body, p.r_link) for i in range(n)] for rr in radii]
         self._n = n
-        # relaxed level (C9): the box margin down to margin_box_min, the body's to clear_body_min,
-        # radii within margin_r_min of r_i, r_e; its own tables, indexed after the first ones
-        lo2, hi2 = r_i + p.margin_r_min, r_e - p.margin_r_min
-        radii2 = [rr for rr in (self.r_opt + dr for dr in (0.0, -0.08, 0.08, -0.16, 0.12, -0.24, -0.3))
-                  if lo2 <= rr <= hi2]
-        self.radii2 = radii2
-        m2 = min(float(p.margin_box_min), m)
-        self.box2 = (box[0] + m2, box[1] - m2, box[2] + m2, box[3] - m2)
-        self._tables += [[body_half_angle(i * self._d_step, rr, p.clear_body_min, p.l1, p.l2, p.r_body,
-                                          p.r_ppu_body, p.r_link) for i in range(n)] for rr in radii2]
+        # relaxed level (C9): a search over directions and radii for the largest true margin, the
+        # controller's model of the arm (arm_body_clearance) on the reference the step would give
+        self.r_lo, self.r_hi = r_i + p.margin_r_min, r_e - p.margin_r_min
+        # radii up to half of margin_r_min beyond r_hi: the margin (C9) trades it against clearance
+        self.r_top = self.r_hi + 0.5 * float(p.margin_r_min)
+        n_r = int((self.r_top - self.r_lo) / 0.035) + 1
+        self.radii2 = [self.r_top - i * (self.r_top - self.r_lo) / max(n_r - 1, 1) for i in range(n_r)]
+        self._dirs2 = [i * _TWO_PI / 48 for i in range(48)]
+        self.clear_min = float(p.clear_body_min)
+        self._last2 = None
+        self.T_relax = 0.3                           # s, look-ahead of the relaxed level
+        self._arm = (float(p.l1), float(p.l2), float(p.r_body), float(p.r_ppu_body), float(p.r_link))
         self.T_pred, self.tau_v = float(p.T_pred), float(p.tau_v_pred)
         self.L_heading, self.l_curv = float(p.L_heading), float(p.l_curv)
         self.L_turn, self.theta_max, self.omega_max = float(p.L_turn), float(p.theta_max), float(p.omega_max)
@@ -294,6 +297,95 @@ class ConstrainedPlanner:
             step -= math.copysign(_TWO_PI, step)
         return step
 
+    def _cost(self, cand, pref, body_c):
+        """The cost (C6) of the direction ``cand``: preference, travel, side away from the body, room's middle."""
+        return (abs(wrap(cand - pref)) + self.w_travel * abs(self._travel(self.phi_out, cand, body_c))
+                - self.w_body * abs(wrap(cand - body_c)) - self.w_centre * _cos(cand - self.centre_dir))
+
+    def _ahead(self, px, py):
+        """The hand ``T_relax`` ahead, walking on along the heading: ``(qx, qy, walking)``."""
+        sv = self.v_walk * self.T_relax
+        return px + sv * _cos(self.psi), py + sv * _sin(self.psi), sv > 0.01
+
+    def _margin(self, a, rr, px, py, qx, qy, d, body_c, walking, floor=-1e9):
+        """Margin of the candidate ``(a, rr)`` now and ``T_relax`` ahead (C9), or None if unreachable.
+
+        The reference the step would give (after :meth:`_bounded`), its real radius ``r'`` and the
+        arm's clearance to the body there (:func:`arm_body_clearance`, the body at the distance ``d``
+        from the hand in the direction ``body_c``): ``min(c - clear_body_min, r' - r_lo, r_hi - r')``;
+        the smaller of that for the hand at ``(px, py)`` and at ``(qx, qy)`` (the body moved with it),
+        the second only when ``walking`` and the first is above ``floor``.  None where the reference's
+        real direction is more than ``wind_max`` from ``a``: the anti-windup (C11) would not let the
+        direction state reach it.
+        """
+        l1, l2, rb, rp, rl = self._arm
+        r_lo, r_hi, cmin = self.r_lo, self.r_hi, self.clear_min
+        x0, x1, y0, y1 = self.box_clip
+        ca, sa = _cos(a), _sin(a)
+        x, y = px + rr * ca, py + rr * sa
+        if x < x0 or x > x1 or y < y0 or y > y1:
+            x, y = self._bounded(px, py, x, y, rr)
+        ddx, ddy = x - px, y - py
+        r2 = _sqrt(ddx * ddx + ddy * ddy)
+        if r2 < r_lo or r2 > self.r_top:
+            return None
+        ao = _atan2(ddy, ddx)
+        if abs(wrap(a - ao)) > self.wind_max:
+            return None
+        c = arm_body_clearance(d, ao - body_c, r2, l1, l2, rb, rp, rl)
+        m = min(c - cmin, r2 - r_lo, r_hi - r2)
+        if m >= floor and walking:
+            x, y = qx + rr * ca, qy + rr * sa
+            if x < x0 or x > x1 or y < y0 or y > y1:
+                x, y = self._bounded(qx, qy, x, y, rr)
+            ddx, ddy = x - qx, y - qy
+            r2 = _sqrt(ddx * ddx + ddy * ddy)
+            c = arm_body_clearance(d, _atan2(ddy, ddx) - body_c, r2, l1, l2, rb, rp, rl)
+            m = min(m, c - cmin, r2 - r_lo, r_hi - r2)
+        return m
+
+    def _search(self, px, py, pref, body_c, d):
+        """The relaxed level (C9): ``(target, r_t, level)``, the candidate of the largest margin.
+
+        Where no direction keeps the full margins (C2-C5, C8), the arcs' geometry no longer says
+        enough: the box clips or slides the reference (C10), and the margins to box, body and annulus
+        trade against each other.  So every candidate ``(phi, r)`` of a grid (48 directions, radii
+        from ``r_lo = r_i + margin_r_min`` to ``r_hi = r_e - margin_r_min`` and half of
+        ``margin_r_min`` beyond, 3.5 cm apart) is judged
+        where the step would really put the reference, now and ``T_relax`` ahead (:meth:`_margin`),
+
+            m(phi, r) = min(c - clear_body_min, r' - r_lo, r_hi - r')                      (C9)
+
+        with ``r'`` the reference's real distance from the hand and ``c`` the arm's clearance to the
+        body there; the chosen one maximises ``m`` less 1 cm per radian the direction must travel
+        (C6's way round), the last choice (refined by +-0.04 rad, +-1 cm) counting 5 mm more.
+        Level 2 if its margin is >= 0, else 3 (the best there is).
+        """
+        po = self.phi_out
+        qx, qy, walking = self._ahead(px, py)
+        # the last choice first, refined around it, with a bonus: a grid point must be better by
+        # more than 5 mm to move the reference (the grid's 7.5 degrees would otherwise make it hop)
+        cands = []
+        if self._last2 is not None:
+            a0, r0 = self._last2
+            for da in (0.0, -0.04, 0.04):
+                for dr in (0.0, -0.01, 0.01):
+                    if self.r_lo <= r0 + dr <= self.r_top:
+                        cands.append((a0 + da, r0 + dr, 0.005))
+        cands += [(a, rr, 0.0) for rr in self.radii2 for a in self._dirs2]
+        top, top_m, top_raw = None, -1e9, -1e9
+        for a, rr, bonus in cands:
+            m = self._margin(a, rr, px, py, qx, qy, d, body_c, walking, top_m - bonus - 0.01)
+            if m is None:
+                continue
+            s = m + bonus - 0.01 * abs(self._travel(po, a, body_c))
+            if s > top_m:
+                top, top_m, top_raw = (a, rr), s, m
+        self._last2 = top
+        if top is None:
+            return body_c + _PI, self.r_opt, 3
+        return top[0], top[1], 2 if top_raw >= 0.0 else 3
+
     def _choose(self, pref, arcs, body_c):
         """The allowed direction with the least cost (C6), or None if the arcs cover the circle.
 
@@ -310,13 +402,10 @@ class ConstrainedPlanner:
                 break
         else:
             return pref
-        phi, w, wb = self.phi_out, self.w_travel, self.w_body
-        wc, cc = self.w_centre, self.centre_dir
         best, best_e = None, 1e9
         for c, h in arcs:
             for cand in (c + h + 1e-6, c - h - 1e-6):
-                e = (abs(wrap(cand - pref)) + w * abs(self._travel(phi, cand, body_c))
-                     - wb * abs(wrap(cand - body_c)) - wc * _cos(cand - cc))
+                e = self._cost(cand, pref, body_c)
                 if e >= best_e:
                     continue
                 for c2, h2 in arcs:
@@ -394,22 +483,9 @@ class ConstrainedPlanner:
             if target is not None:
                 break
         if target is None:
-            # relaxed level (C9): smaller margins to box, body and annulus, no prediction
-            level, n1 = 2, len(self.radii)
-            for j in range(len(self.radii2)):
-                rr = self.radii2[j]
-                arcs = [(body_c, self._half_angle(n1 + j, d))]
-                if not self._box_arcs(rr, px, py, 0.0, arcs, self.box2):
-                    continue
-                target = self._choose(pref, arcs, body_c)
-                if target is not None:
-                    r_t = rr
-                    break
-        if target is None:
-            level, r_t = 3, self.r_opt
-            target = self._choose(pref, [(body_c, self._half_angle(0, d))], body_c)
-            if target is None:
-                target = body_c + _PI
+            target, r_t, level = self._search(px, py, pref, body_c, d)
+        else:
+            self._last2 = None
         self.level = level
         self.feasible = level == 0
         return target, r_t, body_c, om
@@ -526,13 +602,8 @@ class ConstrainedPlanner:
         x, y = px + r * _cos(phi), py + r * _sin(phi)
         x0, x1, y0, y1 = self.box_clip
         if x < x0 or x > x1 or y < y0 or y > y1:
-            cx = x0 if x < x0 else (x1 if x > x1 else x)
-            cy = y0 if y < y0 else (y1 if y > y1 else y)
-            ddx, ddy = cx - px, cy - py
-            q = ddx * ddx + ddy * ddy
-            if q < self.r_slide2 or q > (r + 0.05) * (r + 0.05):
-                x, y = self._slide(px, py, x, y, r)
-                ddx, ddy = x - px, y - py
+            x, y = self._bounded(px, py, x, y, r)
+            ddx, ddy = x - px, y - py
             # the direction the box lets the reference have: a choice and its travel start from there (C11)
             if ddx * ddx + ddy * ddy > 1e-12:
                 po = _atan2(ddy, ddx)
@@ -546,6 +617,17 @@ class ConstrainedPlanner:
             return x, y
         self.phi_out = phi
         return x, y
+
+    def _bounded(self, px, py, x, y, r):
+        """A reference ``(x, y)`` outside the clip box, clipped into it or slid along its edge (C10)."""
+        x0, x1, y0, y1 = self.box_clip
+        cx = x0 if x < x0 else (x1 if x > x1 else x)
+        cy = y0 if y < y0 else (y1 if y > y1 else y)
+        ddx, ddy = cx - px, cy - py
+        q = ddx * ddx + ddy * ddy
+        if q < self.r_slide2 or q > (r + 0.05) * (r + 0.05):
+            return self._slide(px, py, x, y, r)
+        return cx, cy
 
     def _slide(self, px, py, x, y, r):
         """The reference kept at the radius ``r`` where the box clips it (C10).

@@ -142,14 +142,12 @@ SIGNALS = flatten(
     P("clear_body", "Real", "m", 0.09,
       "Method 4: clearance between the user's body and the PPU and links that the chosen "
       "direction keeps (eq. C3).", 0.0, 1.0),
-    P("margin_box_min", "Real", "m", 0.03,
-      "Method 4: margin to the PPU box of the relaxed level, used only when no direction keeps "
-      "margin_box (eq. C9).", 0.0, 0.5),
     P("clear_body_min", "Real", "m", 0.06,
-      "Method 4: clearance to the body of the relaxed level, used only when no direction keeps "
-      "clear_body (eq. C9).", 0.0, 1.0),
+      "Method 4: clearance to the body from which the relaxed level (used only when no direction "
+      "keeps the full margins) counts its margin (eq. C9).", 0.0, 1.0),
     P("margin_r_min", "Real", "m", 0.05,
-      "Method 4: the radii of the relaxed level keep this margin to r_i and r_e (eq. C9).",
+      "Method 4: the relaxed level counts its margin to the annulus from r_i + margin_r_min and "
+      "r_e - margin_r_min (eq. C9).",
       0.0, 0.3),
     P("dr_slide", "Real", "m", 0.2,
       "Method 4: where the box clips the reference to less than r_opt - dr_slide from the hand (or "

@@ -200,6 +200,46 @@ def test_a_user_standing_at_the_box_edge_with_the_hand_beyond_it_gets_a_clear_re
         assert fm(np.array([x]), np.array([y]), D, E, **ARM, band=0.04, c_min=0.05)[0]
 
 
+def _true_margin(E, D, x, y, pl):
+    """The relaxed level's margin (C9) of a PPU at (x, y), from the plant's elbows and top view."""
+    from interface.clearance import clearances
+    from plant.kinematics import elbows
+
+    r = math.hypot(D[0] - x, D[1] - y)
+    c = min(clearances(E[0], E[1], 0.25, x, y, 0.15, *elbows(x, y, D[0], D[1], g.L1, g.L2), D[0], D[1], 0.02))
+    return min(c - pl.clear_min, r - pl.r_lo, pl.r_hi - r), c
+
+
+@pytest.mark.parametrize("E, D", [
+    ((3.2, 0.6), (3.6, 0.15)),                          # end of s2_inside: the room corner, hand beyond two edges
+    ((g.BOX_X_MIN + 0.05, 2.1), (g.BOX_X_MIN - 0.47, 2.1)),   # end of turn_on_spot
+    # the same, mirrored (the box is centred on the floor): other corners, the other edge
+    ((4.0 - 3.2, 0.6), (4.0 - 3.6, 0.15)),
+    ((3.2, 4.0 - 0.6), (3.6, 4.0 - 0.15)),
+    ((4.0 - 3.2, 4.0 - 0.6), (4.0 - 3.6, 4.0 - 0.15)),
+    ((g.BOX_X_MAX - 0.05, 1.9), (g.BOX_X_MAX + 0.47, 1.9)),
+])
+def test_the_relaxed_level_finds_about_the_largest_margin_the_box_allows(E, D):
+    # a user standing at the box's edge or corner with the hand beyond it: no direction keeps the
+    # full margins, and the relaxed level (C9) must settle on a reference whose true margin (the
+    # plant's geometry, after the box clip) is within 1 cm of the largest any PPU position in the
+    # clip box has (brute force, 1 cm grid); where that is >= 0, the criterion's 5 cm clearance holds
+    p = _pp()
+    pl = p._planner
+    x0, x1, y0, y1 = pl.box_clip
+    pl.phi = pl.phi_out = math.atan2(E[1] - D[1], E[0] - D[0]) + math.pi
+    for k in range(3000):                                # 3 s standing: direction and radius settle
+        x, y = pl.step(D[0], D[1], 0.0, 0.0, E[0], E[1], 1e-3)
+    assert pl.level >= 2
+    x, y = min(max(x, x0), x1), min(max(y, y0), y1)      # the common clip (idempotent here)
+    m, c = _true_margin(E, D, x, y, pl)
+    best = max(_true_margin(E, D, bx, by, pl)[0] for bx in np.arange(x0, x1 + 1e-9, 0.01)
+               for by in np.arange(y0, y1 + 1e-9, 0.01))
+    assert m >= best - 0.01, (m, best)
+    if best >= 0.0:
+        assert c >= 0.05
+
+
 def test_the_reference_slides_along_the_box_edge_instead_of_onto_the_hand():
     # a direction that lags into a box edge: the clipped point would lie close to the hand; the slid
     # one (C10) lies on the same edge at the planner's radius
