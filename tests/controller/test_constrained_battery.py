@@ -33,10 +33,13 @@ _SPOT = ("walking head-on to the box edge, the user stops with the hand beyond i
          "puts the PPU to one side of the body about 1.6 s before the turn shows its direction, and keeps it "
          "there (at 1 ms the right side for a right turn, at 10 ms for a left one); on the other side the links "
          "meet the body; on the right side, standing at the end with the hand 0.4 m beyond x_min, it keeps "
-         "2.8-3.3 cm (5 cm needed).  The causal pair bound (F6) finds one state, at the last moment the two "
-         "walks agree, from which both turns can be met: the guess is method 4's, not the device's")
+         "2.8-4.0 cm (5 cm needed; walking back onto the box edge the handle lags 10 cm, to 0.33 m from the "
+         "body centre, where no PPU position gives 5 cm).  The causal pair bound (F6) finds one state, at "
+         "the last moment the two walks agree, from which both turns can be met: the guess is method 4's, not the device's")
 _INSIDE = ("the hand goes 0.4 m into the room corner beyond the box; the feasibility bound shows a motion "
-           "that keeps the criteria (handle lagging <= 0.15 m, or arm turned 1.7 rad away from the user)")
+           "that keeps the criteria (handle lagging <= 0.15 m, or arm turned 1.7 rad away from the user); "
+           "the relaxed level's search (C9) keeps 2-3 cm; the best static PPU position keeps 5.9 cm at "
+           "r = 0.967 m, 2 cm inside the box, with the goal circling by 3 cm: marginal")
 _INSIDE_REV = ("after the corner the good PPU positions split into one ahead of the hand and two behind it at "
                "the box edge; the one ahead vanishes near the left edge and the PPU cannot pass behind the "
                "hand (with the hand at its goal no PPU path exists from t = 11 s; the feasibility bound, "
