@@ -35,7 +35,8 @@ _SPOT = ("walking head-on to the box edge, the user stops with the hand beyond i
          "meet the body; on the right side, standing at the end with the hand 0.4 m beyond x_min, it keeps "
          "2.8-4.0 cm (5 cm needed; walking back onto the box edge the handle lags 10 cm, to 0.33 m from the "
          "body centre, where no PPU position gives 5 cm).  The causal pair bound (F6) finds one state, at "
-         "the last moment the two walks agree, from which both turns can be met: the guess is method 4's, not the device's")
+         "the last moment the two walks agree, from which both turns can be met: the guess is method 4's, "
+         "not the device's")
 _INSIDE = ("the hand goes 0.4 m into the room corner beyond the box; the feasibility bound shows a motion "
            "that keeps the criteria (handle lagging <= 0.15 m, or arm turned 1.7 rad away from the user); "
            "the relaxed level's search (C9) keeps 2-3 cm; the best static PPU position keeps 5.9 cm at "
