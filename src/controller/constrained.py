@@ -218,12 +218,14 @@ class ConstrainedPlanner:
         self.r_lo, self.r_hi = r_i + p.margin_r_min, r_e - p.margin_r_min
         # radii up to half of margin_r_min beyond r_hi: the margin (C9) trades it against clearance
         self.r_top = self.r_hi + 0.5 * float(p.margin_r_min)
-        n_r = int((self.r_top - self.r_lo) / 0.035) + 1
-        self.radii2 = [self.r_top - i * (self.r_top - self.r_lo) / max(n_r - 1, 1) for i in range(n_r)]
-        self._dirs2 = [i * _TWO_PI / 48 for i in range(48)]
+        n_r = int((self.r_top - self.r_lo) / 0.07) + 1
+        self._dr2 = (self.r_top - self.r_lo) / max(n_r - 1, 1)
+        self.radii2 = [self.r_top - i * self._dr2 for i in range(n_r)]
+        self._dirs2 = [i * _TWO_PI / 24 for i in range(24)]
         self.clear_min = float(p.clear_body_min)
         self._last2 = None
         self.T_relax = 0.3                           # s, look-ahead of the relaxed level
+        self.T_search, self._t_search = 0.1, 0.0      # s, the relaxed level's whole grid this often
         self._arm = (float(p.l1), float(p.l2), float(p.r_body), float(p.r_ppu_body), float(p.r_link))
         self.T_pred, self.tau_v = float(p.T_pred), float(p.tau_v_pred)
         self.L_heading, self.l_curv = float(p.L_heading), float(p.l_curv)
@@ -349,16 +351,18 @@ class ConstrainedPlanner:
 
         Where no direction keeps the full margins (C2-C5, C8), the arcs' geometry no longer says
         enough: the box clips or slides the reference (C10), and the margins to box, body and annulus
-        trade against each other.  So every candidate ``(phi, r)`` of a grid (48 directions, radii
-        from ``r_lo = r_i + margin_r_min`` to ``r_hi = r_e - margin_r_min`` and half of
-        ``margin_r_min`` beyond, 3.5 cm apart) is judged
-        where the step would really put the reference, now and ``T_relax`` ahead (:meth:`_margin`),
+        trade against each other.  So every candidate ``(phi, r)`` of a grid (24 directions, radii
+        about 7 cm apart from ``r_lo = r_i + margin_r_min`` to half of ``margin_r_min`` beyond ``r_hi =
+        r_e - margin_r_min``), refined around its best by half and quarter steps, is judged where the
+        step would really put the reference, now and ``T_relax`` ahead (:meth:`_margin`),
 
             m(phi, r) = min(c - clear_body_min, r' - r_lo, r_hi - r')                      (C9)
 
         with ``r'`` the reference's real distance from the hand and ``c`` the arm's clearance to the
         body there; the chosen one maximises ``m`` less 1 cm per radian the direction must travel
-        (C6's way round), the last choice (refined by +-0.04 rad, +-1 cm) counting 5 mm more.
+        (C6's way round), the last choice (and its neighbours at +-0.04 rad, +-1 cm) counting 5 mm
+        more.  The whole grid is searched every ``T_search`` = 0.1 s; in between only the last
+        choice's neighbourhood, which follows the optimum as the hand moves.
         Level 2 if its margin is >= 0, else 3 (the best there is).
         """
         po = self.phi_out
@@ -372,15 +376,29 @@ class ConstrainedPlanner:
                 for dr in (0.0, -0.01, 0.01):
                     if self.r_lo <= r0 + dr <= self.r_top:
                         cands.append((a0 + da, r0 + dr, 0.005))
-        cands += [(a, rr, 0.0) for rr in self.radii2 for a in self._dirs2]
+        # the whole grid every T_search (and when there is no last choice); in between only the
+        # last choice's neighbourhood, which follows the optimum as the hand moves
+        full = self._last2 is None or self._t_search >= self.T_search
+        if full:
+            self._t_search = 0.0
+            cands += [(a, rr, 0.0) for rr in self.radii2 for a in self._dirs2]
         top, top_m, top_raw = None, -1e9, -1e9
-        for a, rr, bonus in cands:
-            m = self._margin(a, rr, px, py, qx, qy, d, body_c, walking, top_m - bonus - 0.01)
-            if m is None:
-                continue
-            s = m + bonus - 0.01 * abs(self._travel(po, a, body_c))
-            if s > top_m:
-                top, top_m, top_raw = (a, rr), s, m
+        for stage in (0, 1) if full else (2,):
+            for a, rr, bonus in cands:
+                m = self._margin(a, rr, px, py, qx, qy, d, body_c, walking, top_m - bonus - 0.01)
+                if m is None:
+                    continue
+                s = m + bonus - 0.01 * abs(self._travel(po, a, body_c))
+                if s > top_m:
+                    top, top_m, top_raw = (a, rr), s, m
+            if top is None or stage >= 1:
+                break
+            # refine around the coarse grid's best: half and quarter steps in direction and radius
+            a0, r0 = top
+            da, dr = self._dirs2[1] * 0.5, self._dr2 * 0.5
+            cands = [(a0 + i * da, r0 + j * dr, 0.0) for i in (-1, -0.5, 0.5, 1) for j in (-1, -0.5, 0, 0.5, 1)
+                     if self.r_lo <= r0 + j * dr <= self.r_top]
+            cands += [(a0, r0 + j * dr, 0.0) for j in (-1, -0.5, 0.5, 1) if self.r_lo <= r0 + j * dr <= self.r_top]
         self._last2 = top
         if top is None:
             return body_c + _PI, self.r_opt, 3
@@ -564,6 +582,7 @@ class ConstrainedPlanner:
         self._count -= 1
         if self._count <= 0:
             self._count = self._every if dt == self._every_dt else self._set_every(dt)
+            self._t_search += self._every * dt
             self._plan_out = self._plan(px, py, ex, ey)
         target, r_t, body_c, om = self._plan_out
         # move phi towards the target the way round that does not pass the body, with a rate

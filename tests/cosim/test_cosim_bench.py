@@ -28,6 +28,8 @@ def test_bench_writes_every_row(ssp_dir, tmp_path):
         assert r["getReal_all_outputs_us"] > 0 and r["doStep_us"] > 0 and r["component_step_us"] > 0
         for target in ("target_getReal_lt_1us", "target_doStep_within_2us"):
             assert r[target] in ("met", "missed")
+    assert [r["method"] for r in data["prepositioner_corner"]] == ["rope", "constrained"]
+    assert all(r["us_per_step"] > 0 for r in data["prepositioner_corner"])
     assert data["memory"]["exit_code"] == 0 and data["memory"]["max_rss_MiB"] > 10
     shares = [v["share"] for v in data["profile"].values()]
     assert abs(sum(shares) - 1.0) < 1e-9
@@ -58,3 +60,21 @@ def test_bench_writes_every_row(ssp_dir, tmp_path):
                                                              "Target", "(the five)"}
     assert "between the others' steps" in md
     assert "FMI calls timed in C" in md and "C master loop against the Python loop" in md
+
+
+def test_the_corner_replay_puts_method_4_at_its_relaxed_level():
+    # the bench's second prepositioner table claims every choice there is made at the relaxed level
+    # (C9): replayed into method 4 with S1's parameters, the planner is at level >= 2 after the first
+    # choices, and the PPU reference stays inside the box
+    from cosim.bench.prepositioner import _INPUTS, _record, corner_rows
+
+    params, _, cls = _record(0.01, 1e-3)
+    c = cls(**dict(params, method=4))
+    c.initialize()
+    levels = []
+    for k, vals in enumerate(corner_rows(600)):
+        c.__dict__.update(zip(_INPUTS, vals))
+        c.step(k * 1e-3, 1e-3)
+        levels.append(c._planner.level)
+    assert min(levels[20:]) >= 2
+    assert c.x_L_min <= c.x_L_ref_x <= c.x_L_max and c.y_L_min <= c.x_L_ref_y <= c.y_L_max

@@ -342,8 +342,10 @@ def run_all(ssp_dir: Path, out: Path, horizon: float = 5.0, repeat: int = 3) -> 
     result["fmi_calls"] = per_fmu_calls(ssp_dir / "s1_rope.ssp")
     result["memory"] = peak_memory(ssp_dir, horizon)
     result["profile"] = profile(ssp_dir, min(horizon, 2.0))
-    from .prepositioner import per_method
+    from .prepositioner import corner_rows, per_method
     result["prepositioner"] = per_method(horizon, repeat=repeat)
+    result["prepositioner_corner"] = per_method(horizon, repeat=repeat, rows=corner_rows(max(200, int(horizon * 400))),
+                                                methods=("rope", "constrained"))
 
     from . import runner_targets
 
@@ -418,7 +420,10 @@ def run_all(ssp_dir: Path, out: Path, horizon: float = 5.0, repeat: int = 3) -> 
                   for k, v in result["profile"].items()], ["category", "share", "seconds"]),
           "\n## Prepositioner step per method (replayed S1 inputs, component only; issue #15: constrained "
           "<= 2x rope)\n",
-          _table(result["prepositioner"], ["method", "us_per_step", "ratio_to_rope"])]
+          _table(result["prepositioner"], ["method", "us_per_step", "ratio_to_rope"]),
+          "\n## Prepositioner step at method 4's relaxed level (standing at the box corner, the hand beyond it: "
+          "every choice searches, C9; not in S1)\n",
+          _table(result["prepositioner_corner"], ["method", "us_per_step", "ratio_to_rope"])]
     if extra:
         from .study import study_targets
 

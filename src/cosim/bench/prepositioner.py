@@ -4,7 +4,10 @@ The inputs of the Prepositioner are recorded once from a closed-loop run of S1 w
 method (direct backend), then replayed into a fresh component per method; the time of the
 replay loop (inputs set + ``step``) per step, in CPU time of this process (robust to other
 load on the machine), best of ``repeat``, is reported with its ratio to the rope method.
-Issue #15 asks the constrained method to cost at most twice the rope method.
+Issue #15 asks the constrained method to cost at most twice the rope method.  S1 never needs
+method 4's relaxed level (C9), which searches directions and radii on every choice; its cost is
+the second table, from a user standing at the box's corner with the hand beyond it (the end of
+``s2_inside``, the hand circling by 3 cm), where every choice is made at that level.
 """
 from __future__ import annotations
 
@@ -45,13 +48,38 @@ def _record(horizon: float, dt: float):
     return per["Prepositioner"], rows, Prepositioner
 
 
-def per_method(horizon: float = 5.0, dt: float = 1e-3, repeat: int = 3) -> List[dict]:
-    """Prepositioner cost per step for every method of :data:`cosim.scenarios.METHODS`."""
+def corner_rows(n: int, dt: float = 1e-3) -> List[tuple]:
+    """Inputs of a user standing at the PPU box's corner, the hand beyond two of its edges.
+
+    The end of walk ``s2_inside``: head at (3.2, 0.6) m, the hand circling by 3 cm about
+    (3.6, 0.15) m once a second, the PPU at rest at (2.65, 0.27) m, the head tracked.
+    """
+    import math
+
+    out = []
+    for k in range(n):
+        a = 2.0 * math.pi * k * dt
+        out.append((3.6 + 0.03 * math.cos(a), 0.15 + 0.03 * math.sin(a),
+                    -0.03 * 2.0 * math.pi * math.sin(a), 0.03 * 2.0 * math.pi * math.cos(a),
+                    3.2, 0.6, True, 2.65, 0.27, 0.0, 0.0))
+    return out
+
+
+def per_method(horizon: float = 5.0, dt: float = 1e-3, repeat: int = 3, rows=None,
+               methods=None) -> List[dict]:
+    """Prepositioner cost per step for every method of :data:`cosim.scenarios.METHODS`.
+
+    ``rows`` replaces the recorded S1 inputs (e.g. :func:`corner_rows`); ``methods`` limits the
+    methods (names).
+    """
     from ..model.scenarios import METHODS
 
-    params, rows, cls = _record(horizon, dt)
+    params, s1_rows, cls = _record(horizon if rows is None else 0.01, dt)
+    rows = s1_rows if rows is None else rows
     out = []
     for name, code in METHODS.items():
+        if methods is not None and name not in methods:
+            continue
         best = float("inf")
         for _ in range(repeat):
             c = cls(**dict(params, method=code))
