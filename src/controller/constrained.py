@@ -276,13 +276,13 @@ class ConstrainedPlanner:
         f = x - i
         return tab[i] + f * (tab[i + 1] - tab[i])
 
-    def _box_arcs(self, r, px, py, shift, arcs, box=None):
+    def _box_arcs(self, r, px, py, shift, arcs):
         """Append the arcs the box excludes for a hand at ``(px, py)``, turned back by ``shift``.
 
-        Returns False when the box excludes every direction at radius ``r`` (C2).  ``box`` is
-        ``(x_min, x_max, y_min, y_max)`` already shrunk by its margin (default: ``margin_box``).
+        Returns False when the box excludes every direction at radius ``r`` (C2); the box is the
+        PPU box shrunk by ``margin_box``.
         """
-        x0, x1, y0, y1 = self.box if box is None else box
+        x0, x1, y0, y1 = self.box
         for a, c in (((x1 - px) / r, 0.0), ((px - x0) / r, _PI), ((y1 - py) / r, 0.5 * _PI),
                      ((py - y0) / r, -0.5 * _PI)):
             if a < 1.0:
@@ -367,8 +367,8 @@ class ConstrainedPlanner:
         """
         po = self.phi_out
         qx, qy, walking = self._ahead(px, py)
-        # the last choice first, refined around it, with a bonus: a grid point must be better by
-        # more than 5 mm to move the reference (the grid's 7.5 degrees would otherwise make it hop)
+        # the last choice first, with its neighbours, and a bonus: a grid point must be better by
+        # more than 5 mm to move the reference (the grid would otherwise make it hop)
         cands = []
         if self._last2 is not None:
             a0, r0 = self._last2
@@ -383,7 +383,7 @@ class ConstrainedPlanner:
             self._t_search = 0.0
             cands += [(a, rr, 0.0) for rr in self.radii2 for a in self._dirs2]
         top, top_m, top_raw = None, -1e9, -1e9
-        for stage in (0, 1) if full else (2,):
+        for stage in (0, 1) if full else (1,):
             for a, rr, bonus in cands:
                 m = self._margin(a, rr, px, py, qx, qy, d, body_c, walking, top_m - bonus - 0.01)
                 if m is None:
