@@ -11,6 +11,7 @@ import random
 import numpy as np
 import pytest
 
+from controller import arm_body as A
 from controller import constrained as C
 from controller.prepositioner import Prepositioner
 from controller.reachability import feasible_mask, infeasible_time
@@ -30,11 +31,11 @@ def test_body_half_angle_is_where_the_clearance_reaches_the_wanted_value():
     # the wanted clearance, a little further it exceeds it, a little nearer it falls short
     for d in (0.42, 0.45, 0.55, 0.7):
         for r in (0.6, 0.805, 0.9):
-            a = C.body_half_angle(d, r, 0.08, **ARM)
+            a = A.body_half_angle(d, r, 0.08, **ARM)
             assert 0.0 < a < math.pi
-            assert C.arm_body_clearance(d, a + 0.02, r, **ARM) >= 0.08
-            assert C.arm_body_clearance(d, a - 0.02, r, **ARM) < 0.08 + 1e-3
-            cl = [C.arm_body_clearance(d, x, r, **ARM) for x in np.linspace(a, math.pi, 40)]
+            assert A.arm_body_clearance(d, a + 0.02, r, **ARM) >= 0.08
+            assert A.arm_body_clearance(d, a - 0.02, r, **ARM) < 0.08 + 1e-3
+            cl = [A.arm_body_clearance(d, x, r, **ARM) for x in np.linspace(a, math.pi, 40)]
             assert min(cl) >= 0.08 - 1e-9
 
 
@@ -49,7 +50,7 @@ def test_arm_clearance_matches_the_plants_top_view():
         L = (r * math.cos(delta), r * math.sin(delta))
         e = elbows(L[0], L[1], 0.0, 0.0, g.L1, g.L2)
         c_ppu, c_links = clearances(d, 0.0, 0.25, L[0], L[1], 0.15, *e, 0.0, 0.0, 0.02)
-        assert C.arm_body_clearance(d, delta, r, **ARM) == pytest.approx(min(c_ppu, c_links), abs=1e-9)
+        assert A.arm_body_clearance(d, delta, r, **ARM) == pytest.approx(min(c_ppu, c_links), abs=1e-9)
 
 
 def test_directions_outside_the_box_arcs_keep_the_reference_in_the_shrunk_box():

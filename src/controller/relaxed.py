@@ -1,0 +1,142 @@
+"""The relaxed level of method 4 (C9): the reference with the largest true margin.
+
+Where no direction keeps the full margins of (C2-C5, C8), for a user at the PPU box's edge or
+corner with the hand beyond it, :meth:`RelaxedLevel._search` searches directions and radii, each
+candidate judged where the planner's step really puts the reference (after the box's clip or
+slide, C10), for the hand now and ``T_relax`` ahead:
+
+    m(phi, r) = min(c - clear_body_min, r' - r_lo, r_hi - r')                              (C9)
+
+(``r'`` the reference's real distance from the hand, ``c`` the arm's clearance to the body there,
+:func:`controller.arm_body.arm_body_clearance`).  A mixin of
+:class:`controller.constrained.ConstrainedPlanner`, whose state (box, anti-windup, travel, heading)
+it reads.
+"""
+from __future__ import annotations
+
+import math
+
+from .arm_body import arm_body_clearance, wrap
+
+_PI = math.pi
+_TWO_PI = 2.0 * math.pi
+_atan2, _cos, _sin, _sqrt = math.atan2, math.cos, math.sin, math.sqrt
+
+
+class RelaxedLevel:
+    """The relaxed level's state and search (C9); mixed into the constrained planner."""
+
+    def _init_relaxed(self, p, r_i, r_e):
+        """Grid and state of the relaxed level from the parameters ``p`` and the annulus ``[r_i, r_e]``."""
+        self.r_lo, self.r_hi = r_i + p.margin_r_min, r_e - p.margin_r_min
+        # radii up to half of margin_r_min beyond r_hi: the margin (C9) trades it against clearance
+        self.r_top = self.r_hi + 0.5 * float(p.margin_r_min)
+        n_r = int((self.r_top - self.r_lo) / 0.07) + 1
+        self._dr2 = (self.r_top - self.r_lo) / max(n_r - 1, 1)
+        self.radii2 = [self.r_top - i * self._dr2 for i in range(n_r)]
+        self._dirs2 = [i * _TWO_PI / 24 for i in range(24)]
+        self.clear_min = float(p.clear_body_min)
+        self._last2 = None
+        self.T_relax = 0.3                           # s, look-ahead of the relaxed level
+        self.T_search, self._t_search = 0.1, 0.0      # s, the relaxed level's whole grid this often
+        self._arm = (float(p.l1), float(p.l2), float(p.r_body), float(p.r_ppu_body), float(p.r_link))
+
+    def _ahead(self, px, py):
+        """The hand ``T_relax`` ahead, walking on along the heading: ``(qx, qy, walking)``."""
+        sv = self.v_walk * self.T_relax
+        return px + sv * _cos(self.psi), py + sv * _sin(self.psi), sv > 0.01
+
+    def _margin(self, a, rr, px, py, qx, qy, d, body_c, walking, floor=-1e9):
+        """Margin of the candidate ``(a, rr)`` now and ``T_relax`` ahead (C9), or None if unreachable.
+
+        The reference the step would give (after :meth:`_bounded`), its real radius ``r'`` and the
+        arm's clearance to the body there (:func:`arm_body_clearance`, the body at the distance ``d``
+        from the hand in the direction ``body_c``): ``min(c - clear_body_min, r' - r_lo, r_hi - r')``;
+        the smaller of that for the hand at ``(px, py)`` and at ``(qx, qy)`` (the body moved with it),
+        the second only when ``walking`` and the first is above ``floor``.  None where the reference's
+        real direction is more than ``wind_max`` from ``a``: the anti-windup (C11) would not let the
+        direction state reach it.
+        """
+        l1, l2, rb, rp, rl = self._arm
+        r_lo, r_hi, cmin = self.r_lo, self.r_hi, self.clear_min
+        x0, x1, y0, y1 = self.box_clip
+        ca, sa = _cos(a), _sin(a)
+        x, y = px + rr * ca, py + rr * sa
+        if x < x0 or x > x1 or y < y0 or y > y1:
+            x, y = self._bounded(px, py, x, y, rr)
+        ddx, ddy = x - px, y - py
+        r2 = _sqrt(ddx * ddx + ddy * ddy)
+        if r2 < r_lo or r2 > self.r_top:
+            return None
+        ao = _atan2(ddy, ddx)
+        if abs(wrap(a - ao)) > self.wind_max:
+            return None
+        c = arm_body_clearance(d, ao - body_c, r2, l1, l2, rb, rp, rl)
+        m = min(c - cmin, r2 - r_lo, r_hi - r2)
+        if m >= floor and walking:
+            x, y = qx + rr * ca, qy + rr * sa
+            if x < x0 or x > x1 or y < y0 or y > y1:
+                x, y = self._bounded(qx, qy, x, y, rr)
+            ddx, ddy = x - qx, y - qy
+            r2 = _sqrt(ddx * ddx + ddy * ddy)
+            c = arm_body_clearance(d, _atan2(ddy, ddx) - body_c, r2, l1, l2, rb, rp, rl)
+            m = min(m, c - cmin, r2 - r_lo, r_hi - r2)
+        return m
+
+    def _search(self, px, py, pref, body_c, d):
+        """The relaxed level (C9): ``(target, r_t, level)``, the candidate of the largest margin.
+
+        Where no direction keeps the full margins (C2-C5, C8), the arcs' geometry no longer says
+        enough: the box clips or slides the reference (C10), and the margins to box, body and annulus
+        trade against each other.  So every candidate ``(phi, r)`` of a grid (24 directions, radii
+        about 7 cm apart from ``r_lo = r_i + margin_r_min`` to half of ``margin_r_min`` beyond ``r_hi =
+        r_e - margin_r_min``), refined around its best by half and quarter steps, is judged where the
+        step would really put the reference, now and ``T_relax`` ahead (:meth:`_margin`),
+
+            m(phi, r) = min(c - clear_body_min, r' - r_lo, r_hi - r')                      (C9)
+
+        with ``r'`` the reference's real distance from the hand and ``c`` the arm's clearance to the
+        body there; the chosen one maximises ``m`` less 1 cm per radian the direction must travel
+        (C6's way round), the last choice (and its neighbours at +-0.04 rad, +-1 cm) counting 5 mm
+        more.  The whole grid is searched every ``T_search`` = 0.1 s; in between only the last
+        choice's neighbourhood, which follows the optimum as the hand moves.
+        Level 2 if its margin is >= 0, else 3 (the best there is).
+        """
+        po = self.phi_out
+        qx, qy, walking = self._ahead(px, py)
+        # the last choice first, with its neighbours, and a bonus: a grid point must be better by
+        # more than 5 mm to move the reference (the grid would otherwise make it hop)
+        cands = []
+        if self._last2 is not None:
+            a0, r0 = self._last2
+            for da in (0.0, -0.04, 0.04):
+                for dr in (0.0, -0.01, 0.01):
+                    if self.r_lo <= r0 + dr <= self.r_top:
+                        cands.append((a0 + da, r0 + dr, 0.005))
+        # the whole grid every T_search (and when there is no last choice); in between only the
+        # last choice's neighbourhood, which follows the optimum as the hand moves
+        full = self._last2 is None or self._t_search >= self.T_search
+        if full:
+            self._t_search = 0.0
+            cands += [(a, rr, 0.0) for rr in self.radii2 for a in self._dirs2]
+        top, top_m, top_raw = None, -1e9, -1e9
+        for stage in (0, 1) if full else (1,):
+            for a, rr, bonus in cands:
+                m = self._margin(a, rr, px, py, qx, qy, d, body_c, walking, top_m - bonus - 0.01)
+                if m is None:
+                    continue
+                s = m + bonus - 0.01 * abs(self._travel(po, a, body_c))
+                if s > top_m:
+                    top, top_m, top_raw = (a, rr), s, m
+            if top is None or stage >= 1:
+                break
+            # refine around the coarse grid's best: half and quarter steps in direction and radius
+            a0, r0 = top
+            da, dr = self._dirs2[1] * 0.5, self._dr2 * 0.5
+            cands = [(a0 + i * da, r0 + j * dr, 0.0) for i in (-1, -0.5, 0.5, 1) for j in (-1, -0.5, 0, 0.5, 1)
+                     if self.r_lo <= r0 + j * dr <= self.r_top]
+            cands += [(a0, r0 + j * dr, 0.0) for j in (-1, -0.5, 0.5, 1) if self.r_lo <= r0 + j * dr <= self.r_top]
+        self._last2 = top
+        if top is None:
+            return body_c + _PI, self.r_opt, 3
+        return top[0], top[1], 2 if top_raw >= 0.0 else 3
