@@ -305,7 +305,7 @@ class ConstrainedPlanner(RelaxedLevel):
             if target is not None:
                 break
         if target is None:
-            target, r_t, level = self._search(px, py, pref, body_c, d)
+            target, r_t, level = self._search(px, py, body_c, d)
         else:
             self._last2 = None
         self.level = level

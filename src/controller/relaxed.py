@@ -83,7 +83,7 @@ class RelaxedLevel:
             m = min(m, c - cmin, r2 - r_lo, r_hi - r2)
         return m
 
-    def _search(self, px, py, pref, body_c, d):
+    def _search(self, px, py, body_c, d):
         """The relaxed level (C9): ``(target, r_t, level)``, the candidate of the largest margin.
 
         Where no direction keeps the full margins (C2-C5, C8), the arcs' geometry no longer says
