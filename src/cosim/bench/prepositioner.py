@@ -5,7 +5,7 @@ method (direct backend), then replayed into a fresh component per method; the ti
 replay loop (inputs set + ``step``) per step, in CPU time of this process (robust to other
 load on the machine), best of ``repeat``, is reported with its ratio to the rope method.
 Issue #15 asks the constrained method to cost at most twice the rope method.  S1 never needs
-method 4's relaxed level (C9), which searches directions and radii on every choice; its cost is
+method 4's relaxed level (C9), which searches directions and radii at each choice; its cost is
 the second table, from a user standing at the box's corner with the hand beyond it (the end of
 ``s2_inside``, the hand circling by 3 cm), where every choice is made at that level.
 """
