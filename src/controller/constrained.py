@@ -203,11 +203,6 @@ class ConstrainedPlanner(RelaxedLevel):
             step -= math.copysign(_TWO_PI, step)
         return step
 
-    def _cost(self, cand, pref, body_c):
-        """The cost (C6) of the direction ``cand``: preference, travel, side away from the body, room's middle."""
-        return (abs(wrap(cand - pref)) + self.w_travel * abs(self._travel(self.phi_out, cand, body_c))
-                - self.w_body * abs(wrap(cand - body_c)) - self.w_centre * _cos(cand - self.centre_dir))
-
     def _choose(self, pref, arcs, body_c):
         """The allowed direction with the least cost (C6), or None if the arcs cover the circle.
 
@@ -224,10 +219,13 @@ class ConstrainedPlanner(RelaxedLevel):
                 break
         else:
             return pref
+        phi, w, wb = self.phi_out, self.w_travel, self.w_body
+        wc, cc = self.w_centre, self.centre_dir
         best, best_e = None, 1e9
         for c, h in arcs:
             for cand in (c + h + 1e-6, c - h - 1e-6):
-                e = self._cost(cand, pref, body_c)
+                e = (abs(wrap(cand - pref)) + w * abs(self._travel(phi, cand, body_c))
+                     - wb * abs(wrap(cand - body_c)) - wc * _cos(cand - cc))
                 if e >= best_e:
                     continue
                 for c2, h2 in arcs:
