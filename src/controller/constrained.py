@@ -72,6 +72,7 @@ from __future__ import annotations
 import math
 
 from .arm_body import body_half_angle, wrap
+from .edge_budget import EdgeBudget
 from .relaxed import RelaxedLevel
 from .rope import EPS_DIST, pull
 
@@ -80,7 +81,7 @@ _TWO_PI = 2.0 * math.pi
 _acos, _atan2, _cos, _sin, _sqrt = math.acos, math.atan2, math.cos, math.sin, math.sqrt
 
 
-class ConstrainedPlanner(RelaxedLevel):
+class ConstrainedPlanner(RelaxedLevel, EdgeBudget):
     """State and step of the constrained predictive prepositioner (method 4).
 
     Parameters
@@ -169,6 +170,7 @@ class ConstrainedPlanner(RelaxedLevel):
         self.r = self.r_opt
         self.feasible = True
         self.phi_pref = phi0
+        self._init_edge(p)
 
     # ------------------------------------------------------------------
     def _half_angle(self, j, d):
@@ -237,6 +239,7 @@ class ConstrainedPlanner(RelaxedLevel):
 
     def _plan(self, px, py, ex, ey):
         """The chosen direction: ``(target, r_t, body_c, om)`` (C2-C6, C8); sets ``level, feasible``."""
+        self._edge_update(px, py)
         bx, by = ex - px, ey - py
         d = _sqrt(bx * bx + by * by)
         body_c = _atan2(by, bx) if d > EPS_DIST else self.phi + _PI
@@ -435,6 +438,8 @@ class ConstrainedPlanner(RelaxedLevel):
                     self.phi = phi - (lead - wm)
                 elif lead < -wm:
                     self.phi = phi - (lead + wm)
+                else:
+                    self._edge_sync(err, lead)             # (C12)
             return x, y
         self.phi_out = phi
         return x, y
@@ -446,7 +451,7 @@ class ConstrainedPlanner(RelaxedLevel):
         cy = y0 if y < y0 else (y1 if y > y1 else y)
         ddx, ddy = cx - px, cy - py
         q = ddx * ddx + ddy * ddy
-        if q < self.r_slide2 or q > (r + 0.05) * (r + 0.05):
+        if q < self.r_slide2 or q > (r + 0.05) * (r + 0.05) or self._edge_slides(q, r):
             return self._slide(px, py, x, y, r)
         return cx, cy
 

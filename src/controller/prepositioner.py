@@ -291,7 +291,14 @@ class Prepositioner(Component):
         self._tx, self._ty = pl.fx, pl.fy
         self.rope_slack = False
         self.kappa_bounded = not pl.feasible
-        self._track(tx, ty, dt, self.a_L_ref_max)
+        if pl.edge_fast:
+            # towards a box edge and beyond it, fast: the raised limits of the reference (C12)
+            v0 = self.v_L_ref_max
+            self.v_L_ref_max = pl.v_L_ref_edge
+            self._track(tx, ty, dt, pl.a_L_ref_edge)
+            self.v_L_ref_max = v0
+        else:
+            self._track(tx, ty, dt, self.a_L_ref_max)
 
     # ------------------------------------------------------------------ helpers
     def _update_geometry(self):

@@ -190,6 +190,23 @@ SIGNALS = flatten(
     P("v_hold", "Real", "m/s", 0.15,
       "Method 4: below this walking speed the preferred direction is the one the reference has now "
       "(eq. C4, hold): a standing or turning-on-the-spot user needs no PPU motion.", 0.0, 10.0),
+    P("v_on", "Real", "m/s", 1.05,
+      "Method 4: walking towards a box edge faster than this, the edge budget (eq. C12) moves that edge "
+      "inwards and the reference's limits are raised (v_L_ref_edge, a_L_ref_edge); a large value turns "
+      "it off.", 0.0, 100.0),
+    P("v_edge", "Real", "m/s", 0.8,
+      "Method 4: share of the walk's approach to a box edge that the arm takes (eq. C12): the edge "
+      "moves inwards by what the PPU must still travel outwards at the rest of the approach speed.",
+      0.0, 10.0),
+    P("e_edge", "Real", "m", 0.2,
+      "Method 4: how far beyond a box edge the hand is assumed to walk on before it turns (eq. C12).",
+      0.0, 2.0),
+    P("v_L_ref_edge", "Real", "m/s", 3.0,
+      "Method 4: rate limit of the PPU reference while the edge budget acts (eq. C12; the corner's "
+      "hand swing, up to 2.9 m/s), instead of v_L_ref_max.", 0.01, 100.0),
+    P("a_L_ref_edge", "Real", "m/s2", 12.0,
+      "Method 4: acceleration limit of the PPU reference while the edge budget acts (eq. C12), instead "
+      "of a_L_ref_max.", 0.01, 1000.0),
     P("w_centre", "Real", "1", 1.0,
       "Method 4: weight of the cosine of the angle between a direction and the direction from the "
       "hand to the box centre, counted negative in the cost of a direction (where the box excludes "
