@@ -17,7 +17,8 @@ hand does.  While an edge is moved the reference slides along it (C10) wherever 
 it within ``slide_frac`` of its radius, and the direction state jumps to the reference's real
 direction where the box has carried that ahead of it on the way to the target (the opposite of the
 anti-windup, C11: the state must not lag a reference the box has already turned).  From the time an
-edge is moved, or the hand is beyond the box walking faster than ``v_on``, until ``t_fast`` after, the
+edge is moved, or the hand is beyond the box walking faster than the arm alone can follow (0.98 m/s),
+until ``T_FAST`` after, the
 reference's rate and acceleration limits are ``v_L_ref_edge`` and ``a_L_ref_edge`` (the hand swings
 round the head at up to 2.9 m/s in a 0.2 m corner at 1.2 m/s; the gantry's 1000 N give 8.3 m/s^2 on
 x, 16.7 m/s^2 on y).
@@ -29,8 +30,12 @@ from __future__ import annotations
 
 import math
 
+from interface.geometry import V_E_MAX
+
 _cos, _sin = math.cos, math.sin
 
+#: ``v_on`` at (or above) this turns the edge budget off, m/s (the parameter's maximum).
+V_ON_OFF = 100.0
 #: Largest inward shift of an edge (C12), m.
 M_EDGE_MAX = 0.5
 #: While an edge is moved, the reference slides along it where the clip would leave less than this
@@ -55,6 +60,8 @@ class EdgeBudget:
 
     def _edge_update(self, px, py):
         """Move the box edges the hand walks towards fast inwards (C12), for the hand at ``(px, py)``."""
+        if self.v_on >= V_ON_OFF:
+            return
         v = self.v_walk
         ux, uy = v * _cos(self.psi), v * _sin(self.psi)
         x0, x1, y0, y1 = self._clip0
@@ -73,7 +80,7 @@ class EdgeBudget:
         self.box_clip = (x0 + m[0], x1 - m[1], y0 + m[2], y1 - m[3])
         self._edge_on = on
         out = px > x1 or px < x0 or py > y1 or py < y0
-        if on or (out and v > von):
+        if on or (out and v > V_E_MAX):
             self._fast_t = T_FAST
         else:
             self._fast_t -= self.T_plan

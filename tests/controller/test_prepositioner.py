@@ -265,17 +265,21 @@ def test_method0_accepts_zero_rope():
 
 def test_method4_reference_acceleration_is_limited_and_brakes_in_time():
     """Method 4's reference x_L_ref accelerates at most a_L_ref_max (and moves at most v_L_ref_max);
-    without the limit the same start (user turned 90 degrees from the walk) steps it far harder."""
+    without the limit the same start (user turned 90 degrees from the walk) steps it far harder.
+    With the edge budget (C12; off here: v_on above the walk) the limits are v_L_ref_edge and
+    a_L_ref_edge where it acts, never more."""
     rows = circle_walk(R=1.2, phi0=math.pi, s_end=6.0, mismatch=math.pi / 2, t_turn=0.5)
     acc = {}
-    for a in (4.0, 0.0):
-        p = make(int(Method.CONSTRAINED), rows, a_L_ref_max=a)
+    for a, v_on in ((4.0, 100.0), (0.0, 100.0), (4.0, 1.05)):
+        p = make(int(Method.CONSTRAINED), rows, a_L_ref_max=a, v_on=v_on)
         res = run(p, rows)
         v = np.diff(res[:, 4:6], axis=0) / DT
-        assert np.hypot(v[:, 0], v[:, 1]).max() <= p.v_L_ref_max * (1 + 1e-9)
-        acc[a] = np.hypot(*np.diff(v, axis=0).T).max() / DT
-    assert acc[4.0] <= 4.0 * (1 + 1e-9)
-    assert acc[0.0] > 10.0 * 4.0
+        v_max = p.v_L_ref_max if v_on > 10.0 else max(p.v_L_ref_max, p.v_L_ref_edge)
+        assert np.hypot(v[:, 0], v[:, 1]).max() <= v_max * (1 + 1e-9)
+        acc[a, v_on] = np.hypot(*np.diff(v, axis=0).T).max() / DT
+    assert acc[4.0, 100.0] <= 4.0 * (1 + 1e-9)
+    assert acc[0.0, 100.0] > 10.0 * 4.0
+    assert acc[4.0, 1.05] <= max(4.0, p.a_L_ref_edge) * (1 + 1e-9)
 
 
 def test_reference_acceleration_limit_stops_at_a_fixed_target_in_the_least_time():
