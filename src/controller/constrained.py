@@ -66,6 +66,10 @@ Where the box clip would put the reference within ``r_opt - dr_slide`` of the ha
 instead (C10): on the edge ``x = x_max``,
 
     y = D_y + sgn(y - D_y) sqrt(r^2 - (x_max - D_x)^2).                                  (C10)
+
+Walking fast towards a box edge, the edge budget (C12, :mod:`controller.edge_budget`) moves that edge
+inwards by what the PPU must still travel at the approach speed less the arm's share, so that the PPU
+reaches the edge with the hand, not before it (the arm's 0.98 m/s would otherwise hold the user back).
 """
 from __future__ import annotations
 
