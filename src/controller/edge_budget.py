@@ -57,12 +57,20 @@ class EdgeBudget:
         self._slide2 = SLIDE_FRAC * SLIDE_FRAC
         self._fast_t = 0.0
         self.edge_fast = False                       # the raised reference limits apply
+        self._v_quiet = min(max(self.v_on, self.v_edge), V_E_MAX)
 
     def _edge_update(self, px, py):
         """Move the box edges the hand walks towards fast inwards (C12), for the hand at ``(px, py)``."""
         if self.v_on >= V_ON_OFF:
             return
         v = self.v_walk
+        if v <= self._v_quiet:
+            # too slow for any edge to move or for the raised limits to start: the static boxes
+            if self._edge_on or self._fast_t > 0.0:
+                self.box, self.box_clip, self._edge_on = self._box0, self._clip0, False
+                self._fast_t -= self.T_plan
+                self.edge_fast = self._fast_t > 0.0
+            return
         ux, uy = v * _cos(self.psi), v * _sin(self.psi)
         x0, x1, y0, y1 = self._clip0
         ve, e, von = self.v_edge, self.e_edge, self.v_on
