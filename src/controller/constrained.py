@@ -224,15 +224,16 @@ class ConstrainedPlanner(RelaxedLevel):
         best, best_e = None, 1e9
         for c, h in arcs:
             for cand in (c + h + 1e-6, c - h - 1e-6):
-                e = (abs(wrap(cand - pref)) + w * abs(self._travel(phi, cand, body_c))
-                     - wb * abs(wrap(cand - body_c)) - wc * _cos(cand - cc))
-                if e >= best_e:
-                    continue
+                # allowed first (cheap; where the arcs cover the circle, as at a box corner, no
+                # cost is computed), then the cost: the same first candidate of least cost wins
                 for c2, h2 in arcs:
-                    if abs(wrap(cand - c2)) < h2:
+                    if abs((cand - c2 + _PI) % _TWO_PI - _PI) < h2:
                         break
                 else:
-                    best, best_e = cand, e
+                    e = (abs(wrap(cand - pref)) + w * abs(self._travel(phi, cand, body_c))
+                         - wb * abs(wrap(cand - body_c)) - wc * _cos(cand - cc))
+                    if e < best_e:
+                        best, best_e = cand, e
         return best
 
     def _plan(self, px, py, ex, ey):
@@ -282,7 +283,12 @@ class ConstrainedPlanner(RelaxedLevel):
         # allowed direction closest to the preference (C2, C3, C5): radius r_opt first, then the
         # other radii; if none, without the predicted box, then with the body only
         target, r_t, level = None, self.r_opt, 0
-        for level in (0, 1):
+        # at the relaxed level (C9) the full levels are tried again only with its whole grid, every
+        # T_search: in between, the last choice's neighbourhood follows the optimum
+        levels = (0, 1)
+        if self.level >= 2 and self._last2 is not None and self._t_search < self.T_search:
+            levels = ()
+        for level in levels:
             for j in range(len(self.radii)):
                 rr = self.radii[j]
                 arcs = [(body_c, self._half_angle(j, d))]

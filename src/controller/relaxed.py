@@ -97,9 +97,10 @@ class RelaxedLevel:
 
         with ``r'`` the reference's real distance from the hand and ``c`` the arm's clearance to the
         body there; the chosen one maximises ``m`` less 1 cm per radian the direction must travel
-        (C6's way round), the last choice (and its neighbours at +-0.04 rad, +-1 cm) counting 5 mm
+        (C6's way round), the last choice (and its four neighbours at +-0.04 rad or +-1 cm) counting 5 mm
         more.  The whole grid is searched every ``T_search`` = 0.1 s; in between only the last
-        choice's neighbourhood, which follows the optimum as the hand moves.
+        choice's neighbourhood, which follows the optimum as the hand moves; and in between the planner
+        does not try the full levels (C2-C5, C8) again either (:meth:`ConstrainedPlanner._plan`).
         Level 2 if its margin is >= 0, else 3 (the best there is).
         """
         po = self.phi_out
@@ -109,10 +110,9 @@ class RelaxedLevel:
         cands = []
         if self._last2 is not None:
             a0, r0 = self._last2
-            for da in (0.0, -0.04, 0.04):
-                for dr in (0.0, -0.01, 0.01):
-                    if self.r_lo <= r0 + dr <= self.r_top:
-                        cands.append((a0 + da, r0 + dr, 0.005))
+            for da, dr in ((0.0, 0.0), (-0.04, 0.0), (0.04, 0.0), (0.0, -0.01), (0.0, 0.01)):
+                if self.r_lo <= r0 + dr <= self.r_top:
+                    cands.append((a0 + da, r0 + dr, 0.005))
         # the whole grid every T_search (and when there is no last choice); in between only the
         # last choice's neighbourhood, which follows the optimum as the hand moves
         full = self._last2 is None or self._t_search >= self.T_search

@@ -76,12 +76,12 @@ def per_method(horizon: float = 5.0, dt: float = 1e-3, repeat: int = 3, rows=Non
 
     params, s1_rows, cls = _record(horizon if rows is None else 0.01, dt)
     rows = s1_rows if rows is None else rows
-    out = []
-    for name, code in METHODS.items():
-        if methods is not None and name not in methods:
-            continue
-        best = float("inf")
-        for _ in range(repeat):
+    chosen = [(name, code) for name, code in METHODS.items() if methods is None or name in methods]
+    best = {name: float("inf") for name, _ in chosen}
+    # the methods take turns within each repeat, so that a change of the machine's load during the
+    # bench weighs on all of them alike (the ratios are what the bench reports)
+    for _ in range(repeat):
+        for name, code in chosen:
             c = cls(**dict(params, method=code))
             c.initialize()
             d = c.__dict__
@@ -89,8 +89,8 @@ def per_method(horizon: float = 5.0, dt: float = 1e-3, repeat: int = 3, rows=Non
             for k, vals in enumerate(rows):
                 d.update(zip(_INPUTS, vals))
                 c.step(k * dt, dt)
-            best = min(best, (time.process_time() - t0) / len(rows))
-        out.append({"method": name, "us_per_step": best * 1e6})
+            best[name] = min(best[name], (time.process_time() - t0) / len(rows))
+    out = [{"method": name, "us_per_step": best[name] * 1e6} for name, _ in chosen]
     rope = next((r["us_per_step"] for r in out if r["method"] == "rope"), None)
     for r in out:
         r["ratio_to_rope"] = r["us_per_step"] / rope if rope else None
