@@ -74,8 +74,8 @@ def write_table(rows: List[dict], out_dir: Path) -> List[Path]:
 def write_figures(results: List[dict], out_dir: Path) -> List[Path]:
     """One PNG per walk: Figs. 6/7 layout, one column per method (smallest step, first seed)."""
     from ..engine import plots
+    from ..model.probes import walk_entry
     from ..model.scenarios import METHOD_TITLES, METHODS
-    from ..model.walks import WALKS
 
     made = []
     by_walk: Dict[str, Dict[str, dict]] = {}
@@ -87,7 +87,7 @@ def write_figures(results: List[dict], out_dir: Path) -> List[Path]:
             by_walk[r["walk"]][r["method"]] = r
     for w, per in by_walk.items():
         runs = {f"{m}: {METHOD_TITLES.get(m, m)}": per[m]["data"] for m in METHODS if m in per}
-        walls = plots.walls_from_string(WALKS[w]["walls"])
+        walls = plots.walls_from_string(walk_entry(w)["walls"])
         made.append(plots.plot_runs(runs, out_dir / f"{w}.png", walls=walls))
     return made
 

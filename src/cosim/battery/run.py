@@ -84,7 +84,7 @@ def methods() -> Dict[str, int]:
 
 def tasks(walks: Optional[Sequence[str]] = None, method_names: Optional[Sequence[str]] = None,
           step_sizes: Optional[Sequence[float]] = None, horizon: Optional[float] = None,
-          seeds: Optional[int] = None) -> List[dict]:
+          seeds: Optional[int] = None, probes: bool = False) -> List[dict]:
     """Every run of the battery, longest first.
 
     Parameters
@@ -95,24 +95,30 @@ def tasks(walks: Optional[Sequence[str]] = None, method_names: Optional[Sequence
         Stop every run at this time, s (default: the walk's stop time).
     seeds : int, optional
         Use at most this many of each walk's seeds.
+    probes : bool
+        The probe walks of :data:`cosim.model.probes.PROBES` instead of the battery's (``walks`` then
+        names probes); each task carries its probe's ``overrides``.
     """
-    from ..model.scenarios import SCENARIOS
+    from ..model import probes as pr
     from ..model.walks import STEP_SIZES, WALKS
 
+    pool = pr.PROBES if probes else WALKS
+    kind = "probe" if probes else "walk"
     ms = methods()
     out = []
-    for w in walks or list(WALKS):
-        if w not in WALKS:
-            raise CosimError(f"no walk {w!r}; walks: {', '.join(WALKS)}")
-        stop = SCENARIOS[f"walk_{w}"]["stop_time"]
+    for w in walks or list(pool):
+        if w not in pool:
+            raise CosimError(f"no {kind} {w!r}; {kind}s: {', '.join(pool)}")
+        stop = pr.stop_time(w)
         if horizon is not None:
             stop = min(stop, horizon)
         for m in method_names or list(ms):
             if m not in ms:
                 raise CosimError(f"no method {m!r}; methods: {', '.join(ms)}")
             for h in step_sizes or STEP_SIZES:
-                for seed in WALKS[w]["seeds"][:seeds]:
-                    out.append(dict(walk=w, method=m, code=ms[m], step_size=h, seed=seed, stop_time=stop))
+                for seed in pool[w]["seeds"][:seeds]:
+                    out.append(dict(walk=w, method=m, code=ms[m], step_size=h, seed=seed, stop_time=stop,
+                                    overrides=pr.overrides(w)))
     out.sort(key=lambda t: -t["stop_time"] / t["step_size"])
     return out
 
@@ -130,7 +136,9 @@ def run_task(task: dict, ssp_dir, backend: str = "direct", keep_data: bool = Fal
 
     t0 = time.perf_counter()
     res = dict(task, error=None)
-    ssp = Path(ssp_dir) / f"walk_{task['walk']}.ssp"
+    from ..model.probes import archive_walk
+
+    ssp = Path(ssp_dir) / f"walk_{archive_walk(task['walk'])}.ssp"
     recs = []
 
     def make_recorder(master):
@@ -163,19 +171,22 @@ def _run_star(args):
 
 def run_battery(ssp_dir, out_dir, walks=None, method_names=None, step_sizes=None, horizon=None, seeds=None,
                 workers: int = 2, backend: str = "direct", figures: bool = True, log=print,
-                overrides: Sequence[str] = (), bound_cache: Optional[str] = None) -> List[dict]:
+                overrides: Sequence[str] = (), bound_cache: Optional[str] = None,
+                probes: bool = False) -> List[dict]:
     """Run the battery and write table and figures; returns the aggregated rows.
 
     ``overrides`` (``Component.name=value``) apply to every run, after the method and the seed.
     With ``bound_cache`` (a folder), each row also gets the walk's feasibility bound
     (:mod:`cosim.battery.feasibility`: ``bound``, ``bound_bad_s``, ``bound_allowance_s``,
     ``bound_infeasible``); not with ``overrides`` or ``horizon``, which
-    change the walk the bound is about.
+    change the walk the bound is about, or with ``probes`` (:func:`tasks`; no figures either).
     """
     out_dir = Path(out_dir)
-    ts = tasks(walks, method_names, step_sizes, horizon, seeds)
+    ts = tasks(walks, method_names, step_sizes, horizon, seeds, probes)
     for t in ts:
-        t["overrides"] = list(overrides)
+        t["overrides"] = list(t["overrides"]) + list(overrides)
+    if probes:
+        figures, bound_cache = False, None
     log(f"battery: {len(ts)} runs ({len({t['walk'] for t in ts})} walks x {len({t['method'] for t in ts})} "
         f"methods x steps x seeds) on {workers} process(es), backend {backend}")
     smallest = min(t["step_size"] for t in ts) if ts else None
@@ -218,6 +229,6 @@ def run_battery(ssp_dir, out_dir, walks=None, method_names=None, step_sizes=None
 
 
 def _first_seed(walk: str) -> int:
-    from ..model.walks import WALKS
+    from ..model.probes import walk_entry
 
-    return WALKS[walk]["seeds"][0]
+    return walk_entry(walk)["seeds"][0]

@@ -10,8 +10,11 @@ def add_parser(sub) -> None:
                        description="Run every walk of the battery with every method; write a table "
                        "(walk x method x metrics), one figure per walk, and print which walks each method passes.")
     p.add_argument("--ssp-dir", default="build/ssp")
-    p.add_argument("--out", default="results/battery")
-    p.add_argument("--walks", nargs="+", help="only these walks (default: all)")
+    p.add_argument("--out", help="output folder (default: results/battery, with --probes results/probes)")
+    p.add_argument("--walks", nargs="+", help="only these walks (default: all; with --probes, probe names)")
+    p.add_argument("--probes", action="store_true",
+                   help="run the probe walks (cosim.model.probes: battery walks changed, not pass criteria) "
+                   "instead of the battery's; no bound, no figures")
     p.add_argument("--methods", nargs="+", help="only these methods (default: all of cosim.model.scenarios.METHODS)")
     p.add_argument("--step-ms", nargs="+", type=float, help="step sizes in ms (default: 1 10)")
     p.add_argument("--horizon", type=float, help="stop every run at this time, s (default: the walk's)")
@@ -35,10 +38,11 @@ def cmd_battery(args) -> int:
     from ..battery.run import run_battery
 
     step_sizes = [s * 1e-3 for s in args.step_ms] if args.step_ms else None
-    rows = run_battery(args.ssp_dir, args.out, walks=args.walks, method_names=args.methods, step_sizes=step_sizes,
+    out = args.out or ("results/probes" if args.probes else "results/battery")
+    rows = run_battery(args.ssp_dir, out, walks=args.walks, method_names=args.methods, step_sizes=step_sizes,
                        horizon=args.horizon, seeds=args.seeds, workers=args.workers, backend=args.backend,
                        figures=args.figures, overrides=args.param,
-                       bound_cache=args.bound_cache if args.bound else None)
+                       bound_cache=args.bound_cache if args.bound else None, probes=args.probes)
     print()
     print(format_table(rows))
     print()

@@ -125,8 +125,13 @@ def walk_stop_time(name: str, tail: float = 2.0) -> float:
     tail : float
         Time after the end of the walk, s.
     """
+    return stop_time_of(WALKS[name]["user"], tail)
+
+
+def stop_time_of(user: dict, tail: float = 2.0) -> float:
+    """Stop time of the walk of the UserModel parameters ``user`` (over their defaults), as :func:`walk_stop_time`."""
     from user_model.user import UserModel
 
-    m = UserModel(**WALKS[name]["user"])
+    m = UserModel(**user)
     m.initialize()
     return float(math.ceil(m.profile.t_end + tail))
