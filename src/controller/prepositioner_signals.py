@@ -190,10 +190,10 @@ SIGNALS = flatten(
     P("v_hold", "Real", "m/s", 0.15,
       "Method 4: below this walking speed the preferred direction is the one the reference has now "
       "(eq. C4, hold): a standing or turning-on-the-spot user needs no PPU motion.", 0.0, 10.0),
-    P("v_on", "Real", "m/s", 1.05,
-      "Method 4: walking towards a box edge faster than this, the edge budget (eq. C12) moves that edge "
-      "inwards and the reference's limits are raised (v_L_ref_edge, a_L_ref_edge); 100 (the maximum) "
-      "turns it off.", 0.0, 100.0),
+    P("v_on", "Real", "m/s", 100.0,
+      "Method 4: walking straight towards a box edge faster than this, the edge budget (eq. C12) moves "
+      "that edge inwards and the reference's limits are raised (v_L_ref_edge, a_L_ref_edge); 100 (the "
+      "maximum, the default) turns it off; measured with 1.05.", 0.0, 100.0),
     P("v_edge", "Real", "m/s", 0.8,
       "Method 4: share of the walk's approach to a box edge that the arm takes (eq. C12): the edge "
       "moves inwards by what the PPU must still travel outwards at the rest of the approach speed.",

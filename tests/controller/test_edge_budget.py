@@ -37,10 +37,10 @@ def _walk_to_x_max(v, **kw):
 def test_walking_fast_at_a_box_edge_the_ppu_gets_there_no_earlier_than_the_hand():
     # physics: the arm moves the handle relative to the PPU at 0.98 m/s at most; a PPU that stops at
     # the edge while the hand still walks towards it at 1.2 m/s holds the user back.  With the edge
-    # budget the reference reaches the edge when the hand does; without it (v_on above any walk) it
-    # stops there about half a second earlier
-    t_on, t_hand, _ = _walk_to_x_max(1.2)
-    t_off, _, _ = _walk_to_x_max(1.2, v_on=100.0)
+    # budget (switched on: v_on 1.05 m/s) the reference reaches the edge when the hand does; without it
+    # (the default, v_on = 100) it stops there about half a second earlier
+    t_on, t_hand, _ = _walk_to_x_max(1.2, v_on=1.05)
+    t_off, _, _ = _walk_to_x_max(1.2)
     assert t_on is not None and t_off is not None
     assert t_on >= t_hand - 0.05
     assert t_off < t_hand - 0.3
@@ -48,7 +48,7 @@ def test_walking_fast_at_a_box_edge_the_ppu_gets_there_no_earlier_than_the_hand(
 
 def test_the_edge_budget_leaves_a_walk_slower_than_the_arm_alone():
     # a walk at 0.7 m/s (below v_edge and v_on) gives the same references, bit for bit, as without
-    _, _, a = _walk_to_x_max(0.7)
-    _, _, b = _walk_to_x_max(0.7, v_on=100.0)
+    _, _, a = _walk_to_x_max(0.7, v_on=1.05)
+    _, _, b = _walk_to_x_max(0.7)
     assert np.array_equal(a, b)
     assert math.isfinite(a[-1, 0]) and a[:, 0].max() <= g.BOX_X_MAX
