@@ -22,7 +22,7 @@ GEN_SOURCES  := $(shell find src/interface src/plant src/controller src/user_mod
 export PYTHONPATH := $(CURDIR)/src:$(CURDIR)/fmus
 export MPLBACKEND := Agg
 
-.PHONY: all venv fmus ssp generate run test slow bench battery docs clean help examples containers
+.PHONY: all venv fmus ssp generate run test slow bench battery probes docs clean help examples containers
 all: fmus ssp
 
 help:
@@ -89,6 +89,10 @@ test: $(SSP_STAMP) examples
 battery: $(SSP_STAMP)
 	$(PY) -m cosim battery --ssp-dir build/ssp --out results/battery
 	$(PY) -m pytest -q -m battery
+
+# the probe walks (cosim.model.probes): battery walks changed, to see whether a method holds beyond them
+probes: $(SSP_STAMP)
+	$(PY) -m cosim battery --probes --ssp-dir build/ssp --out results/probes
 
 # the 1-hour run at 1 ms whose metrics must stay under 500 MiB (tests/cosim/test_memory_hour.py)
 slow: $(SSP_STAMP)

@@ -210,17 +210,17 @@ class Prepositioner(Component):
         r_opt = self.r_opt
         self._track(dx + r_opt * ux, dy + r_opt * uy, dt)
 
-    def _accel_limited(self, ex, ey, n, a, dt):
+    def _accel_limited(self, ex, ey, n, a, dt, v_max):
         """The reference's step towards the clipped target ``e = (ex, ey)`` (distance ``n``) with
-        speed and acceleration limited.
+        speed (``v_max``) and acceleration (``a``) limited.
 
         The wanted velocity points at the target with speed
-        ``min(v_L_ref_max, a dt (sqrt(1/4 + 2 n / (a dt^2)) - 1/2), n / dt)``: braking in time, the
+        ``min(v_max, a dt (sqrt(1/4 + 2 n / (a dt^2)) - 1/2), n / dt)``: braking in time, the
         discrete form of ``sqrt(2 a n)`` (the speed ``m a dt`` from which steps of ``k a dt^2``,
         ``k = m .. 1``, cover ``n``); the reference velocity ``u`` moves towards it by at most
         ``a dt``, and the step is ``u dt``.
         """
-        s = self.v_L_ref_max
+        s = v_max
         adt = a * dt
         b = adt * (_sqrt(0.25 + 2.0 * n / (adt * dt)) - 0.5)
         if b < s:
@@ -239,9 +239,9 @@ class Prepositioner(Component):
         self._aux, self._auy = ux, uy
         return ux * dt, uy * dt
 
-    def _track(self, tx, ty, dt, a_max=0.0):
-        """Box clip, rate limit (with acceleration limit ``a_max`` if positive), velocity low-pass and PD
-        of the target ``(tx, ty)``; sets the outputs."""
+    def _track(self, tx, ty, dt, a_max=0.0, v_max=None):
+        """Box clip, rate limit (``v_max``, default ``v_L_ref_max``; with acceleration limit ``a_max`` if
+        positive), velocity low-pass and PD of the target ``(tx, ty)``; sets the outputs."""
         lo, hi = self._lo_x, self._hi_x
         cx = lo if tx < lo else (hi if tx > hi else tx)
         lo, hi = self._lo_y, self._hi_y
@@ -251,10 +251,11 @@ class Prepositioner(Component):
         rx, ry = self._rx, self._ry
         ex, ey = cx - rx, cy - ry
         n = _sqrt(ex * ex + ey * ey)
+        v = self.v_L_ref_max if v_max is None else v_max
         if a_max > 0.0:
-            ex, ey = self._accel_limited(ex, ey, n, a_max, dt)
+            ex, ey = self._accel_limited(ex, ey, n, a_max, dt, v)
         else:
-            lim = self.v_L_ref_max * dt
+            lim = v * dt
             if n > lim:
                 ex, ey = ex * lim / n, ey * lim / n
         rx += ex
@@ -293,10 +294,7 @@ class Prepositioner(Component):
         self.kappa_bounded = not pl.feasible
         if pl.edge_fast:
             # towards a box edge and beyond it, fast: the raised limits of the reference (C12)
-            v0 = self.v_L_ref_max
-            self.v_L_ref_max = pl.v_L_ref_edge
-            self._track(tx, ty, dt, pl.a_L_ref_edge)
-            self.v_L_ref_max = v0
+            self._track(tx, ty, dt, pl.a_L_ref_edge, pl.v_L_ref_edge)
         else:
             self._track(tx, ty, dt, self.a_L_ref_max)
 
