@@ -234,7 +234,7 @@ class ConstrainedPlanner(RelaxedLevel, EdgeBudget):
                 # allowed first (cheap; where the arcs cover the circle, as at a box corner, no
                 # cost is computed), then the cost: the same first candidate of least cost wins
                 for c2, h2 in arcs:
-                    if abs((cand - c2 + _PI) % _TWO_PI - _PI) < h2:
+                    if abs(wrap(cand - c2)) < h2:
                         break
                 else:
                     e = (abs(wrap(cand - pref)) + w * abs(self._travel(phi, cand, body_c))
