@@ -457,8 +457,7 @@ def walk_samples(name: str, dt: float = 0.01, fine: float = 1e-3, stop_time: Opt
     G[0] = m.x_hand_goal_x, m.x_hand_goal_y
     H[0] = m.x_head_x, m.x_head_y
     for k in range(nf):
-        m.x_E_x, m.x_E_y, m.v_E_x, m.v_E_y = m.x_hand_goal_x, m.x_hand_goal_y, m.v_hand_goal_x, m.v_hand_goal_y
-        m.step(k * fine, fine)
+        m.step_alone(k * fine, fine)
         G[k + 1] = m.x_hand_goal_x, m.x_hand_goal_y
         H[k + 1] = m.x_head_x, m.x_head_y
     every = int(round(dt / fine))

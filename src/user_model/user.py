@@ -194,6 +194,13 @@ class UserModel(Component):
         self.x_head_meas_x, self.x_head_meas_y, self.head_valid = tr.x, tr.y, tr.valid
 
     # -- conveniences ------------------------------------------------------
+    def step_alone(self, t: float, dt: float) -> None:
+        """:meth:`step` with the handle exactly at the hand goal: the user walking alone, as the
+        feasibility bound and the battery's walk features sample a walk (no device in the loop)."""
+        self.x_E_x, self.x_E_y = self.x_hand_goal_x, self.x_hand_goal_y
+        self.v_E_x, self.v_E_y = self.v_hand_goal_x, self.v_hand_goal_y
+        self.step(t, dt)
+
     @property
     def path(self) -> Path:
         """The user path (arc-length geometry)."""

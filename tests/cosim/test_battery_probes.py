@@ -19,8 +19,7 @@ def _head_path(user: dict, t_end: float, dt: float = 0.01):
     m.initialize()
     out = []
     for k in range(int(round(t_end / dt))):
-        m.x_E_x, m.x_E_y, m.v_E_x, m.v_E_y = m.x_hand_goal_x, m.x_hand_goal_y, m.v_hand_goal_x, m.v_hand_goal_y
-        m.step(k * dt, dt)
+        m.step_alone(k * dt, dt)
         out.append((m.x_head_x, m.x_head_y))
     return np.array(out)
 

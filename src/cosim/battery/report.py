@@ -111,8 +111,7 @@ def walk_features(walk: str, dt: float = 0.01) -> Dict[str, float]:
     m.initialize()
     v, w = [], []
     for k in range(int(round(SCENARIOS[f"walk_{walk}"]["stop_time"] / dt))):
-        m.x_E_x, m.x_E_y, m.v_E_x, m.v_E_y = m.x_hand_goal_x, m.x_hand_goal_y, m.v_hand_goal_x, m.v_hand_goal_y
-        m.step(k * dt, dt)
+        m.step_alone(k * dt, dt)
         v.append(m.v_walk_now)
         w.append(abs(m.psi_dot))
     v, w = np.array(v), np.array(w)
