@@ -48,8 +48,7 @@ def goal(walk: str = "rectangle_cw_fast", waypoints: str | None = None, stop: fl
     m.initialize()
     every, out = int(round(dt / fine)), []
     for k in range(int(round(stop / fine))):
-        m.x_E_x, m.x_E_y, m.v_E_x, m.v_E_y = m.x_hand_goal_x, m.x_hand_goal_y, m.v_hand_goal_x, m.v_hand_goal_y
-        m.step(k * fine, fine)
+        m.step_alone(k * fine, fine)
         if (k + 1) % every == 0:
             out.append((m.x_hand_goal_x, m.x_hand_goal_y))
     return np.array(out)
