@@ -78,6 +78,7 @@ import math
 from .arm_body import body_half_angle, wrap
 from .edge_budget import EdgeBudget
 from .relaxed import RelaxedLevel
+from .reversal import Reversal
 from .rope import EPS_DIST, pull
 
 _PI = math.pi
@@ -85,7 +86,7 @@ _TWO_PI = 2.0 * math.pi
 _acos, _atan2, _cos, _sin, _sqrt = math.acos, math.atan2, math.cos, math.sin, math.sqrt
 
 
-class ConstrainedPlanner(RelaxedLevel, EdgeBudget):
+class ConstrainedPlanner(RelaxedLevel, EdgeBudget, Reversal):
     """State and step of the constrained predictive prepositioner (method 4).
 
     Parameters
@@ -105,7 +106,7 @@ class ConstrainedPlanner(RelaxedLevel, EdgeBudget):
         clear_body, r_body, r_ppu_body, r_link, T_pred, tau_v_pred, L_heading,
         l_curv, L_turn, theta_max, omega_max, margin_r, T_box, w_travel, w_body, s_start, T_phi,
         alpha_max, R_circ_max, omega_cap, omega_lead, T_plan, clear_body_min,
-        margin_r_min, dr_slide, clip_margin, v_hold, wind_max``, and C12's ``v_on, v_edge, e_edge,
+        margin_r_min, dr_slide, clip_margin, v_hold, wind_max, dpsi_flip``, and C12's ``v_on, v_edge, e_edge,
         v_L_ref_edge, a_L_ref_edge``).
 
     Notes
@@ -176,6 +177,7 @@ class ConstrainedPlanner(RelaxedLevel, EdgeBudget):
         self.feasible = True
         self.phi_pref = phi0
         self._init_edge(p)
+        self._init_reversal(p)
 
     # ------------------------------------------------------------------
     def _half_angle(self, j, d):
@@ -376,8 +378,11 @@ class ConstrainedPlanner(RelaxedLevel, EdgeBudget):
             dpsi = wrap(psi_new - self.psi)
             self.psi += dpsi
             if ds > 0.0 and self.started:
-                w = ds / (self.l_curv + ds)
-                self.k += w * (dpsi / ds - self.k)
+                if -self.dpsi_flip <= dpsi <= self.dpsi_flip:
+                    w = ds / (self.l_curv + ds)
+                    self.k += w * (dpsi / ds - self.k)
+                else:
+                    self._reversed(hx, hy)              # the rope flipped: a reversal, not a curve (C13)
         self.fx, self.fy = fx, fy
         if dt != self._k_dt:
             self._k_dt = dt

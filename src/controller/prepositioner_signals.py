@@ -190,6 +190,10 @@ SIGNALS = flatten(
     P("v_hold", "Real", "m/s", 0.15,
       "Method 4: below this walking speed the preferred direction is the one the reference has now "
       "(eq. C4, hold): a standing or turning-on-the-spot user needs no PPU motion.", 0.0, 10.0),
+    P("dpsi_flip", "Real", "rad", 0.5,
+      "Method 4: a step of the heading rope's direction larger than this is a reversal (the head walked "
+      "back past the rope's tail), not a curve: the walked curvature restarts from zero (eq. C13); "
+      "walked curves turn it by at most about 0.06 rad a 10 ms step.", 0.0, 3.2),
     P("v_on", "Real", "m/s", 100.0,
       "Method 4: walking straight towards a box edge faster than this, the edge budget (eq. C12) moves "
       "that edge inwards and the reference's limits are raised (v_L_ref_edge, a_L_ref_edge); 100 (the "
