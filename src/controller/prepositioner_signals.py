@@ -149,6 +149,10 @@ SIGNALS = flatten(
       "Method 4: the relaxed level counts its margin to the annulus from r_i + margin_r_min and "
       "r_e - margin_r_min (eq. C9).",
       0.0, 0.3),
+    P("margin_r_stand", "Real", "m", 0.03,
+      "Method 4: for a user standing (walking slower than v_hold) the relaxed level counts its margin to "
+      "r_e from r_e - margin_r_stand (eq. C9; 1 cm beyond the criteria's 2 cm band).",
+      0.0, 0.3),
     P("dr_slide", "Real", "m", 0.2,
       "Method 4: where the box clips the reference to less than r_opt - dr_slide from the hand (or "
       "more than 5 cm beyond its radius), the reference slides along the box edge to its radius "

@@ -29,6 +29,8 @@ class RelaxedLevel:
     def _init_relaxed(self, p, r_i, r_e):
         """Grid and state of the relaxed level from the parameters ``p`` and the annulus ``[r_i, r_e]``."""
         self.r_lo, self.r_hi = r_i + p.margin_r_min, r_e - p.margin_r_min
+        # a standing user (below v_hold): the margin to r_e counts from margin_r_stand (C9)
+        self._r_hi_walk, self._r_hi_stand = self.r_hi, r_e - float(p.margin_r_stand)
         # radii up to half of margin_r_min beyond r_hi: the margin (C9) trades it against clearance
         self.r_top = self.r_hi + 0.5 * float(p.margin_r_min)
         n_r = int((self.r_top - self.r_lo) / 0.07) + 1
@@ -101,10 +103,15 @@ class RelaxedLevel:
         more.  The whole grid is searched every ``T_search`` = 0.1 s; in between only the last
         choice's neighbourhood, which follows the optimum as the hand moves; and in between the planner
         does not try the full levels (C2-C5, C8) again either (:meth:`ConstrainedPlanner._plan`).
-        Level 2 if its margin is >= 0, else 3 (the best there is).
+        Level 2 if its margin is >= 0, else 3 (the best there is).  For a user standing (walking slower
+        than ``v_hold``) ``r_hi`` is ``r_e - margin_r_stand`` instead: the hand then moves by its wander
+        only, and the criteria's band is 2 cm from the stop, so the margin to ``r_e`` counts from 1 cm
+        beyond that band, as the clearance's counts from 1 cm beyond its 5 cm (``clear_body_min``).
         """
         po = self.phi_out
         qx, qy, walking = self._ahead(px, py)
+        # standing, the hand moves by its wander only: the margin to r_e may count from margin_r_stand
+        self.r_hi = self._r_hi_stand if self.v_walk < self.v_hold else self._r_hi_walk
         # the last choice first, with its neighbours, and a bonus: a grid point must be better by
         # more than 5 mm to move the reference (the grid would otherwise make it hop)
         cands = []
