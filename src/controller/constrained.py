@@ -138,6 +138,7 @@ class ConstrainedPlanner(RelaxedLevel, EdgeBudget, Reversal):
         self._n = n
         # relaxed level (C9): a search over directions and radii for the largest true margin
         self._init_relaxed(p, r_i, r_e)
+        self._q_far = (r_e - 0.02) ** 2              # the clip never within the criteria's 2 cm of r_e (C10)
         self.T_pred, self.tau_v = float(p.T_pred), float(p.tau_v_pred)
         self.L_heading, self.l_curv = float(p.L_heading), float(p.l_curv)
         self.L_turn, self.theta_max, self.omega_max = float(p.L_turn), float(p.theta_max), float(p.omega_max)
@@ -467,7 +468,7 @@ class ConstrainedPlanner(RelaxedLevel, EdgeBudget, Reversal):
         cy = y0 if y < y0 else (y1 if y > y1 else y)
         ddx, ddy = cx - px, cy - py
         q = ddx * ddx + ddy * ddy
-        if q < self.r_slide2 or q > (r + 0.05) * (r + 0.05) or self._edge_slides(q, r):
+        if q < self.r_slide2 or q > (r + 0.05) * (r + 0.05) or q > self._q_far or self._edge_slides(q, r):
             return self._slide(px, py, x, y, r)
         return cx, cy
 

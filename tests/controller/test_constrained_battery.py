@@ -29,17 +29,18 @@ _CORNER = ("90-degree corners at 1.2 m/s: the hand sweeps round faster than the 
 _EIGHT = ("0.8 m lobes near the box edges: the direction must swing about 1.6 rad per lobe (AD8); it reaches "
           "the inside of the lobe too late, the PPU trails along the box edge and the links pass over the body "
           "(no stop since the anti-windup C11, held back 0.9-1.5 s)")
-_SPOT = ("walking head-on to the box edge, the user stops with the hand beyond it and turns on the spot: method 4 "
-         "puts the PPU to one side of the body about 1.6 s before the turn shows its direction, and keeps it "
-         "there (at 1 ms the right side for a right turn, at 10 ms for a left one); on the other side the links "
-         "meet the body; on the right side, standing at the end with the hand 0.4 m beyond x_min, it keeps "
-         "2.8-4.0 cm (5 cm needed; walking back onto the box edge the handle lags 10 cm, to 0.33 m from the "
-         "body centre, where no PPU position gives 5 cm).  The causal pair bound (F6) finds one state, at "
-         "the last moment the two walks agree, from which both turns can be met: the guess is method 4's, "
-         "not the device's")
+_SPOT_SIDE = ("walking head-on to the box edge, the user stops with the hand beyond it and turns on the spot: the PPU "
+              "must be on the side the hand turns to before the turn shows which (F7, controller.side_split: with the "
+              "hand at its goal the admissible PPU positions split into a left and a right part, and from the wrong "
+              "one none is left 1.4 s after the two walks part, at any PPU speed); method 4 takes the side by the "
+              "room's middle and the heading's noise (left at 10 ms, right at 1 ms, the walk on the room's centre "
+              "line), so the links meet the body in the other turn")
+_SPOT_END = ("on the right side for its turn, and walking back straight since the reversal rule (C13), the PPU keeps "
+             "4.9 cm (5 cm needed) with the user stopping at the end, the hand 0.4 m beyond x_min and wandering by "
+             "+-4 cm; the best PPU position there keeps 4.5-6.6 cm at r <= r_e - 5 cm, 6.5-8.6 cm at r <= r_e - 2.5 cm")
 _INSIDE = ("the hand goes 0.4 m into the room corner beyond the box; the feasibility bound shows a motion "
            "that keeps the criteria (handle lagging <= 0.15 m, or arm turned 1.7 rad away from the user); "
-           "the relaxed level's search (C9) keeps 2-3 cm; the best static PPU position keeps 5.9 cm at "
+           "the relaxed level's search (C9) keeps 3.8 cm; the best static PPU position keeps 5.9 cm at "
            "r = 0.967 m, 2 cm inside the box, with the goal circling by 3 cm: marginal")
 _INSIDE_REV = ("after the corner the good PPU positions split into one ahead of the hand and two behind it at "
                "the box edge; the one ahead vanishes near the left edge and the PPU cannot pass behind the "
@@ -50,8 +51,8 @@ NOT_YET = {
     ("s2_inside_reverse", 1.0): _INSIDE_REV, ("s2_inside_reverse", 10.0): _INSIDE_REV,
     ("rectangle_cw_fast", 1.0): _CORNER, ("rectangle_cw_fast", 10.0): _CORNER,
     ("figure_eight", 1.0): _EIGHT, ("figure_eight", 10.0): _EIGHT,
-    ("turn_on_spot", 1.0): _SPOT, ("turn_on_spot", 10.0): _SPOT,
-    ("turn_on_spot_right", 1.0): _SPOT, ("turn_on_spot_right", 10.0): _SPOT,
+    ("turn_on_spot", 1.0): _SPOT_SIDE, ("turn_on_spot", 10.0): _SPOT_END,
+    ("turn_on_spot_right", 10.0): _SPOT_SIDE,
 }
 
 
