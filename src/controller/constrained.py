@@ -294,7 +294,7 @@ class ConstrainedPlanner(RelaxedLevel, EdgeBudget):
         # at the relaxed level (C9) the full levels are tried again only with its whole grid, every
         # T_search: in between, the last choice's neighbourhood follows the optimum
         levels = (0, 1)
-        if self.level >= 2 and self._last2 is not None and self._t_search < self.T_search:
+        if self.level >= 2 and not self._full_due(px, py, ex, ey):
             levels = ()
         for level in levels:
             for j in range(len(self.radii)):
@@ -317,7 +317,7 @@ class ConstrainedPlanner(RelaxedLevel, EdgeBudget):
             if target is not None:
                 break
         if target is None:
-            target, r_t, level = self._search(px, py, body_c, d)
+            target, r_t, level = self._search(px, py, ex, ey, body_c, d)
         else:
             self._last2 = None
         self.level = level

@@ -20,11 +20,21 @@ from .arm_body import arm_body_clearance, wrap
 
 _PI = math.pi
 _TWO_PI = 2.0 * math.pi
-_atan2, _cos, _sin, _sqrt = math.atan2, math.cos, math.sin, math.sqrt
+_atan2, _cos, _sin, _sqrt, _hypot = math.atan2, math.cos, math.sin, math.sqrt, math.hypot
+
+
+#: The whole grid (C9) follows a move of the hand or the head by more than this since the last one, m.
+S_SEARCH = 0.05
+#: ... and comes at least this often, s.
+T_SEARCH_MAX = 0.5
 
 
 class RelaxedLevel:
     """The relaxed level's state and search (C9); mixed into the constrained planner."""
+
+    #: Skip a candidate whose upper bound cannot win before its links' clearance is computed
+    #: (:meth:`_margin`'s ``win``); the same choice either way (``tests/controller/test_relaxed.py``).
+    PRUNE = True
 
     def _init_relaxed(self, p, r_i, r_e):
         """Grid and state of the relaxed level from the parameters ``p`` and the annulus ``[r_i, r_e]``."""
@@ -38,15 +48,35 @@ class RelaxedLevel:
         self.clear_min = float(p.clear_body_min)
         self._last2 = None
         self.T_relax = 0.3                           # s, look-ahead of the relaxed level
-        self.T_search, self._t_search = 0.1, 0.0      # s, the relaxed level's whole grid this often
+        self.T_search, self._t_search = 0.1, 0.0      # s, the relaxed level's whole grid at most this often
+        self._full_at = None                         # hand and head at the last whole grid
         self._arm = (float(p.l1), float(p.l2), float(p.r_body), float(p.r_ppu_body), float(p.r_link))
+
+    def _full_due(self, px, py, ex, ey):
+        """True when the relaxed level searches its whole grid at this choice (C9).
+
+        Every ``T_search`` while the hand ``(px, py)`` or the head ``(ex, ey)`` has moved more than
+        ``S_SEARCH`` since the last whole grid, and every ``T_SEARCH_MAX`` regardless: walking at 0.5 m/s
+        or faster that is every ``T_search``; standing (the end of an inside corner, a turn on the spot)
+        the last choice's neighbourhood follows the hand's small motions in between.
+        """
+        if self._last2 is None or self._full_at is None:
+            return True
+        if self._t_search < self.T_search:
+            return False
+        if self._t_search >= T_SEARCH_MAX:
+            return True
+        hx, hy, gx, gy = self._full_at
+        s2 = S_SEARCH * S_SEARCH
+        return ((px - hx) * (px - hx) + (py - hy) * (py - hy) > s2
+                or (ex - gx) * (ex - gx) + (ey - gy) * (ey - gy) > s2)
 
     def _ahead(self, px, py):
         """The hand ``T_relax`` ahead, walking on along the heading: ``(qx, qy, walking)``."""
         sv = self.v_walk * self.T_relax
         return px + sv * _cos(self.psi), py + sv * _sin(self.psi), sv > 0.01
 
-    def _margin(self, a, rr, px, py, qx, qy, d, body_c, walking, floor=-1e9):
+    def _margin(self, a, rr, px, py, qx, qy, d, body_c, walking, floor=-1e9, win=None):
         """Margin of the candidate ``(a, rr)`` now and ``T_relax`` ahead (C9), or None if unreachable.
 
         The reference the step would give (after :meth:`_bounded`), its real radius ``r'`` and the
@@ -56,6 +86,12 @@ class RelaxedLevel:
         the second only when ``walking`` and the first is above ``floor``.  None where the reference's
         real direction is more than ``wind_max`` from ``a``: the anti-windup (C11) would not let the
         direction state reach it.
+
+        ``win = (bonus, travel, top, ex, ey)`` asks only for a margin that can win the search: None as
+        well where even the bound ``min(c_ppu - clear_body_min, r' - r_lo, r_hi - r')`` (``c_ppu`` the
+        PPU disc's clearance to the body disc at ``(ex, ey)``, never below the arm's ``c``) scores no more
+        than ``top`` (the score ``m + bonus - travel`` of :meth:`_search`), before the links' clearance is
+        computed.  The search then picks the same candidate as without ``win``.
         """
         l1, l2, rb, rp, rl = self._arm
         r_lo, r_hi, cmin = self.r_lo, self.r_hi, self.clear_min
@@ -71,6 +107,16 @@ class RelaxedLevel:
         ao = _atan2(ddy, ddx)
         if abs(wrap(a - ao)) > self.wind_max:
             return None
+        if win is not None:
+            # an upper bound of m (1 nm above the PPU disc's clearance covers the rounding of the
+            # arm model's own): a candidate whose bound cannot win is not judged further
+            ub = _hypot(x - win[3], y - win[4]) - rb - rp + 1e-9 - cmin
+            if r2 - r_lo < ub:
+                ub = r2 - r_lo
+            if r_hi - r2 < ub:
+                ub = r_hi - r2
+            if ub + win[0] - win[1] <= win[2]:
+                return None
         c = arm_body_clearance(d, ao - body_c, r2, l1, l2, rb, rp, rl)
         m = min(c - cmin, r2 - r_lo, r_hi - r2)
         if m >= floor and walking:
@@ -83,7 +129,7 @@ class RelaxedLevel:
             m = min(m, c - cmin, r2 - r_lo, r_hi - r2)
         return m
 
-    def _search(self, px, py, body_c, d):
+    def _search(self, px, py, ex, ey, body_c, d):
         """The relaxed level (C9): ``(target, r_t, level)``, the candidate of the largest margin.
 
         Where no direction keeps the full margins (C2-C5, C8), the arcs' geometry no longer says
@@ -98,13 +144,19 @@ class RelaxedLevel:
         with ``r'`` the reference's real distance from the hand and ``c`` the arm's clearance to the
         body there; the chosen one maximises ``m`` less 1 cm per radian the direction must travel
         (C6's way round), the last choice (and its four neighbours at +-0.04 rad or +-1 cm) counting 5 mm
-        more.  The whole grid is searched every ``T_search`` = 0.1 s; in between only the last
+        more.  The whole grid is searched every ``T_search`` = 0.1 s while the hand or the head moves
+        (more than ``S_SEARCH`` = 5 cm since the last whole grid, :meth:`_full_due`; walking at 0.5 m/s
+        or faster, every time) and at least every ``T_SEARCH_MAX`` = 0.5 s; in between only the last
         choice's neighbourhood, which follows the optimum as the hand moves; and in between the planner
         does not try the full levels (C2-C5, C8) again either (:meth:`ConstrainedPlanner._plan`).
+        A candidate whose cheap upper bound (the PPU disc's clearance and the radius margins) cannot
+        beat the best so far is not judged further (``win`` of :meth:`_margin`): the choice is the same.
         Level 2 if its margin is >= 0, else 3 (the best there is).
         """
         po = self.phi_out
         qx, qy, walking = self._ahead(px, py)
+        bx, by = px + d * _cos(body_c), py + d * _sin(body_c)     # the head as the arm model has it
+        prune = self.PRUNE
         # the last choice first, with its neighbours, and a bonus: a grid point must be better by
         # more than 5 mm to move the reference (the grid would otherwise make it hop)
         cands = []
@@ -115,17 +167,20 @@ class RelaxedLevel:
                     cands.append((a0 + da, r0 + dr, 0.005))
         # the whole grid every T_search (and when there is no last choice); in between only the
         # last choice's neighbourhood, which follows the optimum as the hand moves
-        full = self._last2 is None or self._t_search >= self.T_search
+        full = self._full_due(px, py, ex, ey)
         if full:
             self._t_search = 0.0
+            self._full_at = (px, py, ex, ey)
             cands += [(a, rr, 0.0) for rr in self.radii2 for a in self._dirs2]
         top, top_m, top_raw = None, -1e9, -1e9
         for stage in (0, 1) if full else (1,):
             for a, rr, bonus in cands:
-                m = self._margin(a, rr, px, py, qx, qy, d, body_c, walking, top_m - bonus - 0.01)
+                tr = 0.01 * abs(self._travel(po, a, body_c))
+                m = self._margin(a, rr, px, py, qx, qy, d, body_c, walking, top_m - bonus - 0.01,
+                                 (bonus, tr, top_m, bx, by) if prune else None)
                 if m is None:
                     continue
-                s = m + bonus - 0.01 * abs(self._travel(po, a, body_c))
+                s = m + bonus - tr
                 if s > top_m:
                     top, top_m, top_raw = (a, rr), s, m
             if top is None or stage >= 1:
