@@ -264,6 +264,29 @@ def test_the_reference_slides_along_the_box_edge_instead_of_onto_the_hand():
     assert n > 100
 
 
+
+def test_the_box_never_puts_the_reference_within_2_cm_of_the_outer_stop():
+    # a hand beyond the x_min edge (a user standing at the end of turn_on_spot) and a direction state
+    # that lags towards the body side: the plain clip moves the reference along +x, away from the hand,
+    # up to 5 cm beyond its radius; near r_e that is the outer stop, so there the reference slides (C10)
+    p = _pp()
+    pl = p._planner
+    x0, x1, y0, y1 = pl.box_clip
+    r_e = g.L1 + g.L2
+    rng = random.Random(11)
+    n = 0
+    for _ in range(3000):
+        px, py = rng.uniform(x0 - 0.5, x0 - 0.1), rng.uniform(y0 + 1.2, y1 - 1.2)
+        r, phi = rng.uniform(0.85, r_e - 0.025), rng.uniform(0.3, 1.5) * rng.choice((-1.0, 1.0))
+        x, y = px + r * math.cos(phi), py + r * math.sin(phi)
+        if x >= x0 or x0 - px >= r:        # inside the clip box, or the circle of radius r misses the edge
+            continue
+        bx, by = pl._bounded(px, py, x, y, r)
+        assert x0 <= bx <= x1 and y0 <= by <= y1
+        assert math.hypot(bx - px, by - py) <= r_e - 0.02 + 1e-9
+        n += 1
+    assert n > 300
+
 def _ref_dir(x, y, D):
     return math.atan2(y - D[1], x - D[0])
 
