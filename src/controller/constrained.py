@@ -106,8 +106,8 @@ class ConstrainedPlanner(RelaxedLevel, EdgeBudget, Reversal):
         clear_body, r_body, r_ppu_body, r_link, T_pred, tau_v_pred, L_heading,
         l_curv, L_turn, theta_max, omega_max, margin_r, T_box, w_travel, w_body, s_start, T_phi,
         alpha_max, R_circ_max, omega_cap, omega_lead, T_plan, clear_body_min,
-        margin_r_min, margin_r_stand, dr_slide, clip_margin, v_hold, wind_max, dpsi_flip``, and C12's ``v_on, v_edge, e_edge,
-        v_L_ref_edge, a_L_ref_edge``).
+        margin_r_min, margin_r_stand, dr_slide, clip_margin, v_hold, wind_max, dpsi_flip``, and C12's
+        ``v_on, v_edge, e_edge, v_L_ref_edge, a_L_ref_edge``).
 
     Notes
     -----
