@@ -17,15 +17,18 @@ from cosim.model.walks import STEP_SIZES, WALKS
 pytestmark = pytest.mark.battery
 
 #: walk -> why no prepositioner can pass it (checked by test_infeasible_walks_are_exactly_those_...).
-#: Empty: the sound, speed-aware bound (controller.feasibility) finds an admissible arm motion with 0 s
-#: bad on every battery walk.  s2_inside was here on the static bound (controller.reachability: 4 % of
-#: the walk with no PPU position for the hand exactly at its goal), which is not a proof: the handle may
-#: lag the goal by held_back_dist = 0.15 m without the user being held back, and the static margin is 1 cm.
-INFEASIBLE: dict = {}
+#: The sound, speed-aware bound (controller.feasibility) finds an admissible arm motion with 0 s bad on
+#: every battery walk; the admittance bound (controller.admittance_bound, AB1) does not.  s2_inside was
+#: here on the static bound (controller.reachability: 4 % of the walk with no PPU position for the hand
+#: exactly at its goal), which is not a proof: the handle may lag the goal by held_back_dist = 0.15 m
+#: without the user being held back, and the static margin is 1 cm.
+INFEASIBLE: dict = {
+    "rectangle_cw_fast": ("admittance bound (AB1): with the handle exactly at the admittance's reference, any "
+                          "PPU, the corners' 2.8 m/s sweep of the hand goal holds the user back 0.60/0.62 s "
+                          "(1/10 ms) of the 0.12 s allowed, the hand up to 0.20 m behind its goal"),
+}
 
 #: (walk, step in ms) -> why method 4 does not pass it yet (docs/prepositioner.md, where it breaks down)
-_CORNER = ("90-degree corners at 1.2 m/s: the hand sweeps round faster than the direction may turn "
-           "within the arm's 0.98 m/s (AD8); the user is held back and meets the links")
 _EIGHT = ("0.8 m lobes near the box edges: the direction must swing about 1.6 rad per lobe (AD8); it reaches "
           "the inside of the lobe too late, the PPU trails along the box edge and the links pass over the body "
           "(no stop since the anti-windup C11, held back 0.9-1.5 s)")
@@ -48,7 +51,6 @@ _INSIDE_REV = ("after the corner the good PPU positions split into one ahead of 
 NOT_YET = {
     ("s2_inside", 1.0): _INSIDE, ("s2_inside", 10.0): _INSIDE,
     ("s2_inside_reverse", 1.0): _INSIDE_REV, ("s2_inside_reverse", 10.0): _INSIDE_REV,
-    ("rectangle_cw_fast", 1.0): _CORNER, ("rectangle_cw_fast", 10.0): _CORNER,
     ("figure_eight", 1.0): _EIGHT, ("figure_eight", 10.0): _EIGHT,
     ("turn_on_spot", 1.0): _SPOT, ("turn_on_spot", 10.0): _SPOT,
     ("turn_on_spot_right", 1.0): _SPOT, ("turn_on_spot_right", 10.0): _SPOT,
@@ -85,13 +87,18 @@ def test_constrained_meets_every_criterion_on_the_whole_walk(rows, walk, step_ms
 
 
 @pytest.mark.parametrize("walk", list(WALKS))
-def test_infeasible_walks_are_exactly_those_the_feasibility_bound_shows(walk):
+def test_infeasible_walks_are_exactly_those_the_feasibility_bounds_show(walk):
     """INFEASIBLE cannot go stale: a walk is in it iff the sound bound (controller.feasibility:
     minimum over every joint trajectory within the drives' rate limit of the time no state meets the
-    criteria, handle within held_back_dist of the goal) exceeds the 2 % the criteria allow."""
-    from cosim.battery.feasibility import walk_summary
+    criteria, handle within held_back_dist of the goal) exceeds the 2 % the criteria allow, or the
+    admittance bound (controller.admittance_bound, AB1: held back with the handle at the admittance's
+    reference) exceeds the 1 % the held-back criterion allows, at both steps."""
+    from cosim.battery.feasibility import admittance_summary, walk_summary
 
     s = walk_summary(walk)          # cached in build/feasibility by `make battery`
-    assert s["infeasible"] == (walk in INFEASIBLE), s
+    a = admittance_summary(walk)
+    assert (s["infeasible"] or a["infeasible"]) == (walk in INFEASIBLE), (s, a)
     if s["infeasible"]:
         assert s["bad_s"] > s["allowance_s"]
+    if a["infeasible"]:
+        assert a["held_back_s"] > a["allowance_s"]

@@ -69,3 +69,14 @@ def test_the_cli_names_an_unknown_probe_in_one_error_line(ssp_dir):
     assert p.returncode == 2
     lines = [ln for ln in p.stderr.splitlines() if ln.strip()]
     assert len(lines) == 1 and lines[0].startswith("error:") and "nope" in lines[0] and "square_cw" in lines[0]
+
+
+def test_the_probes_table_carries_the_admittance_bound(ssp_dir, tmp_path):
+    # the out-and-back U-turn holds the user back even with the handle exactly at the admittance's
+    # reference (AB1): its rows are marked infeasible; the clockwise square's are not
+    rows = battery.run_battery(ssp_dir, tmp_path, walks=["out_and_back", "square_cw"], method_names=["constrained"],
+                               step_sizes=[1e-2], workers=1, log=lambda *a: None, probes=True)
+    by = {r["walk"]: r for r in rows}
+    assert by["out_and_back"]["bound_infeasible"] and by["out_and_back"]["bound"].startswith("adm INFEAS")
+    assert not by["square_cw"]["bound_infeasible"] and by["square_cw"]["bound"] == "adm ok 0.00"
+    assert "shown infeasible for any prepositioner" in (tmp_path / "battery.txt").read_text()

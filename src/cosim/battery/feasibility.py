@@ -1,8 +1,14 @@
-"""The battery's feasibility column: :func:`controller.feasibility.walk_bound` per walk, cached.
+"""The battery's feasibility column: two bounds per walk that no prepositioner can beat.
 
-The bound depends only on the walk (not on the method or the step), so it is computed once per
-walk and kept in ``build/feasibility/<walk>-<key>.json`` (``key`` a hash of the walk's user
-parameters, the bound's options and this module's version), a few seconds to a minute a walk.
+* the geometric, speed-aware bound :func:`controller.feasibility.walk_bound` ("sound"): it depends
+  only on the walk (not on the method or the step), so it is computed once per walk and kept in
+  ``build/feasibility/<walk>-<key>.json`` (``key`` a hash of the walk's user parameters, the bound's
+  options and this module's version), a few seconds to a minute a walk;
+* the admittance bound :func:`controller.admittance_bound.ideal_arm_run` ("admittance", assumption
+  AB1): the user's held-back time with the handle exactly at the admittance's reference, at every step
+  of the battery, a fraction of a second a walk (not cached); also for the probe walks.
+
+A walk is shown infeasible when either bound is broken (at every step for the admittance bound).
 """
 from __future__ import annotations
 
@@ -68,13 +74,44 @@ def _fill(args):
     return walk_summary(walk, cache_dir, opts)
 
 
-def bounds(walks: Sequence[str], cache_dir="build/feasibility", log=None, ideal: bool = False,
-           workers: int = 1) -> Dict[str, dict]:
-    """``walk -> {"sound": summary[, "ideal": summary]}`` for the battery table.
+def admittance_summary(name: str) -> dict:
+    """The admittance bound (AB1) of a battery walk or a probe: ``judged, held_back_s, allowance_s,
+    max_e_hand_m, infeasible``.
 
-    With ``workers > 1`` the walks not in the cache are computed on that many processes first.
+    :func:`controller.admittance_bound.ideal_arm_run` with the walk's user (a probe's changed one) and
+    the scenario's admittance parameters, at every step of :data:`cosim.model.walks.STEP_SIZES`; the
+    largest held-back time and hand lag, the smallest allowance, infeasible only if it is at every
+    step.  A walk with walls is not judged (``judged`` False: the walls hold the hand back on purpose
+    and the bound does not model them).
     """
-    todo = [(w, cache_dir, o) for w in walks for o in ((SOUND, IDEAL) if ideal else (SOUND,))]
+    from controller.admittance_bound import ideal_arm_run
+
+    from ..model.probes import PROBES, archive_walk, stop_time, walk_entry
+    from ..model.scenarios import SCENARIOS, scenario_parameters
+    from ..model.walks import STEP_SIZES
+
+    e = walk_entry(name)
+    if e["walls"]:
+        return dict(judged=False, infeasible=False)
+    base = archive_walk(name)
+    adm = {k.split(".", 1)[1]: v for k, v in scenario_parameters(f"walk_{base}").items()
+           if k.startswith("Admittance.") and not k.startswith("Admittance.x_E0")}
+    stop = stop_time(name) if name in PROBES else float(SCENARIOS[f"walk_{name}"]["stop_time"])
+    runs = [ideal_arm_run(e["user"], stop, h, adm) for h in STEP_SIZES]
+    return dict(judged=True, held_back_s=max(r["held_back_s"] for r in runs),
+                allowance_s=min(r["allowance_s"] for r in runs),
+                max_e_hand_m=max(r["max_e_hand_m"] for r in runs),
+                infeasible=all(r["infeasible"] for r in runs))
+
+
+def bounds(walks: Sequence[str], cache_dir="build/feasibility", log=None, ideal: bool = False,
+           workers: int = 1, sound: bool = True) -> Dict[str, dict]:
+    """``walk -> {"sound": summary[, "ideal": summary], "admittance": summary}`` for the battery table.
+
+    With ``workers > 1`` the walks not in the cache are computed on that many processes first;
+    ``sound`` False leaves the geometric bound out (the probes: only the admittance bound).
+    """
+    todo = [(w, cache_dir, o) for w in walks for o in ((SOUND, IDEAL) if ideal else (SOUND,))] if sound else []
     if workers > 1 and cache_dir is not None and len(todo) > 1:
         import multiprocessing
         from concurrent.futures import ProcessPoolExecutor
@@ -83,15 +120,24 @@ def bounds(walks: Sequence[str], cache_dir="build/feasibility", log=None, ideal:
             list(ex.map(_fill, todo))
     out = {}
     for w in walks:
-        out[w] = {"sound": walk_summary(w, cache_dir, SOUND)}
-        if ideal:
+        out[w] = {"admittance": admittance_summary(w)}
+        if sound:
+            out[w]["sound"] = walk_summary(w, cache_dir, SOUND)
+        if sound and ideal:
             out[w]["ideal"] = walk_summary(w, cache_dir, IDEAL)
         if log:
-            s = out[w]["sound"]
-            log(f"  bound {w}: {'INFEASIBLE' if s['infeasible'] else 'not shown infeasible'} "
-                f"(bad {s['bad_s']:.2f} s of {s['allowance_s']:.2f} s allowed)"
-                + (f"; ideal hand {out[w]['ideal']['bad_s']:.2f} s" if ideal else ""))
+            a = out[w]["admittance"]
+            log(f"  bound {w}: {'INFEASIBLE' if _infeasible(out[w]) else 'not shown infeasible'}"
+                + (f" (bad {out[w]['sound']['bad_s']:.2f} s of {out[w]['sound']['allowance_s']:.2f} s allowed)"
+                   if sound else "")
+                + (f"; admittance held back {a['held_back_s']:.2f} s of {a['allowance_s']:.2f} s" if a["judged"]
+                   else "; admittance not judged (walls)")
+                + (f"; ideal hand {out[w]['ideal']['bad_s']:.2f} s" if sound and ideal else ""))
     return out
+
+
+def _infeasible(b: dict) -> bool:
+    return any(b[k]["infeasible"] for k in ("sound", "admittance") if k in b)
 
 
 def attach(rows, by_walk: Dict[str, dict]) -> None:
@@ -101,19 +147,30 @@ def attach(rows, by_walk: Dict[str, dict]) -> None:
         if not b:
             continue
         r["bound"] = verdict(b)
-        r["bound_bad_s"] = b["sound"]["bad_s"]
-        r["bound_allowance_s"] = b["sound"]["allowance_s"]
-        r["bound_infeasible"] = b["sound"]["infeasible"]
+        if "sound" in b:
+            r["bound_bad_s"] = b["sound"]["bad_s"]
+            r["bound_allowance_s"] = b["sound"]["allowance_s"]
+        a = b.get("admittance")
+        if a is not None and a["judged"]:
+            r["bound_admittance_held_s"] = a["held_back_s"]
+        r["bound_infeasible"] = _infeasible(b)
         if "ideal" in b:
             r["bound_ideal_bad_s"] = b["ideal"]["bad_s"]
 
 
 def verdict(b: Optional[dict]) -> str:
-    """The table cell: ``infeasible <bad_s>`` or ``ok <bad_s>``, sound bound (``-`` when not computed)."""
+    """The table cell: the sound bound's ``INFEAS <bad_s>`` or ``ok <bad_s>``, then the admittance bound's
+    ``adm INFEAS <held_back_s>`` where it is broken (``-`` when neither was computed)."""
     if not b:
         return "-"
-    s = b["sound"]
-    return f"{'INFEAS' if s['infeasible'] else 'ok'} {s['bad_s']:.2f}"
+    cells = []
+    if "sound" in b:
+        s = b["sound"]
+        cells.append(f"{'INFEAS' if s['infeasible'] else 'ok'} {s['bad_s']:.2f}")
+    a = b.get("admittance")
+    if a is not None and (a["infeasible"] or "sound" not in b):
+        cells.append("adm -" if not a["judged"] else f"adm {'INFEAS' if a['infeasible'] else 'ok'} {a['held_back_s']:.2f}")
+    return " ".join(cells) or "-"
 
 
 if __name__ == "__main__":  # python -m cosim.battery.feasibility [walk ...]: fill the cache

@@ -50,8 +50,8 @@ def pass_summary(rows: List[dict]) -> str:
     walks = {r["walk"]: r for r in rows if "bound" in r}
     if walks:
         inf = [w for w, r in walks.items() if r["bound_infeasible"]]
-        out.append(f"shown infeasible for any prepositioner (controller.feasibility): {', '.join(inf) or 'none'} "
-                   f"of {len(walks)} walks")
+        out.append(f"shown infeasible for any prepositioner (controller.feasibility, controller.admittance_bound): "
+                   f"{', '.join(inf) or 'none'} of {len(walks)} walks")
     return "\n".join(out)
 
 

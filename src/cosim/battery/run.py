@@ -178,17 +178,18 @@ def run_battery(ssp_dir, out_dir, walks=None, method_names=None, step_sizes=None
     """Run the battery and write table and figures; returns the aggregated rows.
 
     ``overrides`` (``Component.name=value``) apply to every run, after the method and the seed.
-    With ``bound_cache`` (a folder), each row also gets the walk's feasibility bound
+    With ``bound_cache`` (a folder), each row also gets the walk's feasibility bounds
     (:mod:`cosim.battery.feasibility`: ``bound``, ``bound_bad_s``, ``bound_allowance_s``,
-    ``bound_infeasible``); not with ``overrides`` or ``horizon``, which
-    change the walk the bound is about, or with ``probes`` (:func:`tasks`; no figures either).
+    ``bound_admittance_held_s``, ``bound_infeasible``); not with ``overrides`` or ``horizon``, which
+    change the walk the bound is about.  ``probes`` (:func:`tasks`; no figures) get the admittance
+    bound only.
     """
     out_dir = Path(out_dir)
     ts = tasks(walks, method_names, step_sizes, horizon, seeds, probes)
     for t in ts:
         t["overrides"] = list(t["overrides"]) + list(overrides)
     if probes:
-        figures, bound_cache = False, None
+        figures = False
     log(f"battery: {len(ts)} runs ({len({t['walk'] for t in ts})} walks x {len({t['method'] for t in ts})} "
         f"methods x steps x seeds) on {workers} process(es), backend {backend}")
     smallest = min(t["step_size"] for t in ts) if ts else None
@@ -214,10 +215,12 @@ def run_battery(ssp_dir, out_dir, walks=None, method_names=None, step_sizes=None
         if workers > 1:
             ex.shutdown(cancel_futures=True)
     rows = aggregate(results)
-    if bound_cache is not None and not overrides and horizon is None:
+    if not overrides and horizon is None and (bound_cache is not None or probes):
         from .feasibility import attach, bounds
 
-        attach(rows, bounds(sorted({r["walk"] for r in rows}), bound_cache, log=log, workers=workers))
+        # the probes get the admittance bound only (the geometric one is computed for the battery's walks)
+        attach(rows, bounds(sorted({r["walk"] for r in rows}), bound_cache, log=log, workers=workers,
+                            sound=not probes))
     for p in write_table(rows, out_dir):
         log(f"wrote {p}")
     if figures:

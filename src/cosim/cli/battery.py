@@ -14,7 +14,7 @@ def add_parser(sub) -> None:
     p.add_argument("--walks", nargs="+", help="only these walks (default: all; with --probes, probe names)")
     p.add_argument("--probes", action="store_true",
                    help="run the probe walks (cosim.model.probes: battery walks changed, not pass criteria) "
-                   "instead of the battery's; no bound, no figures")
+                   "instead of the battery's; the admittance bound only, no figures")
     p.add_argument("--methods", nargs="+", help="only these methods (default: all of cosim.model.scenarios.METHODS)")
     p.add_argument("--step-ms", nargs="+", type=float, help="step sizes in ms (default: 1 10)")
     p.add_argument("--horizon", type=float, help="stop every run at this time, s (default: the walk's)")
