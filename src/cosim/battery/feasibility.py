@@ -128,10 +128,10 @@ def bounds(walks: Sequence[str], cache_dir="build/feasibility", log=None, ideal:
         if log:
             a = out[w]["admittance"]
             log(f"  bound {w}: {'INFEASIBLE' if _infeasible(out[w]) else 'not shown infeasible'}"
-                + (f" (bad {out[w]['sound']['bad_s']:.2f} s of {out[w]['sound']['allowance_s']:.2f} s allowed)"
-                   if sound else "")
-                + (f"; admittance held back {a['held_back_s']:.2f} s of {a['allowance_s']:.2f} s" if a["judged"]
-                   else "; admittance not judged (walls)")
+                + (f" (geometric: bad {out[w]['sound']['bad_s']:.2f} s of {out[w]['sound']['allowance_s']:.2f} s"
+                   f" allowed" if sound else " (")
+                + (f"{'; ' if sound else ''}admittance: held back {a['held_back_s']:.2f} s of {a['allowance_s']:.2f} s)"
+                   if a["judged"] else f"{'; ' if sound else ''}admittance: not judged, walls)")
                 + (f"; ideal hand {out[w]['ideal']['bad_s']:.2f} s" if sound and ideal else ""))
     return out
 
