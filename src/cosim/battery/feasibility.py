@@ -86,8 +86,8 @@ def admittance_summary(name: str) -> dict:
     """
     from controller.admittance_bound import ideal_arm_run
 
-    from ..model.probes import PROBES, archive_walk, stop_time, walk_entry
-    from ..model.scenarios import SCENARIOS, scenario_parameters
+    from ..model.probes import archive_walk, stop_time, walk_entry
+    from ..model.scenarios import scenario_parameters
     from ..model.walks import STEP_SIZES
 
     e = walk_entry(name)
@@ -96,8 +96,7 @@ def admittance_summary(name: str) -> dict:
     base = archive_walk(name)
     adm = {k.split(".", 1)[1]: v for k, v in scenario_parameters(f"walk_{base}").items()
            if k.startswith("Admittance.") and not k.startswith("Admittance.x_E0")}
-    stop = stop_time(name) if name in PROBES else float(SCENARIOS[f"walk_{name}"]["stop_time"])
-    runs = [ideal_arm_run(e["user"], stop, h, adm) for h in STEP_SIZES]
+    runs = [ideal_arm_run(e["user"], stop_time(name), h, adm) for h in STEP_SIZES]
     return dict(judged=True, held_back_s=max(r["held_back_s"] for r in runs),
                 allowance_s=min(r["allowance_s"] for r in runs),
                 max_e_hand_m=max(r["max_e_hand_m"] for r in runs),

@@ -100,7 +100,6 @@ def tasks(walks: Optional[Sequence[str]] = None, method_names: Optional[Sequence
         names probes); each task carries its probe's ``overrides``.
     """
     from ..model import probes as pr
-    from ..model.scenarios import SCENARIOS
     from ..model.walks import STEP_SIZES, WALKS
 
     pool = pr.PROBES if probes else WALKS
@@ -110,8 +109,7 @@ def tasks(walks: Optional[Sequence[str]] = None, method_names: Optional[Sequence
     for w in walks or list(pool):
         if w not in pool:
             raise CosimError(f"no {kind} {w!r}; {kind}s: {', '.join(pool)}")
-        # a battery walk's scenario has its stop time already; a probe's follows from its changed walk
-        stop = pr.stop_time(w) if probes else SCENARIOS[f"walk_{w}"]["stop_time"]
+        stop = pr.stop_time(w)
         if horizon is not None:
             stop = min(stop, horizon)
         for m in method_names or list(ms):

@@ -61,5 +61,10 @@ def overrides(name: str) -> List[str]:
 
 
 def stop_time(name: str) -> float:
-    """Stop time of a walk or probe: when the user has arrived plus 2 s, rounded up to 1 s."""
+    """Stop time of a walk or probe: when the user has arrived plus 2 s, rounded up to 1 s (a battery walk's
+    from its scenario, which has it already; a probe's from its changed walk)."""
+    if name in WALKS:
+        from .scenarios import SCENARIOS
+
+        return float(SCENARIOS[f"walk_{name}"]["stop_time"])
     return stop_time_of(walk_entry(name)["user"])
