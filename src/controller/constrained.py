@@ -291,8 +291,8 @@ class ConstrainedPlanner(RelaxedLevel, EdgeBudget):
         # allowed direction closest to the preference (C2, C3, C5): radius r_opt first, then the
         # other radii; if none, without the predicted box, then with the body only
         target, r_t, level = None, self.r_opt, 0
-        # at the relaxed level (C9) the full levels are tried again only with its whole grid, every
-        # T_search: in between, the last choice's neighbourhood follows the optimum
+        # at the relaxed level (C9) the full levels are tried again only with its whole grid (when
+        # _full_due): in between, the last choice's neighbourhood follows the optimum
         levels = (0, 1)
         if self.level >= 2 and not self._full_due(px, py, ex, ey):
             levels = ()

@@ -81,8 +81,8 @@ def admittance_summary(name: str) -> dict:
     :func:`controller.admittance_bound.ideal_arm_run` with the walk's user (a probe's changed one) and
     the scenario's admittance parameters, at every step of :data:`cosim.model.walks.STEP_SIZES`; the
     largest held-back time and hand lag, the smallest allowance, infeasible only if it is at every
-    step.  A walk with walls is not judged (``judged`` False: the walls hold the hand back on purpose
-    and the bound does not model them).
+    step.  A walk with walls is not judged (``judged`` False): with its walls in the loop the ideal arm
+    holds the user back longer than the real device does (s2_outside), so there it is no lower bound (AB1).
     """
     from controller.admittance_bound import ideal_arm_run
 
