@@ -168,7 +168,8 @@ def verdict(b: Optional[dict]) -> str:
         cells.append(f"{'INFEAS' if s['infeasible'] else 'ok'} {s['bad_s']:.2f}")
     a = b.get("admittance")
     if a is not None and (a["infeasible"] or "sound" not in b):
-        cells.append("adm -" if not a["judged"] else f"adm {'INFEAS' if a['infeasible'] else 'ok'} {a['held_back_s']:.2f}")
+        cells.append(f"adm {'INFEAS' if a['infeasible'] else 'ok'} {a['held_back_s']:.2f}" if a["judged"]
+                     else "adm -")
     return " ".join(cells) or "-"
 
 
