@@ -102,3 +102,13 @@ def test_infeasible_walks_are_exactly_those_the_feasibility_bounds_show(walk):
         assert s["bad_s"] > s["allowance_s"]
     if a["infeasible"]:
         assert a["held_back_s"] > a["allowance_s"]
+
+
+@pytest.mark.parametrize("walk", [w for w in WALKS if not WALKS[w]["walls"]])
+def test_the_device_never_holds_the_user_back_less_than_the_ideal_arm(rows, walk):
+    """Assumption AB1 on the real closed loop: method 4's held-back time (worst seed) on a walk without
+    walls is at least that of the ideal arm (controller.admittance_bound) at the same step."""
+    from cosim.battery.feasibility import admittance_summary
+
+    for step_ms, ideal in admittance_summary(walk)["held_back_by_step_ms"].items():
+        assert rows[(walk, step_ms)]["time_held_back_s"] >= ideal - 1e-9, (walk, step_ms, ideal)

@@ -75,8 +75,8 @@ def _fill(args):
 
 
 def admittance_summary(name: str) -> dict:
-    """The admittance bound (AB1) of a battery walk or a probe: ``judged, held_back_s, allowance_s,
-    max_e_hand_m, infeasible``.
+    """The admittance bound (AB1) of a battery walk or a probe: ``judged, held_back_s, held_back_by_step_ms,
+    allowance_s, max_e_hand_m, infeasible``.
 
     :func:`controller.admittance_bound.ideal_arm_run` with the walk's user (a probe's changed one) and
     the scenario's admittance parameters, at every step of :data:`cosim.model.walks.STEP_SIZES`; the
@@ -98,6 +98,7 @@ def admittance_summary(name: str) -> dict:
            if k.startswith("Admittance.") and not k.startswith("Admittance.x_E0")}
     runs = [ideal_arm_run(e["user"], stop_time(name), h, adm) for h in STEP_SIZES]
     return dict(judged=True, held_back_s=max(r["held_back_s"] for r in runs),
+                held_back_by_step_ms={h * 1e3: r["held_back_s"] for h, r in zip(STEP_SIZES, runs)},
                 allowance_s=min(r["allowance_s"] for r in runs),
                 max_e_hand_m=max(r["max_e_hand_m"] for r in runs),
                 infeasible=all(r["infeasible"] for r in runs))
