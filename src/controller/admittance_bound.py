@@ -26,6 +26,8 @@ from __future__ import annotations
 
 from typing import Dict, Optional
 
+from interface.criteria import HELD_BACK_FRACTION
+
 
 def ideal_arm_run(user: Dict[str, object], stop_time: float, dt: float = 1e-3,
                   admittance: Optional[Dict[str, object]] = None, target: Optional[Dict[str, object]] = None,
@@ -106,8 +108,9 @@ def ideal_arm_run(user: Dict[str, object], stop_time: float, dt: float = 1e-3,
             ts.append(t + dt)
             es.append(u.e_hand)
     dur = n * dt
-    out = dict(held_back_s=held, max_e_hand_m=e_max, duration_s=dur, allowance_s=0.01 * dur,
-               infeasible=held > 0.01 * dur + 1e-12)
+    allow = HELD_BACK_FRACTION * dur
+    out = dict(held_back_s=held, max_e_hand_m=e_max, duration_s=dur, allowance_s=allow,
+               infeasible=held > allow + 1e-12)
     if record:
         out.update(t=ts, e_hand=es)
     return out

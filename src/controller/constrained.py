@@ -75,6 +75,8 @@ from __future__ import annotations
 
 import math
 
+from interface.criteria import NEAR_BAND
+
 from .arm_body import body_half_angle, wrap
 from .edge_budget import EdgeBudget
 from .relaxed import RelaxedLevel
@@ -138,7 +140,7 @@ class ConstrainedPlanner(RelaxedLevel, EdgeBudget, Reversal):
         self._n = n
         # relaxed level (C9): a search over directions and radii for the largest true margin
         self._init_relaxed(p, r_i, r_e)
-        self._q_far = (r_e - 0.02) ** 2              # the clip never within the criteria's 2 cm of r_e (C10)
+        self._q_far = (r_e - NEAR_BAND) ** 2         # the clip never within the criteria's 2 cm of r_e (C10)
         self.T_pred, self.tau_v = float(p.T_pred), float(p.tau_v_pred)
         self.L_heading, self.l_curv = float(p.L_heading), float(p.l_curv)
         self.L_turn, self.theta_max, self.omega_max = float(p.L_turn), float(p.theta_max), float(p.omega_max)

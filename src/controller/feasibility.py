@@ -81,9 +81,10 @@ import numpy as np
 
 from interface import geometry as geo
 from interface.clearance import clearances_array
+from interface.criteria import CLEARANCE_MIN, HELD_BACK_FRACTION, NEAR_BAND, NEAR_FRACTION
 
 #: Allowance (F5): the fractions of the run the criteria allow within 2 cm of a stop and held back.
-ALLOWANCE = 0.01 + 0.01
+ALLOWANCE = NEAR_FRACTION + HELD_BACK_FRACTION
 
 
 @dataclass
@@ -163,7 +164,7 @@ class Grid:
     relaxation does not accumulate: the lattice's rate bound is ``m w / dt``, not more.
     """
 
-    def __init__(self, arm: Arm, n: int = 120, band: float = 0.02):
+    def __init__(self, arm: Arm, n: int = 120, band: float = NEAR_BAND):
         self.arm = arm
         self.n = n
         self.band = band
@@ -232,7 +233,7 @@ def joint_coordinates(arm: Arm, p, h) -> Tuple[float, float]:
 
 
 def cell_costs(grid: Grid, g, E, dg: float, dEg: float, dt: float, e_tol: float,
-               c_min: float = 0.05, time_relax: bool = True):
+               c_min: float = CLEARANCE_MIN, time_relax: bool = True):
     """Which cells are bad at one sample (the relaxed F2-F4), and each cell's true margin.
 
     Parameters
@@ -311,7 +312,7 @@ def _relax(C, foot, extra=None):
     return best, which
 
 
-def bad_counts(grid: Grid, hand, head, dg, dEg, dt: float, e_tol: float, c_min: float = 0.05,
+def bad_counts(grid: Grid, hand, head, dg, dEg, dt: float, e_tol: float, c_min: float = CLEARANCE_MIN,
                time_relax: bool = True, C0=None):
     """Per end cell, the least number of bad samples over the lattice paths through the samples.
 
@@ -332,7 +333,7 @@ def bad_counts(grid: Grid, hand, head, dg, dEg, dt: float, e_tol: float, c_min: 
 
 def bound(t, hand, head, dg, dEg, start: Optional[Tuple[Sequence[float], Sequence[float]]] = None,
           arm: Optional[Arm] = None, e_tol: float = 0.15, duration: Optional[float] = None,
-          allowance: float = ALLOWANCE, band: float = 0.02, c_min: float = 0.05,
+          allowance: float = ALLOWANCE, band: float = NEAR_BAND, c_min: float = CLEARANCE_MIN,
           n: int = 120, time_relax: bool = True) -> Result:
     """The minimum bad time (F5) over every joint trajectory obeying (F1), and the path that attains it.
 
@@ -497,7 +498,7 @@ def walk_bound(name: str, dt: float = 0.01, e_tol: Optional[float] = None, omega
 
 
 def causal_pair_bound(walk_a: str, walk_b: str, dt: float = 0.01, e_tol: Optional[float] = None,
-                      arm: Optional[Arm] = None, n: int = 120, band: float = 0.02, c_min: float = 0.05,
+                      arm: Optional[Arm] = None, n: int = 120, band: float = NEAR_BAND, c_min: float = CLEARANCE_MIN,
                       allowance: float = ALLOWANCE) -> dict:
     """Whether one causal prepositioner can pass both of two walks that agree up to a time (F6).
 

@@ -22,9 +22,10 @@ from typing import Dict
 import numpy as np
 
 from interface.clearance import clearances_array
+from interface.criteria import CLEARANCE_MIN, NEAR_BAND
 
 
-def feasible_mask(Px, Py, D, E, l1, l2, r_body, r_ppu, r_link, band=0.02, c_min=0.05):
+def feasible_mask(Px, Py, D, E, l1, l2, r_body, r_ppu, r_link, band=NEAR_BAND, c_min=CLEARANCE_MIN):
     """Which grid points ``(Px, Py)`` are in F (B1) for hand ``D`` and head ``E``.
 
     Parameters
@@ -59,7 +60,7 @@ def feasible_mask(Px, Py, D, E, l1, l2, r_body, r_ppu, r_link, band=0.02, c_min=
 
 
 def infeasible_time(t, hand, head, box, l1, l2, r_body=0.25, r_ppu=0.15, r_link=0.02,
-                    band=0.02, c_min=0.05, grid=0.025) -> Dict[str, float]:
+                    band=NEAR_BAND, c_min=CLEARANCE_MIN, grid=0.025) -> Dict[str, float]:
     """Time of a walk during which no PPU position in the box meets (B1).
 
     Parameters

@@ -30,6 +30,7 @@ import numpy as np
 
 from interface import geometry as geo
 from interface.clearance import clearances_array
+from interface.criteria import CLEARANCE_MIN
 
 
 def elbows_array(px, py, hx, hy, l1: float = geo.L1, l2: float = geo.L2):
@@ -62,7 +63,7 @@ def box_grid(step: float = 0.01, box: Sequence[float] = (geo.BOX_X_MIN, geo.BOX_
     return np.meshgrid(xs, ys, indexing="ij")
 
 
-def good_set(hand, head, r_body: float, PX, PY, c_min: float = 0.05, band: float = 0.0,
+def good_set(hand, head, r_body: float, PX, PY, c_min: float = CLEARANCE_MIN, band: float = 0.0,
              r_ppu: float = 0.15, r_link: float = 0.02):
     """The good set (F7) at one sample: grid points whose PPU keeps ``c_min`` to the body and the stops.
 

@@ -3,14 +3,16 @@ from __future__ import annotations
 
 from typing import Dict, List
 
+from interface.criteria import BOX_FRACTION, CLEARANCE_MIN, HELD_BACK_FRACTION, NEAR_FRACTION
+
 #: Pass criteria on the whole run: metric, bound, and whether the bound is a fraction of the run time.
 PASS_CRITERIA = (
     ("time_at_inner_stop_s", "<=", 0.0, False),
     ("time_at_outer_stop_s", "<=", 0.0, False),
-    ("time_near_workspace_limit_s", "<=", 0.01, True),
-    ("min_user_clearance_m", ">=", 0.05, False),
-    ("time_ppu_on_box_limit_s", "<=", 0.05, True),
-    ("time_held_back_s", "<=", 0.01, True),
+    ("time_near_workspace_limit_s", "<=", NEAR_FRACTION, True),
+    ("min_user_clearance_m", ">=", CLEARANCE_MIN, False),
+    ("time_ppu_on_box_limit_s", "<=", BOX_FRACTION, True),
+    ("time_held_back_s", "<=", HELD_BACK_FRACTION, True),
 )
 
 #: Metrics of the table, in order (whole run); "worst over seeds" is max for these, min for MIN_IS_WORST.

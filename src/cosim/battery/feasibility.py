@@ -195,6 +195,7 @@ def plot_clairvoyant(walk: str, path, opts: Optional[dict] = None) -> Path:
 
     from controller.feasibility import walk_bound, walk_samples
     from interface import geometry as geo
+    from interface.criteria import NEAR_BAND
 
     from ..engine.plots import _floor, _mpl, save_figure
 
@@ -217,7 +218,7 @@ def plot_clairvoyant(walk: str, path, opts: Optional[dict] = None) -> Path:
     a1.plot(tr["t"], tr["r"], color="tab:orange", label="r")
     for y in (r_i, r_e):
         a1.axhline(y, color="k", lw=0.8)
-    for y in (r_i + 0.02, r_e - 0.02):
+    for y in (r_i + NEAR_BAND, r_e - NEAR_BAND):
         a1.axhline(y, color="k", lw=0.5, ls=":")
     a1.set_xlabel("t [s]")
     a1.set_ylabel("r [m]")

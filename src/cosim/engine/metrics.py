@@ -14,8 +14,9 @@ from typing import Dict
 import numpy as np
 
 from interface import geometry as g
+from interface.criteria import NEAR_BAND
 
-BAND = 0.02  #: m; "near a workspace limit" means within this distance of r_i or r_e
+BAND = NEAR_BAND  #: m; "near a workspace limit" means within this distance of r_i or r_e (the criteria's)
 
 
 def _need(data, *names):
