@@ -23,6 +23,29 @@ import numpy as np
 
 from interface.clearance import clearances_array
 from interface.criteria import CLEARANCE_MIN, NEAR_BAND
+from interface.geometry import L1, L2
+
+
+def elbows_array(px, py, hx, hy, l1: float = L1, l2: float = L2):
+    """The elbows of the two link chains for PPU ``(px, py)`` and hand ``(hx, hy)`` over numpy arrays.
+
+    The same geometry as :func:`plant.kinematics.elbows` (tested against it): the elbows at
+    ``p + l1 (cos(phi +- gamma), sin(phi +- gamma))``, ``phi`` the direction PPU -> hand and
+    ``cos gamma = (l1^2 + r^2 - l2^2) / (2 l1 r)``, radii clamped into the annulus.
+
+    Returns
+    -------
+    (e1x, e1y, e2x, e2y) : ndarrays, m
+    """
+    dx, dy = hx - px, hy - py
+    r = np.hypot(dx, dy)
+    rr = np.where(r > 0.0, r, 1.0)
+    ux, uy = np.where(r > 0.0, dx / rr, 1.0), np.where(r > 0.0, dy / rr, 0.0)
+    rc = np.clip(r, l2 - l1, l1 + l2)
+    c = np.clip((l1 * l1 + rc * rc - l2 * l2) / (2.0 * l1 * np.maximum(rc, 1e-12)), -1.0, 1.0)
+    s = np.sqrt(1.0 - c * c)
+    return (px + l1 * (ux * c - uy * s), py + l1 * (ux * s + uy * c),
+            px + l1 * (ux * c + uy * s), py + l1 * (-ux * s + uy * c))
 
 
 def feasible_mask(Px, Py, D, E, l1, l2, r_body, r_ppu, r_link, band=NEAR_BAND, c_min=CLEARANCE_MIN):
@@ -45,16 +68,10 @@ def feasible_mask(Px, Py, D, E, l1, l2, r_body, r_ppu, r_link, band=NEAR_BAND, c
     -------
     ndarray of bool
     """
-    dx, dy = D[0] - Px, D[1] - Py
-    r = np.hypot(dx, dy)
+    r = np.hypot(D[0] - Px, D[1] - Py)
     r_i, r_e = l2 - l1, l1 + l2
     ok = (r >= r_i + band) & (r <= r_e - band)
-    rr = np.clip(r, r_i + 1e-9, r_e - 1e-9)
-    ux, uy = dx / rr, dy / rr
-    g = np.arccos(np.clip((l1 * l1 + rr * rr - l2 * l2) / (2.0 * l1 * rr), -1.0, 1.0))
-    c, s = np.cos(g), np.sin(g)
-    e1x, e1y = Px + l1 * (ux * c - uy * s), Py + l1 * (ux * s + uy * c)
-    e2x, e2y = Px + l1 * (ux * c + uy * s), Py + l1 * (-ux * s + uy * c)
+    e1x, e1y, e2x, e2y = elbows_array(Px, Py, D[0], D[1], l1, l2)
     c_ppu, c_links = clearances_array(E[0], E[1], r_body, Px, Py, r_ppu, e1x, e1y, e2x, e2y, D[0], D[1], r_link)
     return ok & (c_ppu >= c_min) & (c_links >= c_min)
 

@@ -29,30 +29,9 @@ from typing import Dict, Optional, Sequence, Tuple
 import numpy as np
 
 from interface import geometry as geo
-from interface.clearance import clearances_array
 from interface.criteria import CLEARANCE_MIN
 
-
-def elbows_array(px, py, hx, hy, l1: float = geo.L1, l2: float = geo.L2):
-    """The elbows of the two link chains for PPU ``(px, py)`` and hand ``(hx, hy)`` over numpy arrays.
-
-    The same geometry as :func:`plant.kinematics.elbows` (tested against it): the elbows at
-    ``p + l1 (cos(phi +- gamma), sin(phi +- gamma))``, ``phi`` the direction PPU -> hand and
-    ``cos gamma = (l1^2 + r^2 - l2^2) / (2 l1 r)``, radii clamped into the annulus.
-
-    Returns
-    -------
-    (e1x, e1y, e2x, e2y) : ndarrays, m
-    """
-    dx, dy = hx - px, hy - py
-    r = np.hypot(dx, dy)
-    rr = np.where(r > 0.0, r, 1.0)
-    ux, uy = np.where(r > 0.0, dx / rr, 1.0), np.where(r > 0.0, dy / rr, 0.0)
-    rc = np.clip(r, l2 - l1, l1 + l2)
-    c = np.clip((l1 * l1 + rc * rc - l2 * l2) / (2.0 * l1 * np.maximum(rc, 1e-12)), -1.0, 1.0)
-    s = np.sqrt(1.0 - c * c)
-    return (px + l1 * (ux * c - uy * s), py + l1 * (ux * s + uy * c),
-            px + l1 * (ux * c + uy * s), py + l1 * (-ux * s + uy * c))
+from .reachability import feasible_mask
 
 
 def box_grid(step: float = 0.01, box: Sequence[float] = (geo.BOX_X_MIN, geo.BOX_X_MAX, geo.BOX_Y_MIN,
@@ -77,13 +56,10 @@ def good_set(hand, head, r_body: float, PX, PY, c_min: float = CLEARANCE_MIN, ba
         PPU positions (:func:`box_grid`).
     c_min, band : float
         Clearance to keep, distance to keep from ``r_i`` and ``r_e``, m.
+
+    The static bound's set (:func:`controller.reachability.feasible_mask`) at the box's grid points.
     """
-    r = np.hypot(hand[0] - PX, hand[1] - PY)
-    ok = (r >= geo.R_I + band) & (r <= geo.R_E - band)
-    e1x, e1y, e2x, e2y = elbows_array(PX, PY, hand[0], hand[1])
-    c_ppu, c_links = clearances_array(head[0], head[1], r_body, PX, PY, r_ppu, e1x, e1y, e2x, e2y,
-                                      hand[0], hand[1], r_link)
-    return ok & (np.minimum(c_ppu, c_links) >= c_min)
+    return feasible_mask(PX, PY, hand, head, geo.L1, geo.L2, r_body, r_ppu, r_link, band, c_min)
 
 
 def propagate(start, hands, heads, r_body: float, PX, PY, **kw) -> Tuple[Optional[int], np.ndarray]:

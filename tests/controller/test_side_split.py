@@ -4,7 +4,8 @@ import math
 import numpy as np
 import pytest
 
-from controller.side_split import causal_sides, elbows_array
+from controller.reachability import elbows_array
+from controller.side_split import causal_sides
 from interface import geometry as geo
 from plant.kinematics import elbows
 
