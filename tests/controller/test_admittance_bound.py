@@ -57,3 +57,23 @@ def test_a_wall_in_the_loop_stops_the_handle_short_of_a_goal_beyond_it():
     wall = ideal_arm_run(walk, 4.5, 1e-3, target=dict(walls="3.0,0.5,3.0,3.5"))
     assert free["max_e_hand_m"] < 0.06 and free["held_back_s"] == 0.0
     assert wall["max_e_hand_m"] == pytest.approx(0.45, abs=0.06) and wall["held_back_s"] > 0.5
+
+
+@pytest.mark.parametrize("name, label", [("rectangle_cw_fast", "**rectangle_cw_fast**"),
+                                         ("out_and_back", "probe **out_and_back**")])
+def test_the_docs_table_of_the_admittance_bound_is_what_it_computes(name, label):
+    # docs/prepositioner.md ("Admittance bound") quotes the held-back times, allowances and largest lags at
+    # 1 and 10 ms; they must be what ideal_arm_run gives for the walk (the docs cannot go stale)
+    import re
+
+    from cosim.model import probes
+    from project_paths import ROOT
+
+    text = (ROOT / "docs" / "prepositioner.md").read_text()
+    row = next(ln for ln in text.splitlines() if ln.startswith(f"| {label} |"))
+    nums = [float(x) for x in re.findall(r"\d+\.\d+", row)]
+    held_1, allow_1, held_10, allow_10, lag_1, lag_10 = nums
+    for h, held, allow, lag in ((1e-3, held_1, allow_1, lag_1), (1e-2, held_10, allow_10, lag_10)):
+        r = ideal_arm_run(probes.walk_entry(name)["user"], probes.stop_time(name), h)
+        assert round(r["held_back_s"], 3) == held and round(r["allowance_s"], 2) == allow
+        assert round(r["max_e_hand_m"], 3) == lag
