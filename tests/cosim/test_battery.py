@@ -136,6 +136,18 @@ def test_cosim_battery_writes_table_figures_and_prints_the_passes(ssp_dir, tmp_p
     assert bad.returncode == 2 and bad.stderr.startswith("error:") and len(bad.stderr.splitlines()) == 1
 
 
+def test_the_table_has_every_rows_columns_when_the_first_row_lacks_one(tmp_path):
+    # a walk with walls has no admittance bound: its rows lack that column; listed first, it once stopped the
+    # battery (csv: "dict contains fields not in fieldnames") after every run had finished
+    base = dict(method="constrained", step_ms=1.0, error="", duration_s=20.0, passed=False,
+                **{k: 0.0 for k in criteria.TABLE_METRICS}, bound="ok 0.00", bound_infeasible=False)
+    rows = [dict(walk="s2_inside", **base), dict(walk="turn_on_spot", **base, bound_admittance_held_s=0.0)]
+    report.write_table(rows, tmp_path)
+    lines = (tmp_path / "battery.csv").read_text().splitlines()
+    assert lines[0].split(",")[-1] == "bound_admittance_held_s"
+    assert lines[1].endswith(",") and lines[2].endswith(",0.0")
+
+
 # -- metrics that hard stops cannot hide, on synthetic data with known answers -----------------------
 
 def _ring(t, r_demand):

@@ -58,7 +58,7 @@ def pass_summary(rows: List[dict]) -> str:
 def write_table(rows: List[dict], out_dir: Path) -> List[Path]:
     """``battery.csv`` (one row per walk x method x step), ``battery.json``, ``battery.txt``."""
     out_dir.mkdir(parents=True, exist_ok=True)
-    cols = list(rows[0]) if rows else []
+    cols = list(dict.fromkeys(k for r in rows for k in r))   # every row's (walls: no admittance bound)
     p_csv = out_dir / "battery.csv"
     with open(p_csv, "w", newline="") as f:
         w = csv.DictWriter(f, fieldnames=cols)
