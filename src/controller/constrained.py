@@ -251,6 +251,8 @@ class ConstrainedPlanner(RelaxedLevel, EdgeBudget, Reversal):
     def _plan(self, px, py, ex, ey):
         """The chosen direction: ``(target, r_t, body_c, om)`` (C2-C6, C8); sets ``level, feasible``."""
         self._edge_update(px, py)
+        if self.level >= 2 and self._choice_stands(px, py, ex, ey):
+            return self._plan_out                       # standing, the hand and head where they were (C9)
         bx, by = ex - px, ey - py
         d = _sqrt(bx * bx + by * by)
         body_c = _atan2(by, bx) if d > EPS_DIST else self.phi + _PI
@@ -262,9 +264,15 @@ class ConstrainedPlanner(RelaxedLevel, EdgeBudget, Reversal):
         if self.v_walk < self.v_hold:
             pref = self.phi_out
         self.phi_pref = pref
-        # hand predicted T_box ahead on the current curvature (C5); the whole set-up turns by rot
         v = self.v_walk
         om = v * self.k
+        # at the relaxed level (C9) the full levels are tried again only with its whole grid (when
+        # _full_due): in between, the last choice's neighbourhood follows the optimum
+        if self.level >= 2 and not self._full_due(px, py, ex, ey):
+            target, r_t, self.level = self._search(px, py, ex, ey, body_c, d)
+            self.feasible = False
+            return target, r_t, body_c, om
+        # hand predicted T_box ahead on the current curvature (C5); the whole set-up turns by rot
         Tb = self.T_box
         rot = om * Tb
         if rot * rot > 1e-12:
@@ -296,12 +304,7 @@ class ConstrainedPlanner(RelaxedLevel, EdgeBudget, Reversal):
         # allowed direction closest to the preference (C2, C3, C5): radius r_opt first, then the
         # other radii; if none, without the predicted box, then with the body only
         target, r_t, level = None, self.r_opt, 0
-        # at the relaxed level (C9) the full levels are tried again only with its whole grid (when
-        # _full_due): in between, the last choice's neighbourhood follows the optimum
-        levels = (0, 1)
-        if self.level >= 2 and not self._full_due(px, py, ex, ey):
-            levels = ()
-        for level in levels:
+        for level in (0, 1):
             for j in range(len(self.radii)):
                 rr = self.radii[j]
                 arcs = [(body_c, self._half_angle(j, d))]

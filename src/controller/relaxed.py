@@ -23,10 +23,15 @@ _TWO_PI = 2.0 * math.pi
 _atan2, _cos, _sin, _sqrt, _hypot = math.atan2, math.cos, math.sin, math.sqrt, math.hypot
 
 
+_OUT = object()                                      # a direction no candidate can reach (_search)
+
 #: The whole grid (C9) follows a move of the hand or the head by more than this since the last one, m.
 S_SEARCH = 0.05
 #: ... and comes at least this often, s.
 T_SEARCH_MAX = 0.5
+#: Standing, the last choice's neighbourhood follows a move of the hand or the head by more than this
+#: since its last search; in between the choice stands, m.
+S_FOLLOW = 0.01
 
 
 class RelaxedLevel:
@@ -52,6 +57,7 @@ class RelaxedLevel:
         self.T_relax = 0.3                           # s, look-ahead of the relaxed level
         self.T_search, self._t_search = 0.1, 0.0      # s, the relaxed level's whole grid at most this often
         self._full_at = None                         # hand and head at the last whole grid
+        self._nb_at = None                           # standing: hand and head at the last search
         self._arm = (float(p.l1), float(p.l2), float(p.r_body), float(p.r_ppu_body), float(p.r_link))
 
     def _full_due(self, px, py, ex, ey):
@@ -72,6 +78,19 @@ class RelaxedLevel:
         s2 = S_SEARCH * S_SEARCH
         return ((px - hx) * (px - hx) + (py - hy) * (py - hy) > s2
                 or (ex - gx) * (ex - gx) + (ey - gy) * (ey - gy) > s2)
+
+    def _choice_stands(self, px, py, ex, ey):
+        """True where the last relaxed choice stands at this choice (C9): standing (walking slower than
+        ``v_hold``), between two whole grids, the hand ``(px, py)`` and the head ``(ex, ey)`` within
+        ``S_FOLLOW`` of where they were at the last search.  Walking at 0.5 m/s or faster the hand moves
+        ``S_FOLLOW`` within one ``T_plan``: the neighbourhood follows it every time.
+        """
+        if self._nb_at is None or self.v_walk >= self.v_hold or self._full_due(px, py, ex, ey):
+            return False
+        hx, hy, gx, gy = self._nb_at
+        s2 = S_FOLLOW * S_FOLLOW
+        return ((px - hx) * (px - hx) + (py - hy) * (py - hy) <= s2
+                and (ex - gx) * (ex - gx) + (ey - gy) * (ey - gy) <= s2)
 
     def _ahead(self, px, py):
         """The hand ``T_relax`` ahead, walking on along the heading: ``(qx, qy, walking)``."""
@@ -95,8 +114,6 @@ class RelaxedLevel:
         than ``top`` (the score ``m + bonus - travel`` of :meth:`_search`), before the links' clearance is
         computed.  The search then picks the same candidate as without ``win``.
         """
-        l1, l2, rb, rp, rl = self._arm
-        r_lo, r_hi, cmin = self.r_lo, self.r_hi, self.clear_min
         x0, x1, y0, y1 = self.box_clip
         ca, sa = _cos(a), _sin(a)
         x, y = px + rr * ca, py + rr * sa
@@ -104,11 +121,14 @@ class RelaxedLevel:
             x, y = self._bounded(px, py, x, y, rr)
         ddx, ddy = x - px, y - py
         r2 = _sqrt(ddx * ddx + ddy * ddy)
+        r_lo = self.r_lo
         if r2 < r_lo or r2 > self.r_top:
             return None
         ao = _atan2(ddy, ddx)
-        if abs(wrap(a - ao)) > self.wind_max:
+        if abs((a - ao + _PI) % _TWO_PI - _PI) > self.wind_max:      # wrap(a - ao), written out
             return None
+        l1, l2, rb, rp, rl = self._arm
+        r_hi, cmin = self.r_hi, self.clear_min
         if win is not None:
             # an upper bound of m (1 nm above the PPU disc's clearance covers the rounding of the
             # arm model's own): a candidate whose bound cannot win is not judged further
@@ -131,6 +151,31 @@ class RelaxedLevel:
             m = min(m, c - cmin, r2 - r_lo, r_hi - r2)
         return m
 
+    def _box_view(self, px, py):
+        """The directions from the hand ``(px, py)`` to the clip box: ``(c, lo, hi)``, or None from inside it.
+
+        Every reference the step gives lies in the clip box (C10: clipped or slid into it), so its
+        direction from a hand outside the box is ``c + e`` with ``lo <= e <= hi`` (``c`` the direction
+        to the box's centre, ``lo, hi`` the extreme corners' angles from it, ``hi - lo < pi``).
+        """
+        x0, x1, y0, y1 = self.box_clip
+        if x0 <= px <= x1 and y0 <= py <= y1:
+            return None
+        c = _atan2(0.5 * (y0 + y1) - py, 0.5 * (x0 + x1) - px)
+        es = [wrap(_atan2(y - py, x - px) - c) for x in (x0, x1) for y in (y0, y1)]
+        return c, min(es), max(es)
+
+    def _out_of_view(self, a, view):
+        """True where the direction ``a`` is more than ``wind_max`` (and 1e-9 rad for rounding) from every
+        direction of ``view`` (:meth:`_box_view`): :meth:`_margin` would return None there."""
+        c, lo, hi = view
+        e = wrap(a - c)
+        if lo <= e <= hi:
+            return False
+        gap = lo - e if e < lo else e - hi
+        gap = min(gap, _TWO_PI - (hi - lo) - gap)        # the other way round
+        return gap > self.wind_max + 1e-9
+
     def _search(self, px, py, ex, ey, body_c, d):
         """The relaxed level (C9): ``(target, r_t, level)``, the candidate of the largest margin.
 
@@ -149,19 +194,26 @@ class RelaxedLevel:
         more.  The whole grid is searched every ``T_search`` = 0.1 s while the hand or the head moves
         (more than ``S_SEARCH`` = 5 cm since the last whole grid, :meth:`_full_due`; walking at 0.5 m/s
         or faster, every time) and at least every ``T_SEARCH_MAX`` = 0.5 s; in between only the last
-        choice's neighbourhood, which follows the optimum as the hand moves; and in between the planner
-        does not try the full levels (C2-C5, C8) again either (:meth:`ConstrainedPlanner._plan`).
+        choice's neighbourhood, which follows the optimum as the hand moves (standing, only once the hand
+        or the head has moved ``S_FOLLOW`` = 1 cm since the last search, the neighbourhood's radial step:
+        until then the choice stands, :meth:`_choice_stands`); and in between the planner does not try
+        the full levels (C2-C5, C8) again either (:meth:`ConstrainedPlanner._plan`).
         A candidate whose cheap upper bound (the PPU disc's clearance and the radius margins) cannot
-        beat the best so far is not judged further (``win`` of :meth:`_margin`): the choice is the same.
+        beat the best so far is not judged further (``win`` of :meth:`_margin`), nor is a direction more
+        than ``wind_max`` from every direction of the clip box seen from a hand outside it
+        (:meth:`_box_view`): the choice is the same.
         Level 2 if its margin is >= 0, else 3 (the best there is).  For a user standing (walking slower
         than ``v_hold``) ``r_hi`` is ``r_e - margin_r_stand`` instead: the hand then moves by its wander
         only, and the criteria's band is 2 cm from the stop, so the margin to ``r_e`` counts from 1 cm
         beyond that band, as the clearance's counts from 1 cm beyond its 5 cm (``clear_body_min``).
         """
+        full = self._full_due(px, py, ex, ey)
+        standing = self.v_walk < self.v_hold
+        self._nb_at = (px, py, ex, ey) if standing else None
         po = self.phi_out
         qx, qy, walking = self._ahead(px, py)
         # standing, the hand moves by its wander only: the margin to r_e may count from margin_r_stand
-        self.r_hi = self._r_hi_stand if self.v_walk < self.v_hold else self._r_hi_walk
+        self.r_hi = self._r_hi_stand if standing else self._r_hi_walk
         bx, by = px + d * _cos(body_c), py + d * _sin(body_c)     # the head as the arm model has it
         prune = self.PRUNE
         # the last choice first, with its neighbours, and a bonus: a grid point must be better by
@@ -174,15 +226,23 @@ class RelaxedLevel:
                     cands.append((a0 + da, r0 + dr, 0.005))
         # the whole grid every T_search (and when there is no last choice); in between only the
         # last choice's neighbourhood, which follows the optimum as the hand moves
-        full = self._full_due(px, py, ex, ey)
         if full:
             self._t_search = 0.0
             self._full_at = (px, py, ex, ey)
             cands += [(a, rr, 0.0) for rr in self.radii2 for a in self._dirs2]
         top, top_m, top_raw = None, -1e9, -1e9
+        # per direction (the grid's radii share it): the travel term, or _OUT where the box seen from
+        # the hand lies more than wind_max from it (every candidate there is unreachable, C11)
+        travel = {}
+        view = self._box_view(px, py) if prune else None
         for stage in (0, 1) if full else (1,):
             for a, rr, bonus in cands:
-                tr = 0.01 * abs(self._travel(po, a, body_c))
+                tr = travel.get(a)
+                if tr is None:
+                    tr = travel[a] = (_OUT if view is not None and self._out_of_view(a, view)
+                                      else 0.01 * abs(self._travel(po, a, body_c)))
+                if tr is _OUT:
+                    continue
                 m = self._margin(a, rr, px, py, qx, qy, d, body_c, walking, top_m - bonus - 0.01,
                                  (bonus, tr, top_m, bx, by) if prune else None)
                 if m is None:

@@ -344,8 +344,10 @@ def run_all(ssp_dir: Path, out: Path, horizon: float = 5.0, repeat: int = 3) -> 
     result["profile"] = profile(ssp_dir, min(horizon, 2.0))
     from .prepositioner import corner_rows, per_method
     result["prepositioner"] = per_method(horizon, repeat=repeat)
-    result["prepositioner_corner"] = per_method(horizon, repeat=repeat, rows=corner_rows(max(200, int(horizon * 400))),
-                                                methods=("rope", "constrained"))
+    # standing at the corner: the first second untimed (the replay's jump to the corner settles)
+    corner = corner_rows(1000 + max(200, int(horizon * 400)))
+    result["prepositioner_corner"] = per_method(horizon, repeat=repeat, rows=corner,
+                                                methods=("rope", "constrained"), warmup=1000)
 
     from . import runner_targets
 
@@ -421,8 +423,8 @@ def run_all(ssp_dir: Path, out: Path, horizon: float = 5.0, repeat: int = 3) -> 
           "\n## Prepositioner step per method (replayed S1 inputs, component only; issue #15: constrained "
           "<= 2x rope)\n",
           _table(result["prepositioner"], ["method", "us_per_step", "ratio_to_rope"]),
-          "\n## Prepositioner step at method 4's relaxed level (standing at the box corner, the hand beyond it: "
-          "every choice searches, C9; not in S1)\n",
+          "\n## Prepositioner step at method 4's relaxed level (standing at the box corner, the hand beyond it, "
+          "circling by 3 cm; the first second untimed: every choice at the relaxed level, C9; not in S1)\n",
           _table(result["prepositioner_corner"], ["method", "us_per_step", "ratio_to_rope"])]
     if extra:
         from .study import study_targets

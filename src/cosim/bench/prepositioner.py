@@ -7,7 +7,9 @@ load on the machine), best of ``repeat``, is reported with its ratio to the rope
 Issue #15 asks the constrained method to cost at most twice the rope method.  S1 never needs
 method 4's relaxed level (C9), which searches directions and radii at each choice; its cost is
 the second table, from a user standing at the box's corner with the hand beyond it (the end of
-``s2_inside``, the hand circling by 3 cm), where every choice is made at that level.
+``s2_inside``, the hand circling by 3 cm), where every choice is made at that level; its first second
+is replayed untimed: the fused head settles from the replay's jump to the corner, which the heading
+rope first takes for walking (``v_walk`` above ``v_hold`` for 0.75 s).
 """
 from __future__ import annotations
 
@@ -66,11 +68,11 @@ def corner_rows(n: int, dt: float = 1e-3) -> List[tuple]:
 
 
 def per_method(horizon: float = 5.0, dt: float = 1e-3, repeat: int = 3, rows=None,
-               methods=None) -> List[dict]:
+               methods=None, warmup: int = 0) -> List[dict]:
     """Prepositioner cost per step for every method of :data:`cosim.scenarios.METHODS`.
 
     ``rows`` replaces the recorded S1 inputs (e.g. :func:`corner_rows`); ``methods`` limits the
-    methods (names).
+    methods (names); the first ``warmup`` rows are replayed untimed (the component's state settles).
     """
     from ..model.scenarios import METHODS
 
@@ -85,11 +87,14 @@ def per_method(horizon: float = 5.0, dt: float = 1e-3, repeat: int = 3, rows=Non
             c = cls(**dict(params, method=code))
             c.initialize()
             d = c.__dict__
-            t0 = time.process_time()
-            for k, vals in enumerate(rows):
+            for k, vals in enumerate(rows[:warmup]):
                 d.update(zip(_INPUTS, vals))
                 c.step(k * dt, dt)
-            best[name] = min(best[name], (time.process_time() - t0) / len(rows))
+            t0 = time.process_time()
+            for k, vals in enumerate(rows[warmup:], warmup):
+                d.update(zip(_INPUTS, vals))
+                c.step(k * dt, dt)
+            best[name] = min(best[name], (time.process_time() - t0) / (len(rows) - warmup))
     out = [{"method": name, "us_per_step": best[name] * 1e6} for name, _ in chosen]
     rope = next((r["us_per_step"] for r in out if r["method"] == "rope"), None)
     for r in out:
