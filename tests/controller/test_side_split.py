@@ -8,6 +8,7 @@ from controller.reachability import elbows_array
 from controller.side_split import causal_sides
 from interface import geometry as geo
 from plant.kinematics import elbows
+from scripted_walks import turns
 
 
 def test_elbows_array_is_the_plants_elbows():
@@ -21,24 +22,12 @@ def test_elbows_array_is_the_plants_elbows():
     assert np.allclose(got, want, atol=1e-12, rtol=0.0)
 
 
-def _turns(head, hand_dist=0.45, rate=1.5, dt=0.01, stand=0.2):
-    """Two scripted walks: the user stands facing +x (hand ``hand_dist`` ahead), then turns 180 degrees
-    on the spot at ``rate`` to the left or to the right; alike until the turn starts."""
-    n0, n1 = int(round(stand / dt)), int(round(math.pi / rate / dt))
-    out = {}
-    for name, s in (("left", 1.0), ("right", -1.0)):
-        ang = np.concatenate([np.zeros(n0), s * rate * dt * np.arange(1, n1 + 1), np.full(n0, s * math.pi)])
-        hand = np.stack([head[0] + hand_dist * np.cos(ang), head[1] + hand_dist * np.sin(ang)], axis=1)
-        out[name] = dict(t=dt * np.arange(len(ang)), hand=hand, head=np.tile(head, (len(ang), 1)), r_body=0.25)
-    return out
-
-
 def test_a_turn_on_the_spot_with_the_hand_beyond_the_box_edge_needs_the_side_it_turns_to():
     # head 0.3 m inside x_max, hand 0.15 m beyond it (as the battery's turn_on_spot): the PPU is either
     # left (north) or right (south) of the hand; from the south the left turn leaves no admissible PPU
     # position, whatever the PPU's speed, and from the north the right turn
     head = (geo.BOX_X_MAX - 0.30, 0.5 * (geo.BOX_Y_MIN + geo.BOX_Y_MAX))
-    r = causal_sides(_turns(head), step=0.015)
+    r = causal_sides(turns(head), step=0.015)
     ys = [c["y"] for c in r["components"]]
     assert len(ys) == 2 and min(ys) < head[1] < max(ys)
     north, south = (0, 1) if ys[0] > ys[1] else (1, 0)
@@ -54,12 +43,12 @@ def test_the_same_turn_with_the_hand_inside_the_box_can_be_served_from_one_state
     # in the middle of the box (the PPU can stay ahead of the hand), and at the edge with the hand 0.15 m
     # inside it (two sides again, but from either the PPU can follow either swing): not infeasible
     head = (x_head, 0.5 * (geo.BOX_Y_MIN + geo.BOX_Y_MAX))
-    r = causal_sides(_turns(head), step=0.015)
+    r = causal_sides(turns(head), step=0.015)
     assert not r["infeasible"]
     assert any(a is None and b is None for a, b in zip(r["empty_at_s"]["left"], r["empty_at_s"]["right"]))
 
 
 def test_the_walks_must_part():
-    w = _turns((2.0, 2.0))
+    w = turns((2.0, 2.0))
     with pytest.raises(ValueError):
         causal_sides({"a": w["left"], "b": w["left"]})

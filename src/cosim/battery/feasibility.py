@@ -9,11 +9,16 @@
   of the battery, a fraction of a second a walk (not cached); also for the probe walks.
 
 A walk is shown infeasible when either bound is broken (at every step for the admittance bound).
+Beside them, a fact about two walks together: for each pair of :data:`CAUSAL_PAIRS` (walks alike until the
+user's turn shows its direction) :func:`controller.side_split.causal_sides` tells whether one state at the
+split serves both with the handle at its goal (F7; cached like the sound bound, about a minute a pair);
+when not, no causal prepositioner passes both (``causal_pair``), though each alone may be feasible.
 """
 from __future__ import annotations
 
 import hashlib
 import json
+from functools import partial
 from pathlib import Path
 from typing import Dict, Optional, Sequence
 
@@ -29,15 +34,48 @@ IDEAL = dict(dt=0.01, e_tol=0.0, time_relax=False)
 #: within the admittance's 0.98 m/s (AD8; joints at 1.2 rad/s, ``r_opt`` 1.2 rad/s = 0.97 m/s) with the
 #: hand at its goal?  The lattice step matches the rate (3 degrees per 43 ms = 1.22 rad/s).
 AD8 = dict(dt=0.043, e_tol=0.0, time_relax=False, omega_max=1.2, k_omega=1.0)
+#: Pairs of battery walks that agree until the user's turn shows its direction (F6, F7): a causal
+#: prepositioner is in one state on both at the split.  (The probe ``out_and_back`` and its mirror are no
+#: battery walks.)
+CAUSAL_PAIRS = (("turn_on_spot", "turn_on_spot_right"),)
+#: The options of :func:`pair_summary`: the walks sampled every 10 ms, the good set on a 1 cm grid over
+#: the box, components of fewer than 10 cells at the split left out (F7's numbers).
+SIDES = dict(dt=0.01, step=0.01, min_cells=10)
 
 
-def _key(walk: str, opts: dict) -> str:
+def _walk_params(walk: str) -> dict:
+    """The walk's user and plant parameters (what its samples depend on), sorted by name."""
     from ..model.scenarios import scenario_parameters
 
-    p = {k: v for k, v in sorted(scenario_parameters(f"walk_{walk}").items())
-         if k.startswith(("UserModel.", "Plant."))}
-    blob = json.dumps(dict(p=p, o=opts, v=VERSION), sort_keys=True, default=str)
-    return hashlib.sha256(blob.encode()).hexdigest()[:12]
+    return {k: v for k, v in sorted(scenario_parameters(f"walk_{walk}").items())
+            if k.startswith(("UserModel.", "Plant."))}
+
+
+def _cached(cache_dir, stem: str, key: dict, compute) -> dict:
+    """``compute()``'s JSON summary, kept in ``<cache_dir>/<stem>-<hash>.json``.
+
+    Parameters
+    ----------
+    cache_dir : path-like or None
+        Cache folder (None: always computed, nothing stored).
+    stem : str
+        The file's name before the hash (the walk or the pair).
+    key : dict
+        What the summary depends on (walk parameters, options); hashed with :data:`VERSION`.
+    compute : callable
+        Returns the summary (a JSON-serialisable dict) when it is not in the cache.
+    """
+    path = None
+    if cache_dir is not None:
+        blob = json.dumps(dict(key, v=VERSION), sort_keys=True, default=str)
+        path = Path(cache_dir) / f"{stem}-{hashlib.sha256(blob.encode()).hexdigest()[:12]}.json"
+        if path.is_file():
+            return json.loads(path.read_text())
+    s = compute()
+    if path is not None:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        path.write_text(json.dumps(s, indent=1, allow_nan=True) + "\n")
+    return s
 
 
 def walk_summary(walk: str, cache_dir="build/feasibility", opts: Optional[dict] = None) -> dict:
@@ -55,23 +93,63 @@ def walk_summary(walk: str, cache_dir="build/feasibility", opts: Optional[dict] 
     from controller.feasibility import walk_bound
 
     opts = dict(SOUND if opts is None else opts)
-    path = None
-    if cache_dir is not None:
-        path = Path(cache_dir) / f"{walk}-{_key(walk, opts)}.json"
-        if path.is_file():
-            return json.loads(path.read_text())
-    s = walk_bound(walk, **opts).summary()
-    s = {k: (bool(v) if isinstance(v, bool) else float(v)) for k, v in s.items()}
-    s["walk"] = walk
-    if path is not None:
-        path.parent.mkdir(parents=True, exist_ok=True)
-        path.write_text(json.dumps(s, indent=1, allow_nan=True) + "\n")
-    return s
+
+    def compute():
+        s = walk_bound(walk, **opts).summary()
+        s = {k: (bool(v) if isinstance(v, bool) else float(v)) for k, v in s.items()}
+        s["walk"] = walk
+        return s
+
+    return _cached(cache_dir, walk, dict(p=_walk_params(walk), o=opts), compute)
 
 
-def _fill(args):
-    walk, cache_dir, opts = args
-    return walk_summary(walk, cache_dir, opts)
+def sides_summary(samples: Dict[str, dict], step: float = 0.01, min_cells: int = 10) -> dict:
+    """:func:`controller.side_split.causal_sides` of two walks' samples, with their names (``walks``).
+
+    Returns
+    -------
+    dict
+        ``walks`` (the two names), ``t_split_s``, ``components`` (cells, mean x and y at the split),
+        ``empty_at_s`` (walk -> per component: when its region empties, or None) and ``infeasible``
+        (every component empties on one of the walks: no causal prepositioner passes both with the
+        handle at its goal).
+    """
+    from controller.side_split import causal_sides
+
+    return dict(causal_sides(samples, step=step, min_cells=min_cells), walks=list(samples))
+
+
+def pair_summary(walk_a: str, walk_b: str, cache_dir="build/feasibility", opts: Optional[dict] = None) -> dict:
+    """:func:`sides_summary` of a pair of battery walks, alone with the handle at its goal (from the cache
+    when there).
+
+    Parameters
+    ----------
+    walk_a, walk_b : str
+        Walks of :data:`cosim.model.walks.WALKS` that agree until a time (:data:`CAUSAL_PAIRS`).
+    cache_dir : path-like or None
+        Cache folder (None: no cache); the file is ``sides-<a>+<b>-<key>.json``, ``key`` a hash of
+        both walks' parameters, the options and :data:`VERSION`.
+    opts : dict, optional
+        ``dt`` (the walks' sample interval, :func:`controller.feasibility.walk_samples`) and the options
+        of :func:`sides_summary` (default :data:`SIDES`).
+    """
+    from controller.feasibility import walk_samples
+
+    opts = dict(SIDES if opts is None else opts)
+    kw = {k: v for k, v in opts.items() if k != "dt"}
+    return _cached(cache_dir, f"sides-{walk_a}+{walk_b}",
+                   dict(p={w: _walk_params(w) for w in (walk_a, walk_b)}, o=opts),
+                   lambda: sides_summary({w: walk_samples(w, opts["dt"]) for w in (walk_a, walk_b)}, **kw))
+
+
+def pairs_in(walks: Sequence[str]) -> list:
+    """The pairs of :data:`CAUSAL_PAIRS` with both walks in ``walks``."""
+    return [p for p in CAUSAL_PAIRS if set(p) <= set(walks)]
+
+
+def _fill(task):
+    return task()
 
 
 def admittance_summary(name: str) -> dict:
@@ -106,12 +184,18 @@ def admittance_summary(name: str) -> dict:
 
 def bounds(walks: Sequence[str], cache_dir="build/feasibility", log=None, ideal: bool = False,
            workers: int = 1, sound: bool = True) -> Dict[str, dict]:
-    """``walk -> {"sound": summary[, "ideal": summary], "admittance": summary}`` for the battery table.
+    """``walk -> {"sound": summary[, "ideal": summary], "admittance": summary[, "pairs": [...]]}`` for the
+    battery table.
 
-    With ``workers > 1`` the walks not in the cache are computed on that many processes first;
-    ``sound`` False leaves the geometric bound out (the probes: only the admittance bound).
+    ``pairs``: per pair of :data:`CAUSAL_PAIRS` with both walks in ``walks``, its :func:`pair_summary` and
+    ``other`` (the pair's other walk).  With ``workers > 1`` the walks and pairs not in the cache are
+    computed on that many processes first; ``sound`` False leaves the geometric bound and the pairs out
+    (the probes: only the admittance bound).
     """
-    todo = [(w, cache_dir, o) for w in walks for o in ((SOUND, IDEAL) if ideal else (SOUND,))] if sound else []
+    pairs = pairs_in(walks) if sound else []
+    opts = ((SOUND, IDEAL) if ideal else (SOUND,)) if sound else ()
+    todo = ([partial(walk_summary, w, cache_dir, o) for w in walks for o in opts]
+            + [partial(pair_summary, a, b, cache_dir) for a, b in pairs])
     if workers > 1 and cache_dir is not None and len(todo) > 1:
         import multiprocessing
         from concurrent.futures import ProcessPoolExecutor
@@ -133,7 +217,30 @@ def bounds(walks: Sequence[str], cache_dir="build/feasibility", log=None, ideal:
                 + (f"{'; ' if sound else ''}admittance: held back {a['held_back_s']:.2f} s of {a['allowance_s']:.2f} s)"
                    if a["judged"] else f"{'; ' if sound else ''}admittance: not judged, walls)")
                 + (f"; ideal hand {out[w]['ideal']['bad_s']:.2f} s" if sound and ideal else ""))
+    for a, b in pairs:
+        p = pair_summary(a, b, cache_dir)
+        add_pair(out, p)
+        if log:
+            log(f"  {_pair_line(p)}")
     return out
+
+
+def add_pair(by_walk: Dict[str, dict], pair: dict) -> None:
+    """Give both walks of a :func:`sides_summary` (in ``by_walk``, in place) the pair, with ``other``."""
+    a, b = pair["walks"]
+    for w, other in ((a, b), (b, a)):
+        by_walk[w].setdefault("pairs", []).append(dict(pair, other=other))
+
+
+def _pair_line(p: dict) -> str:
+    """One line on a pair's :func:`sides_summary`: the verdict, the split, each component's fate."""
+    parts = []
+    for i, c in enumerate(p["components"]):
+        fates = [f"on {w} " + ("never" if (t := p["empty_at_s"][w][i]) is None else f"at {t:.2f} s")
+                 for w in p["walks"]]
+        parts.append(f"part at y = {c['y']:.2f} m ({c['cells']} cells) empty " + ", ".join(fates))
+    return (f"causal pair {' / '.join(p['walks'])}: {'INFEASIBLE' if p['infeasible'] else 'not shown infeasible'}"
+            f" with the handle at its goal (F7), split at {p['t_split_s']:.2f} s; " + "; ".join(parts))
 
 
 def _infeasible(b: dict) -> bool:
@@ -141,7 +248,11 @@ def _infeasible(b: dict) -> bool:
 
 
 def attach(rows, by_walk: Dict[str, dict]) -> None:
-    """Add the bound's columns to the battery rows (in place)."""
+    """Add the bound's columns to the battery rows (in place).
+
+    ``causal_pair`` (the rows of a walk of a pair :func:`bounds` computed): the pair's other walk when no
+    causal prepositioner passes both with the handle at its goal, else empty.
+    """
     for r in rows:
         b = by_walk.get(r["walk"])
         if not b:
@@ -156,6 +267,8 @@ def attach(rows, by_walk: Dict[str, dict]) -> None:
         r["bound_infeasible"] = _infeasible(b)
         if "ideal" in b:
             r["bound_ideal_bad_s"] = b["ideal"]["bad_s"]
+        if "pairs" in b:   # the pair is a fact of its own: each walk alone stays as bound_infeasible says
+            r["causal_pair"] = " ".join(p["other"] for p in b["pairs"] if p["infeasible"])
 
 
 def verdict(b: Optional[dict]) -> str:

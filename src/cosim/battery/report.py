@@ -52,7 +52,41 @@ def pass_summary(rows: List[dict]) -> str:
         inf = [w for w, r in walks.items() if r["bound_infeasible"]]
         out.append(f"shown infeasible for any prepositioner (controller.feasibility, controller.admittance_bound): "
                    f"{', '.join(inf) or 'none'} of {len(walks)} walks")
+    out += causal_pair_summary(rows)
     return "\n".join(out)
+
+
+def causal_pairs(rows: List[dict]) -> List[tuple]:
+    """The causally infeasible pairs the rows' ``causal_pair`` column names, in the rows' order."""
+    seen = {}
+    for r in rows:
+        for other in (r.get("causal_pair") or "").split():
+            seen.setdefault(frozenset((r["walk"], other)), (r["walk"], other))
+    return list(seen.values())
+
+
+def causal_pair_summary(rows: List[dict]) -> List[str]:
+    """Per causally infeasible pair (F7, ``causal_pair``): the fact, and which of its walks each method
+    passes at each step (none when the rows lack the column)."""
+    from ..model.scenarios import METHODS
+
+    out = []
+    steps = sorted({r["step_ms"] for r in rows})
+    for a, b in causal_pairs(rows):
+        out.append(f"no causal prepositioner passes both {a} and {b} with the handle at its goal "
+                   f"(F7, controller.side_split): a method passes at most one of them unless its handle lags its goal")
+        cells, one = [], 0
+        for m in [m for m in METHODS if any(r["method"] == m for r in rows)]:
+            for h in steps:
+                sel = {r["walk"]: r for r in rows if r["method"] == m and r["step_ms"] == h and r["walk"] in (a, b)}
+                if len(sel) < 2:
+                    continue
+                ok = [w for w in (a, b) if sel[w]["passed"]]
+                one += bool(ok)
+                cells.append(f"{m} {h:g} ms " + (ok[0] if len(ok) == 1 else "neither" if not ok
+                                                 else "both (so the handle was off its goal)"))
+        out.append(f"  {a} / {b}: at least one passed by {one} of {len(cells)} method x step: " + "; ".join(cells))
+    return out
 
 
 def write_table(rows: List[dict], out_dir: Path) -> List[Path]:

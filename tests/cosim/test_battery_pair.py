@@ -1,0 +1,132 @@
+"""The battery's causal pairs (F7): two walks alike until a turn shows its direction, in the rows and the summary."""
+from __future__ import annotations
+
+import csv
+import math
+import time
+
+import numpy as np
+import pytest
+
+from cosim.battery import feasibility as fb
+from cosim.battery.criteria import TABLE_METRICS
+from cosim.battery.report import format_table, pass_summary, write_table
+from cosim.model.walks import WALKS
+from interface import geometry as geo
+from scripted_walks import turns
+
+MIDDLE_Y = 0.5 * (geo.BOX_Y_MIN + geo.BOX_Y_MAX)
+
+
+def _row(walk, method, passed, step_ms=10.0):
+    r = dict(walk=walk, method=method, step_ms=step_ms, seeds=1, error="", duration_s=5.0, passed=passed, failed="")
+    r.update({k: 0.1 for k in TABLE_METRICS})
+    return r
+
+
+def _by_walk(pair, walks):
+    """The bounds of ``walks`` (each alone feasible) with ``pair`` added as :func:`cosim.battery.feasibility.bounds`
+    adds it."""
+    by_walk = {w: {"sound": dict(bad_s=0.0, allowance_s=0.3, infeasible=False)} for w in walks}
+    fb.add_pair(by_walk, pair)
+    return by_walk
+
+
+def test_the_declared_pairs_are_battery_walks_not_probes():
+    assert fb.CAUSAL_PAIRS and all(a in WALKS and b in WALKS and a != b for a, b in fb.CAUSAL_PAIRS)
+    assert ("turn_on_spot", "turn_on_spot_right") in fb.CAUSAL_PAIRS
+    assert fb.pairs_in(["turn_on_spot", "circle_ccw"]) == []
+    assert fb.pairs_in(["turn_on_spot_right", "zigzag", "turn_on_spot"]) == [("turn_on_spot", "turn_on_spot_right")]
+
+
+def test_a_turn_pair_with_the_hand_beyond_the_box_edge_is_a_causal_pair_in_rows_table_and_summary(tmp_path):
+    # the scripted turns of test_side_split, hand 0.15 m beyond x_max: each side of the body serves one turn
+    pair = fb.sides_summary(turns((geo.BOX_X_MAX - 0.30, MIDDLE_Y)), step=0.015)
+    assert pair["walks"] == ["left", "right"] and pair["infeasible"]
+    rows = [_row("left", "rope", False), _row("right", "rope", False),
+            _row("left", "constrained", True), _row("right", "constrained", False),
+            _row("left", "fused", True), _row("right", "fused", True),
+            _row("circle", "constrained", True)]
+    fb.attach(rows, _by_walk(pair, ["left", "right", "circle"]))
+    assert [r.get("causal_pair") for r in rows] == ["right", "left"] * 3 + [None]
+    assert not any(r["bound_infeasible"] for r in rows)            # the pair is a fact of its own
+    summary = pass_summary(rows)
+    assert ("no causal prepositioner passes both left and right with the handle at its goal "
+            "(F7, controller.side_split)") in summary
+    line = [x for x in summary.splitlines() if x.startswith("  left / right:")]
+    assert line == ["  left / right: at least one passed by 2 of 3 method x step: rope 10 ms neither; "
+                    "fused 10 ms both (so the handle was off its goal); constrained 10 ms left"]
+    assert "pass" in format_table(rows).splitlines()[0]
+    write_table(rows, tmp_path)
+    with open(tmp_path / "battery.csv", newline="") as f:
+        back = list(csv.DictReader(f))
+    assert [r["causal_pair"] for r in back] == ["right", "left"] * 3 + [""]
+    assert all(set(r) == set(back[0]) for r in back)
+    assert summary in (tmp_path / "battery.txt").read_text()
+
+
+def test_the_same_turns_with_the_hand_inside_the_box_are_no_causal_pair():
+    # the hand 0.15 m inside the box edge: one state serves both turns, the column is empty, no line
+    pair = fb.sides_summary(turns((geo.BOX_X_MAX - 0.60, MIDDLE_Y)), step=0.015)
+    assert not pair["infeasible"]
+    rows = [_row("left", "constrained", True), _row("right", "constrained", True)]
+    fb.attach(rows, _by_walk(pair, ["left", "right"]))
+    assert [r["causal_pair"] for r in rows] == ["", ""]
+    assert "causal" not in pass_summary(rows)
+
+
+def test_without_the_pair_the_rows_have_no_column_and_the_summary_no_line():
+    rows = [_row("turn_on_spot", "constrained", True), _row("turn_on_spot_right", "constrained", False)]
+    fb.attach(rows, {w: {"sound": dict(bad_s=0.0, allowance_s=0.3, infeasible=False)} for w in ("turn_on_spot",)})
+    assert not any("causal_pair" in r for r in rows)
+    assert "causal" not in pass_summary(rows)
+
+
+def test_the_cache_computes_once_per_key(tmp_path):
+    calls = []
+
+    def compute():
+        calls.append(1)
+        return dict(x=len(calls), none=None)
+
+    a = fb._cached(tmp_path, "sides-a+b", dict(p={"a": 1}, o={"step": 0.01}), compute)
+    assert fb._cached(tmp_path, "sides-a+b", dict(p={"a": 1}, o={"step": 0.01}), compute) == a == dict(x=1, none=None)
+    assert fb._cached(tmp_path, "sides-a+b", dict(p={"a": 1}, o={"step": 0.005}), compute)["x"] == 2
+    assert fb._cached(None, "sides-a+b", dict(p={"a": 1}, o={"step": 0.01}), compute)["x"] == 3
+    assert len(list(tmp_path.glob("sides-a+b-*.json"))) == 2
+
+
+@pytest.mark.battery
+def test_no_causal_prepositioner_passes_both_turns_on_the_spot_with_the_handle_at_its_goal(tmp_path):
+    # about a minute on the 2-core machine (every 10 ms sample of both walks on a 1 cm grid)
+    from controller.feasibility import walk_samples
+
+    a, b = fb.CAUSAL_PAIRS[0]
+    t0 = time.perf_counter()
+    p = fb.pair_summary(a, b, tmp_path)
+    wall = time.perf_counter() - t0
+    assert p["walks"] == [a, b] and p["infeasible"]
+    # the split is the last sample at which both walks' hand and head agree
+    wa, wb = walk_samples(a), walk_samples(b)
+    k = int(round(p["t_split_s"] / fb.SIDES["dt"]))
+    same = [np.allclose(wa[x][:k + 1], wb[x][:k + 1]) for x in ("hand", "head")]
+    then = [np.allclose(wa[x][k + 1], wb[x][k + 1]) for x in ("hand", "head")]
+    assert all(same) and not all(then)
+    # two parts, one each side of the body (the hand beyond x_max); each is lost on one turn and serves the other
+    # to the end: the left turn (turn_on_spot) needs the left side (y above the head), the right turn the right
+    y_head = wa["head"][k][1]
+    assert wa["hand"][k][0] > geo.BOX_X_MAX
+    ys = [c["y"] for c in p["components"]]
+    assert len(ys) == 2 and min(ys) < y_head < max(ys)
+    left, right = (0, 1) if ys[0] > ys[1] else (1, 0)
+    assert p["empty_at_s"][a][left] is None and p["empty_at_s"][b][right] is None
+    lost = p["empty_at_s"][a][right], p["empty_at_s"][b][left]
+    assert all(t is not None for t in lost)
+    # lost during the turn (180 degrees at the walk's psi_dot_max), not after it
+    turn_s = math.pi / WALKS[a]["user"]["psi_dot_max"]
+    assert all(p["t_split_s"] < t < p["t_split_s"] + turn_s + 0.5 for t in lost)
+    # kept in the cache: the second call reads it
+    assert len(list(tmp_path.glob(f"sides-{a}+{b}-*.json"))) == 1
+    t0 = time.perf_counter()
+    assert fb.pair_summary(a, b, tmp_path) == p
+    assert time.perf_counter() - t0 < 0.1 * wall
