@@ -96,21 +96,34 @@ def test_the_cache_computes_once_per_key(tmp_path):
     assert len(list(tmp_path.glob("sides-a+b-*.json"))) == 2
 
 
+def test_the_probes_admittance_bound_alone_computes_no_pair():
+    # sound False (the probes' bounds): neither the geometric bound nor the pairs, even with both walks listed
+    by_walk = fb.bounds(list(fb.CAUSAL_PAIRS[0]), cache_dir=None, sound=False)
+    assert all(set(b) == {"admittance"} for b in by_walk.values())
+
+
+@pytest.fixture(scope="module")
+def pair_cache(tmp_path_factory):
+    """One cache folder for the module's battery tests (the pair is computed once)."""
+    return tmp_path_factory.mktemp("bound_cache")
+
+
 @pytest.mark.battery
-def test_no_causal_prepositioner_passes_both_turns_on_the_spot_with_the_handle_at_its_goal(tmp_path):
+def test_no_causal_prepositioner_passes_both_turns_on_the_spot_with_the_handle_at_its_goal(pair_cache):
     # about a minute on the 2-core machine (every 10 ms sample of both walks on a 1 cm grid)
     from controller.feasibility import walk_samples
 
     a, b = fb.CAUSAL_PAIRS[0]
+    tmp_path = pair_cache / "pair"
     t0 = time.perf_counter()
     p = fb.pair_summary(a, b, tmp_path)
     wall = time.perf_counter() - t0
     assert p["walks"] == [a, b] and p["infeasible"]
-    # the split is the last sample at which both walks' hand and head agree
+    # the split is the last sample at which both walks' hand and head agree (the same user model until then)
     wa, wb = walk_samples(a), walk_samples(b)
     k = int(round(p["t_split_s"] / fb.SIDES["dt"]))
-    same = [np.allclose(wa[x][:k + 1], wb[x][:k + 1]) for x in ("hand", "head")]
-    then = [np.allclose(wa[x][k + 1], wb[x][k + 1]) for x in ("hand", "head")]
+    same = [np.array_equal(wa[x][:k + 1], wb[x][:k + 1]) for x in ("hand", "head")]
+    then = [np.array_equal(wa[x][k + 1], wb[x][k + 1]) for x in ("hand", "head")]
     assert all(same) and not all(then)
     # two parts, one each side of the body (the hand beyond x_max); each is lost on one turn and serves the other
     # to the end: the left turn (turn_on_spot) needs the left side (y above the head), the right turn the right
@@ -130,3 +143,18 @@ def test_no_causal_prepositioner_passes_both_turns_on_the_spot_with_the_handle_a
     t0 = time.perf_counter()
     assert fb.pair_summary(a, b, tmp_path) == p
     assert time.perf_counter() - t0 < 0.1 * wall
+
+
+@pytest.mark.battery
+def test_the_bounds_of_the_turn_walks_name_each_other_and_leave_each_walk_feasible(pair_cache):
+    a, b = fb.CAUSAL_PAIRS[0]
+    by_walk = fb.bounds([a, b, "square_ccw"], pair_cache / "pair")
+    assert "pairs" not in by_walk["square_ccw"]
+    assert [p["other"] for p in by_walk[a]["pairs"]] == [b] and [p["other"] for p in by_walk[b]["pairs"]] == [a]
+    rows = [_row(w, "constrained", w == b) for w in (a, b, "square_ccw")]
+    fb.attach(rows, by_walk)
+    assert [r.get("causal_pair") for r in rows] == [b, a, None]
+    # each walk alone is not shown infeasible (the sound bound and the admittance bound): the pair is what is
+    assert not rows[0]["bound_infeasible"] and not rows[1]["bound_infeasible"]
+    assert f"no causal prepositioner passes both {a} and {b}" in pass_summary(rows)
+    assert f"  {a} / {b}: at least one passed by 1 of 1 method x step: constrained 10 ms {b}" in pass_summary(rows)
