@@ -178,9 +178,10 @@ def run_battery(ssp_dir, out_dir, walks=None, method_names=None, step_sizes=None
     ``overrides`` (``Component.name=value``) apply to every run, after the method and the seed.
     With ``bound_cache`` (a folder), each row also gets the walk's feasibility bounds
     (:mod:`cosim.battery.feasibility`: ``bound``, ``bound_bad_s``, ``bound_allowance_s``,
-    ``bound_admittance_held_s``, ``bound_infeasible``); not with ``overrides`` or ``horizon``, which
-    change the walk the bound is about.  ``probes`` (:func:`tasks`; no figures) get the admittance
-    bound only.
+    ``bound_admittance_held_s``, ``bound_infeasible``) and, on the rows of both walks of a causal pair
+    (:data:`cosim.battery.feasibility.CAUSAL_PAIRS`, both in the run), ``causal_pair``; not with
+    ``overrides`` or ``horizon``, which change the walk the bound is about.  ``probes`` (:func:`tasks`; no
+    figures) get the admittance bound only.
     """
     out_dir = Path(out_dir)
     ts = tasks(walks, method_names, step_sizes, horizon, seeds, probes)
