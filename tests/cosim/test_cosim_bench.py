@@ -30,6 +30,10 @@ def test_bench_writes_every_row(ssp_dir, tmp_path):
             assert r[target] in ("met", "missed")
     assert [r["method"] for r in data["prepositioner_corner"]] == ["rope", "constrained"]
     assert all(r["us_per_step"] > 0 for r in data["prepositioner_corner"])
+    from cosim.bench.prepositioner import BENCH_WALKS
+
+    assert [r["walk"] for r in data["prepositioner_walks"]] == list(BENCH_WALKS)
+    assert all(r["steps"] > 0 and r["rope_us"] > 0 and r["constrained_us"] > 0 for r in data["prepositioner_walks"])
     assert data["memory"]["exit_code"] == 0 and data["memory"]["max_rss_MiB"] > 10
     shares = [v["share"] for v in data["profile"].values()]
     assert abs(sum(shares) - 1.0) < 1e-9
@@ -69,7 +73,7 @@ def test_the_corner_replay_puts_method_4_at_its_relaxed_level():
     from cosim.bench.prepositioner import _INPUTS, _record, corner_rows
 
     params, _, cls = _record(0.01, 1e-3)
-    c = cls(**dict(params, method=4))
+    c = cls(**params)
     c.initialize()
     levels = []
     for k, vals in enumerate(corner_rows(600)):
@@ -78,3 +82,25 @@ def test_the_corner_replay_puts_method_4_at_its_relaxed_level():
         levels.append(c._planner.level)
     assert min(levels[20:]) >= 2
     assert c.x_L_min <= c.x_L_ref_x <= c.x_L_max and c.y_L_min <= c.x_L_ref_y <= c.y_L_max
+
+
+def test_the_whole_walk_replay_records_method_4s_own_inputs():
+    # the third table replays what method 4 sees on a walk: the recorded inputs are those of a closed
+    # loop with method 4, so the recorded PPU follows the reference method 4 gives when they are replayed
+    # into it (the PD's lag), not another method's
+    from cosim.bench.prepositioner import _INPUTS, _record
+
+    params, rows, cls = _record(2.0, 1e-3, "walk_square_ccw", method=4)
+    assert len(rows) == 2000 and params["method"] == 4
+    c = cls(**params)
+    c.initialize()
+    refs = []
+    for k, vals in enumerate(rows):
+        c.__dict__.update(zip(_INPUTS, vals))
+        c.step(k * 1e-3, 1e-3)
+        refs.append((c.x_L_ref_x, c.x_L_ref_y))
+    # the PPU (an input) follows the reference the replay gives: within 2 cm (the PD lags 1 cm there;
+    # recorded with the rope method, the PPU is 6 cm off it)
+    ppu = [(r[_INPUTS.index("x_L_x")], r[_INPUTS.index("x_L_y")]) for r in rows]
+    lag = max(((a - x) ** 2 + (b - y) ** 2) ** 0.5 for (a, b), (x, y) in zip(refs[:-1], ppu[1:]))
+    assert lag < 0.02

@@ -348,6 +348,9 @@ def run_all(ssp_dir: Path, out: Path, horizon: float = 5.0, repeat: int = 3) -> 
     corner = corner_rows(1000 + max(200, int(horizon * 400)))
     result["prepositioner_corner"] = per_method(horizon, repeat=repeat, rows=corner,
                                                 methods=("rope", "constrained"), warmup=1000)
+    from .prepositioner import per_walk
+
+    result["prepositioner_walks"] = per_walk(horizon=4.0 * horizon, repeat=repeat)
 
     from . import runner_targets
 
@@ -425,7 +428,10 @@ def run_all(ssp_dir: Path, out: Path, horizon: float = 5.0, repeat: int = 3) -> 
           _table(result["prepositioner"], ["method", "us_per_step", "ratio_to_rope"]),
           "\n## Prepositioner step at method 4's relaxed level (standing at the box corner, the hand beyond it, "
           "circling by 3 cm; the first second untimed: every choice at the relaxed level, C9; not in S1)\n",
-          _table(result["prepositioner_corner"], ["method", "us_per_step", "ratio_to_rope"])]
+          _table(result["prepositioner_corner"], ["method", "us_per_step", "ratio_to_rope"]),
+          "\n## Prepositioner step over whole battery walks (method 4's closed-loop inputs replayed into both "
+          "methods, side by side; the relaxed level where the walk needs it)\n",
+          _table(result["prepositioner_walks"], ["walk", "steps", "rope_us", "constrained_us", "ratio_to_rope"])]
     if extra:
         from .study import study_targets
 

@@ -20,7 +20,9 @@ _INPUTS = ("x_E_x", "x_E_y", "v_E_x", "v_E_y", "x_head_meas_x", "x_head_meas_y",
            "x_L_x", "x_L_y", "v_L_x", "v_L_y")
 
 
-def _record(horizon: float, dt: float):
+def _record(horizon: float, dt: float, scenario: str = "s1_rope", method=None):
+    """The Prepositioner's parameters and inputs per step of a closed-loop run of ``scenario`` (direct
+    backend; ``method`` overrides the scenario's), and the class: ``(params, rows, Prepositioner)``."""
     from controller.prepositioner import Prepositioner
     from ..model.scenarios import consistent_parameters
     from ..model import system
@@ -28,7 +30,7 @@ def _record(horizon: float, dt: float):
     from ..engine.units import DirectUnit
     from collections import namedtuple
 
-    p = consistent_parameters("s1_rope")
+    p = consistent_parameters(scenario, None if method is None else {"Prepositioner.method": method})
     per: Dict[str, dict] = {}
     for k, v in p.items():
         c, n = k.split(".", 1)
@@ -68,16 +70,18 @@ def corner_rows(n: int, dt: float = 1e-3) -> List[tuple]:
 
 
 def per_method(horizon: float = 5.0, dt: float = 1e-3, repeat: int = 3, rows=None,
-               methods=None, warmup: int = 0) -> List[dict]:
+               methods=None, warmup: int = 0, params=None) -> List[dict]:
     """Prepositioner cost per step for every method of :data:`cosim.scenarios.METHODS`.
 
-    ``rows`` replaces the recorded S1 inputs (e.g. :func:`corner_rows`); ``methods`` limits the
-    methods (names); the first ``warmup`` rows are replayed untimed (the component's state settles).
+    ``rows`` replaces the recorded S1 inputs (e.g. :func:`corner_rows`), ``params`` S1's parameters of
+    the component; ``methods`` limits the methods (names); the first ``warmup`` rows are replayed
+    untimed (the component's state settles).
     """
     from ..model.scenarios import METHODS
 
-    params, s1_rows, cls = _record(horizon if rows is None else 0.01, dt)
+    s1_params, s1_rows, cls = _record(horizon if rows is None else 0.01, dt)
     rows = s1_rows if rows is None else rows
+    params = s1_params if params is None else params
     chosen = [(name, code) for name, code in METHODS.items() if methods is None or name in methods]
     best = {name: float("inf") for name, _ in chosen}
     # the methods take turns within each repeat, so that a change of the machine's load during the
@@ -99,4 +103,26 @@ def per_method(horizon: float = 5.0, dt: float = 1e-3, repeat: int = 3, rows=Non
     rope = next((r["us_per_step"] for r in out if r["method"] == "rope"), None)
     for r in out:
         r["ratio_to_rope"] = r["us_per_step"] / rope if rope else None
+    return out
+
+
+#: Battery walks whose whole closed-loop inputs the bench replays (:func:`per_walk`): a circle, the
+#: square's corners, the rectangle's fast corners and the standing end of an inside corner.
+BENCH_WALKS = ("circle_r15_ccw", "square_ccw", "rectangle_cw_fast", "s2_inside")
+
+
+def per_walk(walks=BENCH_WALKS, horizon: float = 20.0, dt: float = 1e-3, repeat: int = 3) -> List[dict]:
+    """Rope and constrained step cost over whole battery walks (the first ``horizon`` seconds).
+
+    The inputs are recorded from a closed-loop run of the walk with method 4 (what method 4 sees,
+    relaxed level included where the walk needs it) and replayed into both methods, side by side.
+    """
+    out = []
+    for walk in walks:
+        params, rows, _ = _record(horizon, dt, f"walk_{walk}", method=4)
+        r = {x["method"]: x for x in per_method(horizon, dt, repeat, rows=rows, methods=("rope", "constrained"),
+                                                 params=params)}
+        out.append({"walk": walk, "steps": len(rows), "rope_us": r["rope"]["us_per_step"],
+                    "constrained_us": r["constrained"]["us_per_step"],
+                    "ratio_to_rope": r["constrained"]["ratio_to_rope"]})
     return out
