@@ -251,8 +251,12 @@ class ConstrainedPlanner(RelaxedLevel, EdgeBudget, Reversal):
     def _plan(self, px, py, ex, ey):
         """The chosen direction: ``(target, r_t, body_c, om)`` (C2-C6, C8); sets ``level, feasible``."""
         self._edge_update(px, py)
-        if self.level >= 2 and self._choice_stands(px, py, ex, ey):
-            return self._plan_out                       # standing, the hand and head where they were (C9)
+        # at the relaxed level (C9) the full levels are tried again only with its whole grid (when
+        # _full_due): in between, the last choice's neighbourhood follows the optimum, and standing the
+        # choice stands while the hand and the head stay where they were
+        between = self.level >= 2 and not self._full_due(px, py, ex, ey)
+        if between and self._choice_stands(px, py, ex, ey):
+            return self._plan_out
         bx, by = ex - px, ey - py
         d = _sqrt(bx * bx + by * by)
         body_c = _atan2(by, bx) if d > EPS_DIST else self.phi + _PI
@@ -266,10 +270,8 @@ class ConstrainedPlanner(RelaxedLevel, EdgeBudget, Reversal):
         self.phi_pref = pref
         v = self.v_walk
         om = v * self.k
-        # at the relaxed level (C9) the full levels are tried again only with its whole grid (when
-        # _full_due): in between, the last choice's neighbourhood follows the optimum
-        if self.level >= 2 and not self._full_due(px, py, ex, ey):
-            target, r_t, self.level = self._search(px, py, ex, ey, body_c, d)
+        if between:
+            target, r_t, self.level = self._search(px, py, ex, ey, body_c, d, full=False)
             self.feasible = False
             return target, r_t, body_c, om
         # hand predicted T_box ahead on the current curvature (C5); the whole set-up turns by rot
@@ -325,7 +327,8 @@ class ConstrainedPlanner(RelaxedLevel, EdgeBudget, Reversal):
             if target is not None:
                 break
         if target is None:
-            target, r_t, level = self._search(px, py, ex, ey, body_c, d)
+            # the whole grid: it is due (not between), or the last level was 0 or 1, with no last choice
+            target, r_t, level = self._search(px, py, ex, ey, body_c, d, full=True)
         else:
             self._last2 = None
         self.level = level

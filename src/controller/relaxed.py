@@ -80,12 +80,13 @@ class RelaxedLevel:
                 or (ex - gx) * (ex - gx) + (ey - gy) * (ey - gy) > s2)
 
     def _choice_stands(self, px, py, ex, ey):
-        """True where the last relaxed choice stands at this choice (C9): standing (walking slower than
-        ``v_hold``), between two whole grids, the hand ``(px, py)`` and the head ``(ex, ey)`` within
-        ``S_FOLLOW`` of where they were at the last search.  Walking at 0.5 m/s or faster the hand moves
-        ``S_FOLLOW`` within one ``T_plan``: the neighbourhood follows it every time.
+        """True where the last relaxed choice stands at this choice (C9), between two whole grids (the
+        caller asks :meth:`_full_due` first): standing (walking slower than ``v_hold``), the hand
+        ``(px, py)`` and the head ``(ex, ey)`` within ``S_FOLLOW`` of where they were at the last search.
+        Walking at 0.5 m/s or faster the hand moves ``S_FOLLOW`` within one ``T_plan``: the
+        neighbourhood follows it every time.
         """
-        if self._nb_at is None or self.v_walk >= self.v_hold or self._full_due(px, py, ex, ey):
+        if self._nb_at is None or self.v_walk >= self.v_hold:
             return False
         hx, hy, gx, gy = self._nb_at
         s2 = S_FOLLOW * S_FOLLOW
@@ -176,7 +177,7 @@ class RelaxedLevel:
         gap = min(gap, _TWO_PI - (hi - lo) - gap)        # the other way round
         return gap > self.wind_max + 1e-9
 
-    def _search(self, px, py, ex, ey, body_c, d):
+    def _search(self, px, py, ex, ey, body_c, d, full=None):
         """The relaxed level (C9): ``(target, r_t, level)``, the candidate of the largest margin.
 
         Where no direction keeps the full margins (C2-C5, C8), the arcs' geometry no longer says
@@ -207,7 +208,8 @@ class RelaxedLevel:
         only, and the criteria's band is 2 cm from the stop, so the margin to ``r_e`` counts from 1 cm
         beyond that band, as the clearance's counts from 1 cm beyond its 5 cm (``clear_body_min``).
         """
-        full = self._full_due(px, py, ex, ey)
+        if full is None:
+            full = self._full_due(px, py, ex, ey)
         standing = self.v_walk < self.v_hold
         self._nb_at = (px, py, ex, ey) if standing else None
         po = self.phi_out

@@ -108,10 +108,13 @@ def test_standing_the_relaxed_choice_stands_until_the_hand_or_the_head_moves():
     assert pl._choice_stands(3.6 + 0.9 * R.S_FOLLOW, 0.15, 3.2, 0.6)
     assert not pl._choice_stands(3.6 + 1.1 * R.S_FOLLOW, 0.15, 3.2, 0.6)
     assert not pl._choice_stands(3.6, 0.15, 3.2, 0.6 + 1.1 * R.S_FOLLOW)
-    pl._t_search = R.T_SEARCH_MAX                    # the whole grid is due: it never waits
+    pl.v_walk = pl.v_hold
     assert not pl._choice_stands(3.6, 0.15, 3.2, 0.6)
-    pl._t_search, pl.v_walk = 0.0, pl.v_hold
-    assert not pl._choice_stands(3.6, 0.15, 3.2, 0.6)
+    # the plan keeps the last one only between two whole grids: once the grid is due it never waits
+    pl.v_walk, pl.level, pl._plan_out = 0.5 * pl.v_hold, 2, "kept"
+    assert pl._plan(3.6, 0.15, 3.2, 0.6) == "kept"
+    pl._t_search = R.T_SEARCH_MAX
+    assert pl._plan(3.6, 0.15, 3.2, 0.6) != "kept"
     # the neighbourhood steps the radius by 1 cm: a hand moved by S_FOLLOW moves its optimum by no more
     assert R.S_FOLLOW <= 0.01
 
