@@ -69,6 +69,14 @@ def corner_rows(n: int, dt: float = 1e-3) -> List[tuple]:
     return out
 
 
+def _replay(c, rows, k0: int, dt: float) -> None:
+    """Set the inputs of each row into the component ``c`` and step it (row ``k0`` at ``t = k0 dt``)."""
+    d = c.__dict__
+    for k, vals in enumerate(rows, k0):
+        d.update(zip(_INPUTS, vals))
+        c.step(k * dt, dt)
+
+
 def per_method(horizon: float = 5.0, dt: float = 1e-3, repeat: int = 3, rows=None,
                methods=None, warmup: int = 0, params=None) -> List[dict]:
     """Prepositioner cost per step for every method of :data:`cosim.scenarios.METHODS`.
@@ -90,14 +98,9 @@ def per_method(horizon: float = 5.0, dt: float = 1e-3, repeat: int = 3, rows=Non
         for name, code in chosen:
             c = cls(**dict(params, method=code))
             c.initialize()
-            d = c.__dict__
-            for k, vals in enumerate(rows[:warmup]):
-                d.update(zip(_INPUTS, vals))
-                c.step(k * dt, dt)
+            _replay(c, rows[:warmup], 0, dt)
             t0 = time.process_time()
-            for k, vals in enumerate(rows[warmup:], warmup):
-                d.update(zip(_INPUTS, vals))
-                c.step(k * dt, dt)
+            _replay(c, rows[warmup:], warmup, dt)
             best[name] = min(best[name], (time.process_time() - t0) / (len(rows) - warmup))
     out = [{"method": name, "us_per_step": best[name] * 1e6} for name, _ in chosen]
     rope = next((r["us_per_step"] for r in out if r["method"] == "rope"), None)
