@@ -73,7 +73,7 @@ def test_the_corner_replay_puts_method_4_at_its_relaxed_level():
     from cosim.bench.prepositioner import _INPUTS, _record, corner_rows
 
     params, _, cls = _record(0.01, 1e-3)
-    c = cls(**params)
+    c = cls(**dict(params, method=4))
     c.initialize()
     levels = []
     for k, vals in enumerate(corner_rows(600)):
