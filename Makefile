@@ -22,7 +22,7 @@ GEN_SOURCES  := $(shell find src/interface src/plant src/controller src/user_mod
 export PYTHONPATH := $(CURDIR)/src:$(CURDIR)/fmus
 export MPLBACKEND := Agg
 
-.PHONY: all venv fmus ssp generate run test slow bench battery probes docs clean help examples containers
+.PHONY: all venv fmus ssp generate run test slow bench battery probes docs clean help examples containers tool-libs
 all: fmus ssp
 
 help:
@@ -80,8 +80,18 @@ generate: | $(STAMP)
 run: $(SSP_STAMP)
 	$(PY) -m cosim main --ssp-dir build/ssp --out results
 
+# The third-party hosts the tests use where they find them (tests/thirdparty/test_fmi_tools.py): fmusim needs
+# Debian's libxml2, libminizip1 and libsundials-cvode6 (../shared/tools/README.md), installed here when the
+# tool is there and its libraries are not, as python3-venv and gcc are for the venv.
+FMUSIM := $(firstword $(wildcard $(if $(HMI_FMI_TOOLS),$(HMI_FMI_TOOLS)/fmusim) ../shared/tools/fmusim ../../shared/tools/fmusim))
+tool-libs:
+	@if [ -n "$(FMUSIM)" ] && ldd "$(FMUSIM)" | grep -q "not found"; then \
+	  echo "fmusim's libraries are missing; installing Debian's libxml2 libminizip1 libsundials-cvode6"; \
+	  { apt-get update -qq && apt-get install -y -qq libxml2 libminizip1 libsundials-cvode6; } \
+	    || echo "note: they could not be installed; the fmusim tests skip, saying why"; fi
+
 # The linter first (ruff, pinned; configuration in pyproject.toml), then the suite.
-test: $(SSP_STAMP) examples
+test: $(SSP_STAMP) examples tool-libs
 	$(PY) -m ruff check src fmus tests
 	$(PY) -m pytest -q -m "not battery"
 
