@@ -11,7 +11,7 @@ import pytest
 
 from cosim.battery import criteria, report
 from cosim.battery import run as battery
-from cosim.engine import metrics
+from cosim.engine import experiment, metrics
 from cosim.model.scenarios import METHODS, SCENARIOS, scenario_parameters
 from cosim.model.walks import NOISY_SEEDS, STEP_SIZES, WALKS
 from interface import geometry as g
@@ -75,6 +75,21 @@ def test_every_walk_runs_with_every_method(short_runs):
         # virtual wall holds the hand: in S2 the hand presses on the walls)
         if not WALKS[r["walk"]]["walls"]:
             assert a["max_e_hand_m"] < 0.15, (r["walk"], r["method"])
+
+
+def test_a_step_that_does_not_divide_the_walk_runs_its_whole_steps(ssp_dir):
+    # `--step-ms 3` on a 17 s walk: the battery runs the 5666 whole steps (16.998 s), where a single run
+    # refuses the step; a step that divides the walk keeps its end exactly
+    assert battery.whole_steps(17.0, 3e-3) == pytest.approx(16.998, abs=1e-12)
+    assert battery.whole_steps(15.0, 1e-2) == 15.0 and battery.whole_steps(1.0, 7e-3) < 1.0
+    for stop, h in ((17.0, 3e-3), (30.0, 7e-3), (15.0, 1e-2), (0.1, 3e-2), (12.0, 0.007)):
+        t = battery.whole_steps(stop, h)
+        assert stop - h < t <= stop
+        experiment.experiment(0.0, t, h)          # the runner takes it
+    t = battery.tasks(walks=["turn_on_spot"], method_names=["constrained"], step_sizes=[7e-3], horizon=0.3)[0]
+    r = battery.run_task(t, ssp_dir)
+    assert r["error"] is None, r["error"]
+    assert r["stop_time"] == pytest.approx(0.294) and r["metrics"]["all"]["duration_s"] == pytest.approx(0.294)
 
 
 def test_table_and_pass_summary_name_every_walk_and_method(short_runs):

@@ -11,6 +11,7 @@ need, in memory.
 """
 from __future__ import annotations
 
+import math
 import time
 from array import array
 from concurrent.futures import ProcessPoolExecutor
@@ -20,6 +21,7 @@ from typing import Dict, List, Optional, Sequence
 import numpy as np
 
 from ..engine import metrics
+from ..engine.experiment import DIVIDE_TOLERANCE
 from ..errors import CosimError
 from .criteria import aggregate, passes
 from .report import write_breakdown_plots, write_figures, write_table
@@ -92,7 +94,10 @@ def tasks(walks: Optional[Sequence[str]] = None, method_names: Optional[Sequence
     walks, method_names, step_sizes : sequence, optional
         Subsets (default: all walks, all methods, :data:`cosim.model.walks.STEP_SIZES`).
     horizon : float, optional
-        Stop every run at this time, s (default: the walk's stop time).
+        Stop every run at this time, s (default: the walk's stop time).  A step that does not divide the
+        stop time (3 ms on a 17 s walk) runs the whole steps within it (:func:`whole_steps`): the walk's last
+        fraction of a step is left out, where a single run refuses such a step
+        (:func:`cosim.engine.experiment.experiment`).
     seeds : int, optional
         Use at most this many of each walk's seeds.
     probes : bool
@@ -117,10 +122,21 @@ def tasks(walks: Optional[Sequence[str]] = None, method_names: Optional[Sequence
                 raise CosimError(f"no method {m!r}; methods: {', '.join(ms)}")
             for h in step_sizes or STEP_SIZES:
                 for seed in pool[w]["seeds"][:seeds]:
-                    out.append(dict(walk=w, method=m, code=ms[m], step_size=h, seed=seed, stop_time=stop,
+                    out.append(dict(walk=w, method=m, code=ms[m], step_size=h, seed=seed,
+                                    stop_time=whole_steps(stop, h),
                                     overrides=pr.overrides(w)))
     out.sort(key=lambda t: -t["stop_time"] / t["step_size"])
     return out
+
+
+def whole_steps(stop: float, h: float) -> float:
+    """The stop time of a battery run at step ``h``: ``stop`` where ``h`` divides it, else the end of the
+    last whole step within it, ``floor(stop / h) h`` (less than one step short of the walk's end)."""
+    n = stop / h
+    k = round(n)
+    if abs(n - k) <= DIVIDE_TOLERANCE * max(1.0, n):
+        return stop
+    return math.floor(n) * h
 
 
 def run_task(task: dict, ssp_dir, backend: str = "direct", keep_data: bool = False) -> dict:

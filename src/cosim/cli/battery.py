@@ -16,7 +16,9 @@ def add_parser(sub) -> None:
                    help="run the probe walks (cosim.model.probes: battery walks changed, not pass criteria) "
                    "instead of the battery's; the admittance bound only, no figures")
     p.add_argument("--methods", nargs="+", help="only these methods (default: all of cosim.model.scenarios.METHODS)")
-    p.add_argument("--step-ms", nargs="+", type=float, help="step sizes in ms (default: 1 10)")
+    p.add_argument("--step-ms", nargs="+", type=float,
+                   help="step sizes in ms (default: 1 10); a step that does not divide a walk's length runs "
+                   "the whole steps within it")
     p.add_argument("--horizon", type=float, help="stop every run at this time, s (default: the walk's)")
     p.add_argument("--seeds", type=int, help="at most this many seeds per walk")
     p.add_argument("--workers", type=int, default=min(2, os.cpu_count() or 1), help="processes (default 2)")
