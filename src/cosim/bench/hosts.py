@@ -65,14 +65,13 @@ def _stepping(host: str, ssp: Path, horizon: float) -> Callable[[], float]:
             del ex
 
     def ecos():
-        from ..thirdparty.ecos import load_ecospy
+        from ..thirdparty.ecos import load_ecospy, simulation
         from ..thirdparty.layout import layout
 
         ecospy = load_ecospy()
         ecospy.EcosLib.set_log_level("warn")
         sets = layout(ssp).parameter_sets
-        sim = ecospy.EcosSimulation(step_size=1e-3, ssp_path=str(ssp))
-        try:
+        with simulation(ecospy, ssp, 1e-3) as sim:
             if not sim.init(0.0, sets[0] if sets else None):
                 raise RuntimeError("Ecos init failed")
             sim.step(1)
@@ -81,8 +80,6 @@ def _stepping(host: str, ssp: Path, horizon: float) -> Callable[[], float]:
             dt = time.perf_counter() - t
             sim.terminate()
             return dt
-        finally:
-            sim.free()
     return libcosim if host == "libcosim" else ecos
 
 
