@@ -27,7 +27,8 @@ the curve in proportion to the walked curvature ``k`` (eq. 6: ``1/rho``),
 
 with ``psi`` the direction of a short heading rope (length ``L_heading``) dragged by
 the head (the tractrix rule of eq. 7) and ``k`` the rate of change of ``psi`` per
-walked distance, low-passed over ``l_curv``.  Below the walking speed ``v_hold`` (standing,
+walked distance, low-passed over ``l_curv``; a ``|k|`` below ``k_dead`` counts as 0 (a straight
+walk: the tracker's noise alone turns ``k`` that much).  Below the walking speed ``v_hold`` (standing,
 turning on the spot) the preference is the direction the reference has now (hold): a user who
 does not walk needs no PPU motion, and the heading of the last steps says nothing about where
 the hand goes next.  Two more constraints look ahead:
@@ -106,7 +107,7 @@ class ConstrainedPlanner(RelaxedLevel, EdgeBudget, Reversal):
     p : object
         The prepositioner's parameters (attributes ``r_opt, l1, l2, margin_box,
         clear_body, r_body, r_ppu_body, r_link, T_pred, tau_v_pred, L_heading,
-        l_curv, L_turn, theta_max, omega_max, margin_r, T_box, w_travel, w_body, s_start, T_phi,
+        l_curv, L_turn, k_dead, theta_max, omega_max, margin_r, T_box, w_travel, w_body, s_start, T_phi,
         alpha_max, R_circ_max, omega_cap, omega_lead, T_plan, clear_body_min,
         margin_r_min, margin_r_stand, dr_slide, clip_margin, v_hold, wind_max, dpsi_flip``, and C12's
         ``v_on, v_edge, e_edge, v_L_ref_edge, a_L_ref_edge``).
@@ -144,6 +145,7 @@ class ConstrainedPlanner(RelaxedLevel, EdgeBudget, Reversal):
         self.T_pred, self.tau_v = float(p.T_pred), float(p.tau_v_pred)
         self.L_heading, self.l_curv = float(p.L_heading), float(p.l_curv)
         self.L_turn, self.theta_max, self.omega_max = float(p.L_turn), float(p.theta_max), float(p.omega_max)
+        self.k_dead2 = float(p.k_dead) ** 2
         # heading rope: point F dragged by the head on a rope of length L_heading
         self.fx, self.fy = hx0 - self.L_heading * fwd_x, hy0 - self.L_heading * fwd_y
         self.psi = _atan2(fwd_y, fwd_x)
@@ -262,7 +264,9 @@ class ConstrainedPlanner(RelaxedLevel, EdgeBudget, Reversal):
         body_c = _atan2(by, bx) if d > EPS_DIST else self.phi + _PI
         self.centre_dir = _atan2(self.cy - py, self.cx - px)
         # preferred direction (C4)
-        th = self.L_turn * self.k
+        # a curvature within the tracker noise's dead band is a straight walk (C4)
+        kq = self.k
+        th = 0.0 if kq * kq < self.k_dead2 else self.L_turn * kq
         th = self.theta_max if th > self.theta_max else (-self.theta_max if th < -self.theta_max else th)
         pref = self.psi + th
         if self.v_walk < self.v_hold:

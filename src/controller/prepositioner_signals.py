@@ -178,6 +178,11 @@ SIGNALS = flatten(
     P("L_turn", "Real", "m", 2.0,
       "Method 4: the preferred PPU direction is the heading the user will have after walking "
       "L_turn further on the current curvature (eq. C4: psi + L_turn k).", 0.0, 10.0),
+    P("k_dead", "Real", "1/m", 0.3,
+      "Method 4: a walked curvature below this (radius above 1/k_dead) counts as a straight walk for "
+      "the preferred direction (eq. C4): walking straight, the noise of the tracked head turns the "
+      "heading rope's curvature by up to about 0.3 1/m, which otherwise decided the side the PPU gives "
+      "way to at a box edge.", 0.0, 10.0),
     P("theta_max", "Real", "rad", 1.3,
       "Method 4: largest inward turn of the preferred PPU direction (eq. C4).", 0.0, math.pi),
     P("w_travel", "Real", "1", 1.0,

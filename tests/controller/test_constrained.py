@@ -178,6 +178,33 @@ def test_start_up_keeps_every_margin_at_a_short_horizon(ssp_dir, walk, step, hor
     assert dt[d["UserModel.held_back"] > 0.5].sum() <= 0.01 * horizon      # the battery's criterion
 
 
+@pytest.mark.parametrize("step", [3e-3, 7e-3, 1e-2])
+def test_the_side_given_way_to_at_a_box_edge_is_no_tracker_noise(ssp_dir, step):
+    # the noisy square (2 cm tracker noise, 1 % outliers) up to its first corner, a left turn at the
+    # box's bottom-right: walking straight towards the edge, the heading rope's curvature reads up to
+    # 0.3 1/m from the tracker's noise alone, which turned the preference (C4) by up to 0.6 rad and,
+    # plan by plan, flipped the side the PPU gives way to (C6).  On every seed and step the PPU must be
+    # on the room's side (north, where the walk turns) when the hand passes x = 3 m, touch no stop and
+    # keep the body 5 cm clear.  Without the dead band (k_dead = 0) 7 of these 30 runs fail (at 3 and
+    # 7 ms): 2 go round the outside of the corner onto a stop, 5 come within 5 cm of the body or touch a stop
+    from cosim.battery import run as battery
+
+    bad = []
+    for seed in range(1, 11):
+        task = dict(walk="noisy_square", method="constrained", code=4, step_size=step, seed=seed,
+                    stop_time=battery.whole_steps(6.5, step))
+        res = battery.run_task(task, ssp_dir, keep_data=True)
+        assert res["error"] is None, res["error"]
+        d = res["data"]
+        i = int(np.argmax(d["Plant.x_E_x"] > 3.0))
+        side = d["Plant.x_L_y"][i] - d["Plant.x_E_y"][i]
+        stop = d["Plant.at_inner_stop"].any() or d["Plant.at_outer_stop"].any()
+        clear = d["Plant.clearance_user"][1:].min()
+        if side < 0.3 or stop or clear < 0.05:
+            bad.append((seed, round(float(side), 3), bool(stop), round(float(clear), 3)))
+    assert not bad
+
+
 def test_a_user_standing_at_the_box_edge_with_the_hand_beyond_it_gets_a_clear_reachable_ppu():
     # the end of walk turn_on_spot: body centre 5 cm inside the box's x_min, the hand 0.45 m beyond
     # it.  The full margins (8 cm to box and body) leave no direction; the relaxed level (C9) must

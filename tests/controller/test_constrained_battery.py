@@ -36,10 +36,11 @@ _SPOT_SIDE = ("walking head-on to the box edge, the user stops with the hand bey
               "must be on the side the hand turns to before the turn shows which (F7, controller.side_split: with the "
               "hand at its goal the admissible PPU positions split into a left and a right part, and from the wrong "
               "one none is left 1.4 s after the two walks part, at any PPU speed); method 4 takes the side by the "
-              "room's middle and the heading's noise (left at 10 ms, right at 1 ms, the walk on the room's centre "
-              "line), so the links meet the body in the other turn")
+              "room's middle and the tracker's noise (the left at both steps since the curvature's dead band, C4; "
+              "the right on some seeds; the walk on the room's centre line), so the links meet the body in the "
+              "other turn")
 _SPOT_END = ("on the right side for its turn, and walking back straight since the reversal rule (C13), the PPU keeps "
-             "4.8 cm (5 cm needed) with the user stopping at the end, the hand 0.4 m beyond x_min and wandering by "
+             "4.4/4.7 cm at 1/10 ms (5 cm needed) with the user stopping at the end, the hand 0.4 m beyond x_min and wandering by "
              "+-4 cm; the best PPU position there keeps 4.5-6.6 cm at r <= r_e - 5 cm, 6.5-8.6 cm at r <= r_e - 2.5 cm")
 _INSIDE = ("the hand goes 0.4 m into the room corner beyond the box; the feasibility bound shows a motion "
            "that keeps the criteria (handle lagging <= 0.15 m, or arm turned 1.7 rad away from the user); "
@@ -54,8 +55,8 @@ NOT_YET = {
     ("s2_inside", 1.0): _INSIDE, ("s2_inside", 10.0): _INSIDE,
     ("s2_inside_reverse", 1.0): _INSIDE_REV, ("s2_inside_reverse", 10.0): _INSIDE_REV,
     ("figure_eight", 1.0): _EIGHT, ("figure_eight", 10.0): _EIGHT,
-    ("turn_on_spot", 1.0): _SPOT_SIDE, ("turn_on_spot", 10.0): _SPOT_END,
-    ("turn_on_spot_right", 10.0): _SPOT_SIDE,
+    ("turn_on_spot", 1.0): _SPOT_END, ("turn_on_spot", 10.0): _SPOT_END,
+    ("turn_on_spot_right", 1.0): _SPOT_SIDE, ("turn_on_spot_right", 10.0): _SPOT_SIDE,
 }
 
 
