@@ -41,7 +41,8 @@ _SPOT_SIDE = ("walking head-on to the box edge, the user stops with the hand bey
               "other turn")
 _SPOT_END = ("on the right side for its turn, and walking back straight since the reversal rule (C13), the PPU keeps "
              "4.4/4.7 cm at 1/10 ms (5 cm needed) with the user stopping at the end, the hand 0.4 m beyond x_min "
-             "and wandering by +-4 cm; the best PPU position there keeps 4.5-6.6 cm at r <= r_e - 5 cm, 6.5-8.6 cm at r <= r_e - 2.5 cm")
+             "and wandering by +-4 cm; the best PPU position there keeps 4.5-6.6 cm at r <= r_e - 5 cm, 6.5-8.6 cm "
+             "at r <= r_e - 2.5 cm")
 _INSIDE = ("the hand goes 0.4 m into the room corner beyond the box; the feasibility bound shows a motion "
            "that keeps the criteria (handle lagging <= 0.15 m, or arm turned 1.7 rad away from the user); "
            "the relaxed level's search (C9) keeps 3.7 cm; the best static PPU position keeps 5.9 cm at "
