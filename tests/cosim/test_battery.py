@@ -3,6 +3,7 @@ from __future__ import annotations
 
 import json
 import math
+import re
 import subprocess
 import sys
 
@@ -12,6 +13,7 @@ import pytest
 from cosim.battery import criteria, report
 from cosim.battery import run as battery
 from cosim.engine import experiment, metrics
+from cosim.errors import CosimError
 from cosim.model.scenarios import METHODS, SCENARIOS, scenario_parameters
 from cosim.model.walks import NOISY_SEEDS, STEP_SIZES, WALKS
 from interface import geometry as g
@@ -90,6 +92,27 @@ def test_a_step_that_does_not_divide_the_walk_runs_its_whole_steps(ssp_dir):
     r = battery.run_task(t, ssp_dir)
     assert r["error"] is None, r["error"]
     assert r["stop_time"] == pytest.approx(0.294) and r["metrics"]["all"]["duration_s"] == pytest.approx(0.294)
+
+
+@pytest.mark.parametrize("kw, says", [
+    (dict(step_sizes=[0.0]), "step size 0.0 s"), (dict(step_sizes=[-1e-3]), "step size -0.001 s"),
+    (dict(step_sizes=[float("nan")]), "step size nan s"), (dict(step_sizes=[1e9]), "longer than the run"),
+    (dict(horizon=0.0), "horizon 0.0 s"), (dict(horizon=float("inf")), "horizon inf s"),
+    (dict(seeds=0), "seeds 0")])
+def test_a_step_horizon_or_seed_count_no_run_can_have_is_refused_before_any_run(kw, says):
+    # --step-ms 0 was a ZeroDivisionError ("internal error"), -1 ms and 1e9 ms a table of ERROR rows,
+    # --horizon 0 and --seeds 0 an empty table
+    with pytest.raises(CosimError, match=re.escape(says)):
+        battery.tasks(walks=["square_ccw"], method_names=["constrained"], **kw)
+
+
+def test_the_battery_cli_refuses_a_zero_step_in_one_line(ssp_dir, tmp_path):
+    proc = subprocess.run([sys.executable, "-m", "cosim", "battery", "--ssp-dir", str(ssp_dir), "--out",
+                           str(tmp_path), "--walks", "square_ccw", "--step-ms", "0"],
+                          capture_output=True, text=True, timeout=600)
+    assert proc.returncode == 2 and proc.stderr.splitlines() == ["error: step size 0.0 s: a step must be a "
+                                                                  "finite number > 0"]
+    assert not list(tmp_path.iterdir())        # nothing written
 
 
 def test_table_and_pass_summary_name_every_walk_and_method(short_runs):

@@ -109,6 +109,14 @@ def tasks(walks: Optional[Sequence[str]] = None, method_names: Optional[Sequence
 
     pool = pr.PROBES if probes else WALKS
     kind = "probe" if probes else "walk"
+    steps = list(STEP_SIZES if not step_sizes else step_sizes)
+    for h in steps:
+        if not (isinstance(h, (int, float)) and math.isfinite(h) and h > 0):
+            raise CosimError(f"step size {h!r} s: a step must be a finite number > 0")
+    if horizon is not None and not (math.isfinite(horizon) and horizon > 0):
+        raise CosimError(f"horizon {horizon!r} s: it must be a finite number > 0")
+    if seeds is not None and seeds < 1:
+        raise CosimError(f"seeds {seeds!r}: at least one seed a walk")
     ms = methods()
     out = []
     for w in walks or list(pool):
@@ -120,10 +128,12 @@ def tasks(walks: Optional[Sequence[str]] = None, method_names: Optional[Sequence
         for m in method_names or list(ms):
             if m not in ms:
                 raise CosimError(f"no method {m!r}; methods: {', '.join(ms)}")
-            for h in step_sizes or STEP_SIZES:
+            for h in steps:
+                t = whole_steps(stop, h)
+                if t <= 0.0:
+                    raise CosimError(f"step size {h!r} s is longer than the run of {w} ({stop!r} s)")
                 for seed in pool[w]["seeds"][:seeds]:
-                    out.append(dict(walk=w, method=m, code=ms[m], step_size=h, seed=seed,
-                                    stop_time=whole_steps(stop, h),
+                    out.append(dict(walk=w, method=m, code=ms[m], step_size=h, seed=seed, stop_time=t,
                                     overrides=pr.overrides(w)))
     out.sort(key=lambda t: -t["stop_time"] / t["step_size"])
     return out
