@@ -155,6 +155,12 @@ def test_worst_seed_decides(short_runs):
     row, = criteria.aggregate([a, b])
     assert row["time_at_inner_stop_s"] == 0.2 and row["min_user_clearance_m"] == 0.1
     assert not row["passed"] and row["seeds"] == 2
+    # the worst seed decides the row; how many seeds pass on their own is said beside it
+    assert row["seeds_passed"] == 1
+    assert report.format_table([row]).splitlines()[1].rstrip().endswith("no 1/2")
+    assert "(seeds passing on their own: w 1/2)" in report.pass_summary([row])
+    one, = criteria.aggregate([a])
+    assert one["seeds_passed"] == 1 and one["passed"] and "/" not in report.format_table([one]).splitlines()[1]
 
 
 def test_cosim_battery_writes_table_figures_and_prints_the_passes(ssp_dir, tmp_path):

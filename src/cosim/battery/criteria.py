@@ -62,8 +62,9 @@ def aggregate(results: List[dict]) -> List[dict]:
     -------
     list of dict
         ``walk, method, step_ms, seeds, error, duration_s``, the :data:`TABLE_METRICS` (max over the seeds,
-        min for those in :data:`MIN_IS_WORST`), ``passed`` and ``failed`` (the criteria broken), in the order
-        of the walks and of the methods.
+        min for those in :data:`MIN_IS_WORST`), ``passed`` and ``failed`` (the criteria broken), and
+        ``seeds_passed`` (how many seeds pass on their own: the worst-seed row hides how often a noisy walk
+        passes), in the order of the walks and of the methods.
     """
     groups: Dict[tuple, List[dict]] = {}
     for r in results:
@@ -75,8 +76,11 @@ def aggregate(results: List[dict]) -> List[dict]:
         row["error"] = errors[0] if errors else ""
         ok = [r["metrics"]["all"] for r in rs if not r["error"] and r["metrics"] and r["metrics"]["all"]]
         failed = set()
+        row["seeds_passed"] = 0
         for mm in ok:
-            failed.update(passes(mm))
+            f = passes(mm)
+            failed.update(f)
+            row["seeds_passed"] += not f
         row["duration_s"] = max((mm["duration_s"] for mm in ok), default=None)
         for k in TABLE_METRICS:
             vals = [mm[k] for mm in ok if mm.get(k) is not None]

@@ -22,7 +22,7 @@ def format_table(rows: List[dict], step_ms: Optional[float] = None) -> str:
     ml = max([len(r["method"]) for r in sel] + [6])
     bound = any("bound" in r for r in sel)
     head = (f"{'walk':<{wl}} {'method':<{ml}} {'step':>4} {'dur_s':>5} " + " ".join(f"{c:>9}" for c in cols[4:-1])
-            + "  pass" + ("  bound (bad s)" if bound else ""))
+            + f"  {'pass':<8}" + ("  bound (bad s)" if bound else ""))
     lines.append(head)
     for r in sel:
         cells = []
@@ -30,9 +30,11 @@ def format_table(rows: List[dict], step_ms: Optional[float] = None) -> str:
             v = r[k]
             cells.append(f"{'-' if v is None else f'{v:.3f}':>9}")
         verdict = "yes" if r["passed"] else ("ERROR" if r["error"] else "no")
+        if r.get("seeds", 1) > 1 and not r["error"] and "seeds_passed" in r:
+            verdict += f" {r['seeds_passed']}/{r['seeds']}"       # seeds that pass on their own
         dur = "-" if r["duration_s"] is None else f"{r['duration_s']:.0f}"
         lines.append(f"{r['walk']:<{wl}} {r['method']:<{ml}} {r['step_ms']:>4g} {dur:>5} " + " ".join(cells)
-                     + f"  {verdict:<4}" + (f"  {r.get('bound', '-')}" if bound else ""))
+                     + f"  {verdict:<8}" + (f"  {r.get('bound', '-')}" if bound else ""))
     return "\n".join(lines)
 
 
@@ -46,7 +48,12 @@ def pass_summary(rows: List[dict]) -> str:
         for h in steps:
             sel = [r for r in rows if r["method"] == m and r["step_ms"] == h]
             ok = [r["walk"] for r in sel if r["passed"]]
-            out.append(f"{m} at {h:g} ms passes {len(ok)}/{len(sel)}: {', '.join(ok) or '-'}")
+            line = f"{m} at {h:g} ms passes {len(ok)}/{len(sel)}: {', '.join(ok) or '-'}"
+            multi = [f"{r['walk']} {r['seeds_passed']}/{r['seeds']}" for r in sel
+                     if r.get("seeds", 1) > 1 and "seeds_passed" in r and not r["error"]]
+            if multi:
+                line += f" (seeds passing on their own: {', '.join(multi)})"
+            out.append(line)
     walks = {r["walk"]: r for r in rows if "bound" in r}
     if walks:
         inf = [w for w, r in walks.items() if r["bound_infeasible"]]
