@@ -110,7 +110,7 @@ def test_the_battery_cli_refuses_a_zero_step_in_one_line(ssp_dir, tmp_path):
     proc = subprocess.run([sys.executable, "-m", "cosim", "battery", "--ssp-dir", str(ssp_dir), "--out",
                            str(tmp_path), "--walks", "square_ccw", "--step-ms", "0"],
                           capture_output=True, text=True, timeout=600)
-    assert proc.returncode == 2 and proc.stderr.splitlines() == ["error: step size 0.0 s: a step must be a "
+    assert proc.returncode == 2 and proc.stderr.splitlines() == ["error: step size 0.0 s: the step must be a "
                                                                   "finite number > 0"]
     assert not list(tmp_path.iterdir())        # nothing written
 

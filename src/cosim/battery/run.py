@@ -21,7 +21,7 @@ from typing import Dict, List, Optional, Sequence
 import numpy as np
 
 from ..engine import metrics
-from ..engine.experiment import DIVIDE_TOLERANCE
+from ..engine.experiment import check_step, step_count
 from ..errors import CosimError
 from .criteria import aggregate, passes
 from .report import write_breakdown_plots, write_figures, write_table
@@ -109,10 +109,7 @@ def tasks(walks: Optional[Sequence[str]] = None, method_names: Optional[Sequence
 
     pool = pr.PROBES if probes else WALKS
     kind = "probe" if probes else "walk"
-    steps = list(STEP_SIZES if not step_sizes else step_sizes)
-    for h in steps:
-        if not (isinstance(h, (int, float)) and math.isfinite(h) and h > 0):
-            raise CosimError(f"step size {h!r} s: a step must be a finite number > 0")
+    steps = [check_step(h) for h in (step_sizes or STEP_SIZES)]
     if horizon is not None and not (math.isfinite(horizon) and horizon > 0):
         raise CosimError(f"horizon {horizon!r} s: it must be a finite number > 0")
     if seeds is not None and seeds < 1:
@@ -142,11 +139,8 @@ def tasks(walks: Optional[Sequence[str]] = None, method_names: Optional[Sequence
 def whole_steps(stop: float, h: float) -> float:
     """The stop time of a battery run at step ``h``: ``stop`` where ``h`` divides it, else the end of the
     last whole step within it, ``floor(stop / h) h`` (less than one step short of the walk's end)."""
-    n = stop / h
-    k = round(n)
-    if abs(n - k) <= DIVIDE_TOLERANCE * max(1.0, n):
-        return stop
-    return math.floor(n) * h
+    n, exact = step_count(stop, h)
+    return stop if exact else n * h
 
 
 def run_task(task: dict, ssp_dir, backend: str = "direct", keep_data: bool = False) -> dict:

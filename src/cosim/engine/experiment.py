@@ -14,7 +14,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Optional
+from typing import Optional, Tuple
 
 from ..errors import CosimError
 
@@ -44,6 +44,23 @@ def _number(value, what: str) -> float:
     return x
 
 
+def check_step(h: float, what: str = "step size") -> float:
+    """``h``, or a :class:`~cosim.errors.CosimError` naming ``what`` where it is not a finite number > 0, s."""
+    if not (math.isfinite(h) and h > 0):
+        raise CosimError(f"{what} {h!r} s: the step must be a finite number > 0")
+    return h
+
+
+def step_count(span: float, h: float) -> Tuple[int, bool]:
+    """``(n, exact)``: the whole steps ``h`` within ``span`` (s), and whether they fill it, to within
+    :data:`DIVIDE_TOLERANCE` relative (then ``n`` is the nearest integer, else the floor)."""
+    n_real = span / h
+    n = round(n_real)
+    if abs(n_real - n) <= DIVIDE_TOLERANCE * max(1.0, n_real):
+        return int(n), True
+    return int(math.floor(n_real)), False
+
+
 def experiment(start, stop: Optional[float], step: Optional[float], *, stop_from: str = "stop time",
                step_from: str = "step size") -> Experiment:
     """Check and return the experiment.
@@ -67,8 +84,7 @@ def experiment(start, stop: Optional[float], step: Optional[float], *, stop_from
     h = DEFAULT_STEP if step is None else _number(step, step_from)
     if not math.isfinite(t0):
         raise CosimError(f"start time {t0!r} s is not finite")
-    if not (math.isfinite(h) and h > 0):
-        raise CosimError(f"{step_from} {h!r} s: the step must be a finite number > 0")
+    check_step(h, step_from)
     if not math.isfinite(t1):
         raise CosimError(f"{stop_from} {t1!r} s: the stop time must be finite")
     if not t1 > t0:
@@ -77,8 +93,8 @@ def experiment(start, stop: Optional[float], step: Optional[float], *, stop_from
     if n_real > MAX_STEPS:
         raise CosimError(f"{stop_from} {t1!r} s with a step of {h!r} s is {n_real:.3g} steps, "
                          f"more than the {MAX_STEPS:.0e} allowed")
-    n = round(n_real)
-    if n < 1 or abs(n_real - n) > DIVIDE_TOLERANCE * max(1.0, n_real):
+    n, exact = step_count(t1 - t0, h)
+    if n < 1 or not exact:
         raise CosimError(f"{step_from} {h!r} s does not divide the run from {t0!r} s to {t1!r} s "
                          f"({n_real:.6g} steps); choose a step that does, e.g. "
                          f"{(t1 - t0) / max(1, math.ceil(n_real))!r} s")
