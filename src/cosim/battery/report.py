@@ -30,12 +30,19 @@ def format_table(rows: List[dict], step_ms: Optional[float] = None) -> str:
             v = r[k]
             cells.append(f"{'-' if v is None else f'{v:.3f}':>9}")
         verdict = "yes" if r["passed"] else ("ERROR" if r["error"] else "no")
-        if r.get("seeds", 1) > 1 and not r["error"] and "seeds_passed" in r:
-            verdict += f" {r['seeds_passed']}/{r['seeds']}"       # seeds that pass on their own
+        if _seeds_passed(r):
+            verdict += f" {_seeds_passed(r)}"
         dur = "-" if r["duration_s"] is None else f"{r['duration_s']:.0f}"
         lines.append(f"{r['walk']:<{wl}} {r['method']:<{ml}} {r['step_ms']:>4g} {dur:>5} " + " ".join(cells)
                      + f"  {verdict:<8}" + (f"  {r.get('bound', '-')}" if bound else ""))
     return "\n".join(lines)
+
+
+def _seeds_passed(r: dict) -> str:
+    """``"k/n"``, the seeds of a row that pass on their own, where it has several and no error; else ``""``."""
+    if r.get("seeds", 1) > 1 and not r["error"] and "seeds_passed" in r:
+        return f"{r['seeds_passed']}/{r['seeds']}"
+    return ""
 
 
 def pass_summary(rows: List[dict]) -> str:
@@ -49,8 +56,7 @@ def pass_summary(rows: List[dict]) -> str:
             sel = [r for r in rows if r["method"] == m and r["step_ms"] == h]
             ok = [r["walk"] for r in sel if r["passed"]]
             line = f"{m} at {h:g} ms passes {len(ok)}/{len(sel)}: {', '.join(ok) or '-'}"
-            multi = [f"{r['walk']} {r['seeds_passed']}/{r['seeds']}" for r in sel
-                     if r.get("seeds", 1) > 1 and "seeds_passed" in r and not r["error"]]
+            multi = [f"{r['walk']} {_seeds_passed(r)}" for r in sel if _seeds_passed(r)]
             if multi:
                 line += f" (seeds passing on their own: {', '.join(multi)})"
             out.append(line)

@@ -342,14 +342,12 @@ def run_all(ssp_dir: Path, out: Path, horizon: float = 5.0, repeat: int = 3) -> 
     result["fmi_calls"] = per_fmu_calls(ssp_dir / "s1_rope.ssp")
     result["memory"] = peak_memory(ssp_dir, horizon)
     result["profile"] = profile(ssp_dir, min(horizon, 2.0))
-    from .prepositioner import corner_rows, per_method
+    from .prepositioner import corner_rows, per_method, per_walk
     result["prepositioner"] = per_method(horizon, repeat=repeat)
     # standing at the corner: the first second untimed (the replay's jump to the corner settles)
     corner = corner_rows(1000 + max(200, int(horizon * 400)))
     result["prepositioner_corner"] = per_method(horizon, repeat=repeat, rows=corner,
                                                 methods=("rope", "constrained"), warmup=1000)
-    from .prepositioner import per_walk
-
     result["prepositioner_walks"] = per_walk(horizon=4.0 * horizon, repeat=repeat)
 
     from . import runner_targets
