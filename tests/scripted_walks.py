@@ -12,7 +12,7 @@ def turns(head, hand_dist=0.45, rate=1.5, dt=0.01, stand=0.2):
     -------
     dict
         ``"left"``, ``"right"`` -> ``dict(t, hand, head, r_body)`` (as
-        :func:`controller.feasibility.walk_samples` gives them).
+        :func:`cosim.battery.samples.walk_samples` gives them).
     """
     n0, n1 = int(round(stand / dt)), int(round(math.pi / rate / dt))
     out = {}

@@ -345,7 +345,7 @@ def bound(t, hand, head, dg, dEg, start: Optional[Tuple[Sequence[float], Sequenc
         Hand goal and head at the samples, m.
     dg, dEg : ndarray, shape (n,)
         Largest motion of the goal and of ``head - goal`` within half a sample of each, m
-        (:func:`walk_samples`).
+        (:func:`cosim.battery.samples.walk_samples`).
     start : ((float, float), (float, float)), optional
         PPU and handle at the start; default: any cell may start.
     arm : Arm, optional
@@ -423,83 +423,9 @@ def bound(t, hand, head, dg, dEg, start: Optional[Tuple[Sequence[float], Sequenc
     return Result(bad_s=n_bad * dt, allowance_s=allowance * T, duration_s=T, dt=dt, trajectory=traj)
 
 
-def walk_samples(name: str, dt: float = 0.01, fine: float = 1e-3, stop_time: Optional[float] = None) -> dict:
-    """A battery walk alone (handle at the goal), sampled every ``dt``, with its motion within each sample.
-
-    Parameters
-    ----------
-    name : str
-        A walk of :data:`cosim.model.walks.WALKS` (the scenario ``walk_<name>``).
-    dt, fine : float
-        Sample interval of the bound and step of the user model, s (``dt`` a multiple of ``fine``).
-    stop_time : float, optional
-        Default: the scenario's.
-
-    Returns
-    -------
-    dict
-        ``t, hand, head, dg, dEg`` (as :func:`bound` takes them), ``start`` ((PPU, handle) at t = 0),
-        ``duration``, ``r_body``, ``e_tol`` (the walk's ``held_back_dist`` plus the goal's largest
-        motion in one 10 ms step: the held-back flag compares the goal with the previous step's handle).
-    """
-    from cosim.model.scenarios import SCENARIOS, scenario_parameters
-    from user_model.signals import YieldMode
-    from user_model.user import UserModel
-
-    p = scenario_parameters(f"walk_{name}")
-    stop = float(stop_time if stop_time is not None else SCENARIOS[f"walk_{name}"]["stop_time"])
-    m = UserModel(**{k.split(".", 1)[1]: v for k, v in p.items() if k.startswith("UserModel.")})
-    if int(m.yield_mode) != int(YieldMode.WALK_ON):
-        raise ValueError(f"walk {name}: the bound needs a walk that does not yield (yield_mode 0)")
-    m.initialize()
-    nf = int(round(stop / fine))
-    G = np.empty((nf + 1, 2))
-    H = np.empty((nf + 1, 2))
-    G[0] = m.x_hand_goal_x, m.x_hand_goal_y
-    H[0] = m.x_head_x, m.x_head_y
-    for k in range(nf):
-        m.step_alone(k * fine, fine)
-        G[k + 1] = m.x_hand_goal_x, m.x_hand_goal_y
-        H[k + 1] = m.x_head_x, m.x_head_y
-    every = int(round(dt / fine))
-    half = every // 2 + 1
-    idx = np.arange(0, nf + 1, every)
-    dg = np.empty(len(idx))
-    dEg = np.empty(len(idx))
-    R = H - G
-    for n_, k in enumerate(idx):
-        lo, hi = max(0, k - half), min(nf, k + half) + 1
-        dg[n_] = np.hypot(*(G[lo:hi] - G[k]).T).max()
-        dEg[n_] = np.hypot(*(R[lo:hi] - R[k]).T).max()
-    start = ((p["Plant.x_L0_x"], p["Plant.x_L0_y"]), (p["Plant.x_E0_x"], p["Plant.x_E0_y"]))
-    # the held-back flag compares the goal with the handle of the step before (the user model's
-    # inputs are held): not held back at t_k means |g(t_k) - h(t_k-1)| <= held_back_dist, so the handle
-    # at t_k-1 is within held_back_dist + |g(t_k) - g(t_k-1)| of its goal; the battery's largest step is 10 ms
-    rec = max(1, int(round(0.01 / fine)))
-    lag = float(np.hypot(*(G[rec:] - G[:-rec]).T).max()) if nf > rec else 0.0
-    return dict(t=idx * fine, hand=G[idx], head=H[idx], dg=dg, dEg=dEg, start=start, duration=stop,
-                r_body=float(p.get("Plant.r_body", 0.25)), e_tol=float(m.held_back_dist) + lag)
-
-
-def walk_bound(name: str, dt: float = 0.01, e_tol: Optional[float] = None, omega_max: Optional[float] = None,
-               k_omega: Optional[float] = None, **kw) -> Result:
-    """:func:`bound` for a battery walk (the walk's start, body radius and ``held_back_dist``).
-
-    ``omega_max``, ``k_omega`` override the :class:`Arm`'s drive limit and margin.
-    """
-    w = walk_samples(name, dt)
-    arm = kw.pop("arm", None) or Arm(r_body=w["r_body"])
-    if omega_max is not None:
-        arm.omega_max = float(omega_max)
-    if k_omega is not None:
-        arm.k_omega = float(k_omega)
-    return bound(w["t"], w["hand"], w["head"], w["dg"], w["dEg"], start=w["start"], arm=arm,
-                 e_tol=w["e_tol"] if e_tol is None else e_tol, duration=w["duration"], **kw)
-
-
-def causal_pair_bound(walk_a: str, walk_b: str, dt: float = 0.01, e_tol: Optional[float] = None,
-                      arm: Optional[Arm] = None, n: int = 120, band: float = NEAR_BAND, c_min: float = CLEARANCE_MIN,
-                      allowance: float = ALLOWANCE) -> dict:
+def pair_bound(wa: dict, wb: dict, dt: float = 0.01, e_tol: Optional[float] = None,
+               arm: Optional[Arm] = None, n: int = 120, band: float = NEAR_BAND, c_min: float = CLEARANCE_MIN,
+               allowance: float = ALLOWANCE, names: Tuple[str, str] = ("a", "b")) -> dict:
     """Whether one causal prepositioner can pass both of two walks that agree up to a time (F6).
 
     A prepositioner that sees only the walk so far (every method of this project) is in the same
@@ -516,6 +442,14 @@ def causal_pair_bound(walk_a: str, walk_b: str, dt: float = 0.01, e_tol: Optiona
     The relaxations of :func:`bound` (handle within ``e_tol``, the gantry free, joints at
     ``k_omega omega_max``) keep it a necessary condition.
 
+    Parameters
+    ----------
+    wa, wb : dict
+        The two walks' samples (``t, hand, head, dg, dEg, start, duration, r_body, e_tol``, every ``dt``;
+        :func:`cosim.battery.samples.walk_samples` makes them for the battery's walks).
+    names : (str, str)
+        The walks' names, for the result's keys.
+
     Returns
     -------
     dict
@@ -524,14 +458,14 @@ def causal_pair_bound(walk_a: str, walk_b: str, dt: float = 0.01, e_tol: Optiona
         ``allowance_s`` (per walk) and ``alone_bad_s`` (each walk's least bad time on its own, with the
         common start).
     """
-    wa, wb = walk_samples(walk_a, dt), walk_samples(walk_b, dt)
+    walk_a, walk_b = names
     m = min(len(wa["t"]), len(wb["t"]))
     diff = ((np.hypot(*(wa["hand"][:m] - wb["hand"][:m]).T) > 1e-9)
             | (np.hypot(*(wa["head"][:m] - wb["head"][:m]).T) > 1e-9))
     ks = int(np.argmax(diff)) if diff.any() else 0
     if ks < 2:
         raise ValueError(f"walks {walk_a} and {walk_b} must start alike and differ later")
-    arm = arm or Arm(r_body=max(wa["r_body"], wb["r_body"]))
+    arm = arm or wa.get("arm") or Arm(r_body=max(wa["r_body"], wb["r_body"]))
     grid = Grid(arm, n, band)
     et = max(wa["e_tol"], wb["e_tol"]) if e_tol is None else e_tol
     C0 = np.where(_start_cells(grid, wa["start"]), 0.0, np.inf)

@@ -116,19 +116,3 @@ def test_clearances_array_is_the_scalar_clearances(seed):
     for k in range(n):
         c, l_ = clearances(P[k, 0], P[k, 1], 0.25, P[k, 2], P[k, 3], 0.15, *P[k, 4:10], 0.02)
         assert abs(c - ca[k]) <= 1e-12 and abs(l_ - la[k]) <= 1e-12
-
-
-def test_the_causal_pair_bound_splits_where_the_walks_part_and_agrees_with_each_walks_own_bound():
-    # turn_on_spot and turn_on_spot_right are one walk until the user turns at the end of the 2.2 m
-    # straight: the last common sample is after the walk-off (2.2 m at 0.8 m/s) and before the end.
-    # Forwards over the prefix and backwards over each rest, the least bad time of each walk alone
-    # is the one-walk bound's (two programmes, one answer), and sharing the prefix cannot help
-    from controller.feasibility import causal_pair_bound, walk_bound
-
-    r = causal_pair_bound("turn_on_spot", "turn_on_spot_right")
-    assert 2.2 / 0.8 <= r["t_split_s"] <= 10.0
-    for w in ("turn_on_spot", "turn_on_spot_right"):
-        assert r["alone_bad_s"][w] == pytest.approx(walk_bound(w).bad_s, abs=1e-9)
-    assert r["best_bad_s"] >= max(r["alone_bad_s"].values()) - 1e-12
-    with pytest.raises(ValueError):
-        causal_pair_bound("turn_on_spot", "turn_on_spot")

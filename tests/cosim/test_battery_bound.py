@@ -37,7 +37,7 @@ def test_the_admittance_bound_alone_marks_a_walk_infeasible_and_shows_in_the_cel
                "square_ccw": {"sound": dict(bad_s=0.0, allowance_s=0.3, infeasible=False),
                               "admittance": dict(judged=True, held_back_s=0.0, allowance_s=0.15,
                                                  max_e_hand_m=0.1, infeasible=False)},
-               # a probe: the admittance bound only
+               # a walk run without the geometric bound (a probe with --no-bound): the admittance bound only
                "zigzag": {"admittance": dict(judged=True, held_back_s=0.0, allowance_s=0.11, max_e_hand_m=0.1,
                                              infeasible=False)}}
     attach(rows, by_walk)

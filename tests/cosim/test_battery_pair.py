@@ -111,7 +111,7 @@ def pair_cache(tmp_path_factory):
 @pytest.mark.battery
 def test_no_causal_prepositioner_passes_both_turns_on_the_spot_with_the_handle_at_its_goal(pair_cache):
     # about a minute on the 2-core machine (every 10 ms sample of both walks on a 1 cm grid)
-    from controller.feasibility import walk_samples
+    from cosim.battery.samples import walk_samples
 
     a, b = fb.CAUSAL_PAIRS[0]
     tmp_path = pair_cache / "pair"

@@ -1,6 +1,7 @@
 """The battery's feasibility column: two bounds per walk that no prepositioner can beat.
 
-* the geometric, speed-aware bound :func:`controller.feasibility.walk_bound` ("sound"): it depends
+* the geometric, speed-aware bound :func:`walk_bound` (:func:`controller.feasibility.bound` on the walk's
+  samples, :mod:`cosim.battery.samples`; "sound"): it depends
   only on the walk (not on the method or the step), so it is computed once per walk and kept in
   ``build/feasibility/<walk>-<key>.json`` (``key`` a hash of the walk's user parameters, the bound's
   options and this module's version), a few seconds to a minute a walk;
@@ -43,11 +44,11 @@ CAUSAL_PAIRS = (("turn_on_spot", "turn_on_spot_right"),)
 SIDES = dict(dt=0.01, step=0.01, min_cells=10)
 
 
-def _walk_params(walk: str) -> dict:
-    """The walk's user and plant parameters (what its samples depend on), sorted by name."""
-    from ..model.scenarios import scenario_parameters
+def _walk_params(walk: str, overrides=()) -> dict:
+    """The walk's user and plant parameters (what its samples depend on), sorted by name, ``overrides`` applied."""
+    from .samples import walk_parameters
 
-    return {k: v for k, v in sorted(scenario_parameters(f"walk_{walk}").items())
+    return {k: v for k, v in sorted(walk_parameters(walk, overrides).items())
             if k.startswith(("UserModel.", "Plant."))}
 
 
@@ -78,29 +79,61 @@ def _cached(cache_dir, stem: str, key: dict, compute) -> dict:
     return s
 
 
-def walk_summary(walk: str, cache_dir="build/feasibility", opts: Optional[dict] = None) -> dict:
+def walk_bound(name: str, dt: float = 0.01, e_tol: Optional[float] = None, omega_max: Optional[float] = None,
+               k_omega: Optional[float] = None, overrides=(), **kw):
+    """:func:`controller.feasibility.bound` for a battery walk or probe (its start, arm and ``held_back_dist``).
+
+    ``overrides`` (``Component.name=value``) change the walk as ``--param`` changes the run
+    (:func:`cosim.battery.samples.walk_samples`); ``omega_max``, ``k_omega`` override the
+    :class:`controller.feasibility.Arm`'s drive limit and margin.
+    """
+    from controller.feasibility import bound
+
+    from .samples import walk_samples
+
+    w = walk_samples(name, dt, overrides=overrides)
+    arm = kw.pop("arm", None) or w["arm"]
+    if omega_max is not None:
+        arm.omega_max = float(omega_max)
+    if k_omega is not None:
+        arm.k_omega = float(k_omega)
+    return bound(w["t"], w["hand"], w["head"], w["dg"], w["dEg"], start=w["start"], arm=arm,
+                 e_tol=w["e_tol"] if e_tol is None else e_tol, duration=w["duration"], **kw)
+
+
+def causal_pair_bound(walk_a: str, walk_b: str, dt: float = 0.01, **kw) -> dict:
+    """:func:`controller.feasibility.pair_bound` (F6) of two battery walks or probes, sampled every ``dt``."""
+    from controller.feasibility import pair_bound
+
+    from .samples import walk_samples
+
+    return pair_bound(walk_samples(walk_a, dt), walk_samples(walk_b, dt), dt, names=(walk_a, walk_b), **kw)
+
+
+def walk_summary(walk: str, cache_dir="build/feasibility", opts: Optional[dict] = None, overrides=()) -> dict:
     """:meth:`controller.feasibility.Result.summary` of one walk (from the cache when there).
 
     Parameters
     ----------
     walk : str
-        A walk of :data:`cosim.model.walks.WALKS`.
+        A battery walk or a probe.
     cache_dir : path-like or None
         Cache folder (None: no cache).
     opts : dict, optional
-        Options of :func:`controller.feasibility.walk_bound` (default :data:`SOUND`).
+        Options of :func:`walk_bound` (default :data:`SOUND`).
+    overrides : sequence of str
+        ``Component.name=value`` as the runs have them (``--param``); the cache key holds the walk's
+        user and plant parameters with them applied.
     """
-    from controller.feasibility import walk_bound
-
     opts = dict(SOUND if opts is None else opts)
 
     def compute():
-        s = walk_bound(walk, **opts).summary()
+        s = walk_bound(walk, overrides=overrides, **opts).summary()
         s = {k: (bool(v) if isinstance(v, bool) else float(v)) for k, v in s.items()}
         s["walk"] = walk
         return s
 
-    return _cached(cache_dir, walk, dict(p=_walk_params(walk), o=opts), compute)
+    return _cached(cache_dir, walk, dict(p=_walk_params(walk, overrides), o=opts), compute)
 
 
 def sides_summary(samples: Dict[str, dict], step: float = 0.01, min_cells: int = 10) -> dict:
@@ -131,10 +164,10 @@ def pair_summary(walk_a: str, walk_b: str, cache_dir="build/feasibility", opts: 
         Cache folder (None: no cache); the file is ``sides-<a>+<b>-<key>.json``, ``key`` a hash of
         both walks' parameters, the options and :data:`VERSION`.
     opts : dict, optional
-        ``dt`` (the walks' sample interval, :func:`controller.feasibility.walk_samples`) and the options
+        ``dt`` (the walks' sample interval, :func:`cosim.battery.samples.walk_samples`) and the options
         of :func:`sides_summary` (default :data:`SIDES`).
     """
-    from controller.feasibility import walk_samples
+    from .samples import walk_samples
 
     opts = dict(SIDES if opts is None else opts)
     kw = {k: v for k, v in opts.items() if k != "dt"}
@@ -152,29 +185,30 @@ def _fill(task):
     return task()
 
 
-def admittance_summary(name: str) -> dict:
+def admittance_summary(name: str, overrides=()) -> dict:
     """The admittance bound (AB1) of a battery walk or a probe: ``judged, held_back_s, held_back_by_step_ms,
     allowance_s, max_e_hand_m, infeasible``.
 
     :func:`controller.admittance_bound.ideal_arm_run` with the walk's user (a probe's changed one) and
-    the scenario's admittance parameters, at every step of :data:`cosim.model.walks.STEP_SIZES`; the
-    largest held-back time and hand lag, the smallest allowance, infeasible only if it is at every
-    step.  A walk with walls is not judged (``judged`` False): with its walls in the loop the ideal arm
-    holds the user back longer than the real device does (s2_outside), so there it is no lower bound (AB1).
+    admittance parameters (``overrides`` applied, :func:`cosim.battery.samples.walk_parameters`), at every
+    step of :data:`cosim.model.walks.STEP_SIZES`; the largest held-back time and hand lag, the smallest
+    allowance, infeasible only if it is at every step.  A walk with walls is not judged (``judged`` False):
+    with its walls in the loop the ideal arm holds the user back longer than the real device does
+    (s2_outside), so there it is no lower bound (AB1).
     """
     from controller.admittance_bound import ideal_arm_run
 
-    from ..model.probes import archive_walk, stop_time, walk_entry
-    from ..model.scenarios import scenario_parameters
+    from ..model.probes import stop_time, walk_entry
     from ..model.walks import STEP_SIZES
+    from .samples import walk_parameters
 
-    e = walk_entry(name)
-    if e["walls"]:
+    if walk_entry(name)["walls"]:
         return dict(judged=False, infeasible=False)
-    base = archive_walk(name)
-    adm = {k.split(".", 1)[1]: v for k, v in scenario_parameters(f"walk_{base}").items()
+    p = walk_parameters(name, overrides)
+    user = {k.split(".", 1)[1]: v for k, v in p.items() if k.startswith("UserModel.")}
+    adm = {k.split(".", 1)[1]: v for k, v in p.items()
            if k.startswith("Admittance.") and not k.startswith("Admittance.x_E0")}
-    runs = [ideal_arm_run(e["user"], stop_time(name), h, adm) for h in STEP_SIZES]
+    runs = [ideal_arm_run(user, stop_time(name), h, adm) for h in STEP_SIZES]
     return dict(judged=True, held_back_s=max(r["held_back_s"] for r in runs),
                 held_back_by_step_ms={h * 1e3: r["held_back_s"] for h, r in zip(STEP_SIZES, runs)},
                 allowance_s=min(r["allowance_s"] for r in runs),
@@ -183,18 +217,20 @@ def admittance_summary(name: str) -> dict:
 
 
 def bounds(walks: Sequence[str], cache_dir="build/feasibility", log=None, ideal: bool = False,
-           workers: int = 1, sound: bool = True) -> Dict[str, dict]:
+           workers: int = 1, sound: bool = True, overrides=()) -> Dict[str, dict]:
     """``walk -> {"sound": summary[, "ideal": summary], "admittance": summary[, "pairs": [...]]}`` for the
     battery table.
 
     ``pairs``: per pair of :data:`CAUSAL_PAIRS` with both walks in ``walks``, its :func:`pair_summary` and
     ``other`` (the pair's other walk).  With ``workers > 1`` the walks and pairs not in the cache are
     computed on that many processes first; ``sound`` False leaves the geometric bound and the pairs out
-    (the probes: only the admittance bound).
+    (only the admittance bound, a fraction of a second a walk).  ``overrides`` (``Component.name=value``)
+    change the walks as the runs' ``--param`` does; the pairs are then left out (they are facts about the
+    battery's walks as they are).
     """
-    pairs = pairs_in(walks) if sound else []
+    pairs = pairs_in(walks) if sound and not overrides else []
     opts = ((SOUND, IDEAL) if ideal else (SOUND,)) if sound else ()
-    todo = ([partial(walk_summary, w, cache_dir, o) for w in walks for o in opts]
+    todo = ([partial(walk_summary, w, cache_dir, o, overrides) for w in walks for o in opts]
             + [partial(pair_summary, a, b, cache_dir) for a, b in pairs])
     if workers > 1 and cache_dir is not None and len(todo) > 1:
         import multiprocessing
@@ -204,11 +240,11 @@ def bounds(walks: Sequence[str], cache_dir="build/feasibility", log=None, ideal:
             list(ex.map(_fill, todo))
     out = {}
     for w in walks:
-        out[w] = {"admittance": admittance_summary(w)}
+        out[w] = {"admittance": admittance_summary(w, overrides)}
         if sound:
-            out[w]["sound"] = walk_summary(w, cache_dir, SOUND)
+            out[w]["sound"] = walk_summary(w, cache_dir, SOUND, overrides)
         if sound and ideal:
-            out[w]["ideal"] = walk_summary(w, cache_dir, IDEAL)
+            out[w]["ideal"] = walk_summary(w, cache_dir, IDEAL, overrides)
         if log:
             a = out[w]["admittance"]
             log(f"  bound {w}: {'INFEASIBLE' if _infeasible(out[w]) else 'not shown infeasible'}"
@@ -306,13 +342,14 @@ def plot_clairvoyant(walk: str, path, opts: Optional[dict] = None) -> Path:
     """
     import numpy as np
 
-    from controller.feasibility import walk_bound, walk_samples
     from interface import geometry as geo
     from interface.criteria import NEAR_BAND
 
     from ..engine.plots import _floor, _mpl, save_figure
 
     plt = _mpl()
+
+    from .samples import walk_samples
 
     opts = dict(SOUND if opts is None else opts)
     w = walk_samples(walk, opts.get("dt", 0.01))

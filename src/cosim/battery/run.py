@@ -199,9 +199,10 @@ def run_battery(ssp_dir, out_dir, walks=None, method_names=None, step_sizes=None
     With ``bound_cache`` (a folder), each row also gets the walk's feasibility bounds
     (:mod:`cosim.battery.feasibility`: ``bound``, ``bound_bad_s``, ``bound_allowance_s``,
     ``bound_admittance_held_s``, ``bound_infeasible``) and, on the rows of both walks of a causal pair
-    (:data:`cosim.battery.feasibility.CAUSAL_PAIRS`, both in the run), ``causal_pair``; not with
-    ``overrides`` or ``horizon``, which change the walk the bound is about.  ``probes`` (:func:`tasks`; no
-    figures) get the admittance bound only.
+    (:data:`cosim.battery.feasibility.CAUSAL_PAIRS`, both in the run), ``causal_pair``.  The bounds are of
+    the walk each row ran: a probe's, or a walk changed by ``UserModel.*`` and ``Plant.*`` overrides
+    (:mod:`cosim.battery.samples`; the pairs then left out); not with ``horizon``, which cuts the walk short
+    of what the bound is about.  ``probes`` (:func:`tasks`) get no figures.
     """
     out_dir = Path(out_dir)
     ts = tasks(walks, method_names, step_sizes, horizon, seeds, probes)
@@ -234,12 +235,14 @@ def run_battery(ssp_dir, out_dir, walks=None, method_names=None, step_sizes=None
         if workers > 1:
             ex.shutdown(cancel_futures=True)
     rows = aggregate(results)
-    if not overrides and horizon is None and (bound_cache is not None or probes):
+    if horizon is None and (bound_cache is not None or probes):
         from .feasibility import attach, bounds
 
-        # the probes get the admittance bound only (the geometric one is computed for the battery's walks)
+        # the bounds depend on the walk alone: the user's and the plant's parameters (without a bound cache,
+        # --no-bound, the probes get the admittance bound, a fraction of a second a walk)
+        walk_ov = [o for o in overrides if o.split("=", 1)[0].split(".", 1)[0] in ("UserModel", "Plant")]
         attach(rows, bounds(sorted({r["walk"] for r in rows}), bound_cache, log=log, workers=workers,
-                            sound=not probes))
+                            sound=bound_cache is not None, overrides=walk_ov))
     for p in write_table(rows, out_dir):
         log(f"wrote {p}")
     if figures:

@@ -14,7 +14,7 @@ def add_parser(sub) -> None:
     p.add_argument("--walks", nargs="+", help="only these walks (default: all; with --probes, probe names)")
     p.add_argument("--probes", action="store_true",
                    help="run the probe walks (cosim.model.probes: battery walks changed, not pass criteria) "
-                   "instead of the battery's; the admittance bound only, no figures")
+                   "instead of the battery's, each with its own bounds; no figures")
     p.add_argument("--methods", nargs="+", help="only these methods (default: all of cosim.model.scenarios.METHODS)")
     p.add_argument("--step-ms", nargs="+", type=float,
                    help="step sizes in ms (default: 1 10); a step that does not divide a walk's length runs "
@@ -28,7 +28,8 @@ def add_parser(sub) -> None:
                    help="override a parameter in every run (repeatable; a walk parameter re-derives the start values)")
     p.add_argument("--no-figures", dest="figures", action="store_false", help="skip the figures")
     p.add_argument("--bound-cache", default="build/feasibility",
-                   help="folder caching each walk's feasibility bound (controller.feasibility)")
+                   help="folder caching each walk's feasibility bound (controller.feasibility; of the walk each "
+                   "row runs: a probe's, or one changed by UserModel.* and Plant.* --param)")
     p.add_argument("--no-bound", dest="bound", action="store_false",
                    help="skip the feasibility bound column")
     p.set_defaults(func=cmd_battery)

@@ -5,9 +5,9 @@ faster, slower and smaller; a triangle, a zig-zag, an out-and-back U-turn; circl
 speeds; the figure-eight mirrored.  A probe runs on its battery walk's archive with the changes as
 ``--param`` overrides (the master re-derives the start values), so it needs no archive of its own.
 The probes are no pass criteria (the battery's walks are, issue #15); ``python -m cosim battery
---probes`` runs them and prints the same table, with the admittance bound
-(:func:`cosim.battery.feasibility.admittance_summary`) but without the geometric feasibility bound (computed for
-the battery's walks only) and without figures.
+--probes`` runs them and prints the same table, with each probe's own bounds (the geometric one and the
+admittance bound of :mod:`cosim.battery.feasibility`, computed from the probe's walk by
+:mod:`cosim.battery.samples`) and without figures.
 """
 from __future__ import annotations
 
