@@ -136,15 +136,23 @@ def test_the_lagged_good_set_is_the_union_over_the_handle_grid():
 
 def test_the_lagged_regions_are_those_of_the_whole_grid():
     # propagate evaluates the good set only round the region (a flood fill): the same regions as labelling
-    # the whole grid's good set at every sample
+    # the whole grid's good set at every sample; started from one cell of each side, so that the first
+    # sample fills the whole component from it
     step, lag = 0.025, dict(e_lag=0.15, lag_step=0.05)
     PX, PY = box_grid(step)
     w = turns((geo.BOX_X_MAX - 0.30, MIDDLE_Y))["left"]
     ks = int(round(0.2 / 0.01))
     lab, n = ndimage.label(good_set(w["hand"][ks - 1], w["head"][ks - 1], 0.25, PX, PY, **lag))
-    starts = [lab == i for i in range(1, n + 1) if (lab == i).sum() >= 10]
-    assert len(starts) == 2
-    for start in starts:
+    comps = [lab == i for i in range(1, n + 1) if (lab == i).sum() >= 10]
+    assert len(comps) == 2
+    starts = []
+    for c in comps:
+        start = np.zeros_like(c)
+        start.flat[np.flatnonzero(c)[c.sum() // 2]] = True
+        starts.append(start)
+    for start, comp in zip(starts, comps):
+        assert np.array_equal(propagate(start, w["hand"][ks - 1:ks], w["head"][ks - 1:ks], 0.25, PX, PY, **lag)[1],
+                              comp)
         R, empty = start, None
         for k in range(ks, len(w["t"])):
             lab, _ = ndimage.label(good_set(w["hand"][k], w["head"][k], 0.25, PX, PY, **lag))
