@@ -75,6 +75,49 @@ def test_the_same_turns_with_the_hand_inside_the_box_are_no_causal_pair():
     assert "causal" not in pass_summary(rows)
 
 
+def test_a_lagged_pair_says_the_lag_it_assumed_in_rows_line_and_summary(tmp_path):
+    # the hand 20 cm beyond x_max: with the handle up to 15 cm off its goal still one side per turn (F7 with
+    # lag); the rows, the pair's line and the summary say the lag, not "at its goal"
+    pair = fb.sides_summary(turns((geo.BOX_X_MAX - 0.25, MIDDLE_Y)), step=0.015, e_lag=0.15, lag_step=0.05)
+    assert pair["infeasible"] and pair["e_lag_m"] == 0.15 and pair["lag_step_m"] == 0.05
+    assert "INFEASIBLE with the handle within 0.15 m of its goal (F7)" in fb._pair_line(pair)
+    rows = [_row("left", "fused", True), _row("right", "fused", True)]
+    fb.attach(rows, _by_walk(pair, ["left", "right"]))
+    assert [r["causal_pair"] for r in rows] == ["right", "left"]
+    assert [r["causal_pair_e_lag_m"] for r in rows] == [0.15, 0.15]
+    summary = pass_summary(rows)
+    assert ("no causal prepositioner passes both left and right with the handle within 0.15 m of its goal "
+            "(F7, controller.side_split)") in summary
+    assert "at its goal" not in summary
+    assert "fused 10 ms both (so the handle was more than 0.15 m off its goal at times)" in summary
+    write_table(rows, tmp_path)
+    assert summary in (tmp_path / "battery.txt").read_text()
+
+
+def test_the_battery_pair_assumes_the_walks_held_back_dist(tmp_path, monkeypatch):
+    # SIDES leaves e_lag to the walks: their user's held_back_dist (walk_samples' e_tol less the goal's
+    # motion in one 10 ms step), in the cache key; e_lag 0 (the hand at its goal) is another key
+    from controller.feasibility import walk_samples
+
+    calls = []
+
+    def fake(samples, **kw):
+        calls.append(kw)
+        return dict(walks=list(samples), kw=kw)
+
+    monkeypatch.setattr(fb, "sides_summary", fake)
+    a, b = fb.CAUSAL_PAIRS[0]
+    assert fb.SIDES["e_lag"] is None
+    p = fb.pair_summary(a, b, tmp_path)
+    lag = p["kw"]["e_lag"]
+    assert lag == fb.held_back_dist(a) == fb.held_back_dist(b)
+    w = walk_samples(a)
+    assert 0.0 < w["e_tol"] - lag < 0.02
+    assert fb.pair_summary(a, b, tmp_path) == p and len(calls) == 1
+    assert fb.pair_summary(a, b, tmp_path, dict(fb.SIDES, e_lag=0.0))["kw"]["e_lag"] == 0.0
+    assert len(calls) == 2 and len(list(tmp_path.glob(f"sides-{a}+{b}-*.json"))) == 2
+
+
 def test_without_the_pair_the_rows_have_no_column_and_the_summary_no_line():
     rows = [_row("turn_on_spot", "constrained", True), _row("turn_on_spot_right", "constrained", False)]
     fb.attach(rows, {w: {"sound": dict(bad_s=0.0, allowance_s=0.3, infeasible=False)} for w in ("turn_on_spot",)})
@@ -109,8 +152,9 @@ def pair_cache(tmp_path_factory):
 
 
 @pytest.mark.battery
-def test_no_causal_prepositioner_passes_both_turns_on_the_spot_with_the_handle_at_its_goal(pair_cache):
-    # about a minute on the 2-core machine (every 10 ms sample of both walks on a 1 cm grid)
+def test_no_causal_prepositioner_passes_both_turns_on_the_spot_with_the_handle_within_held_back_dist(pair_cache):
+    # about half a minute on the 2-core machine (every 10 ms sample of both walks on a 1 cm grid, the handle
+    # anywhere within held_back_dist of its goal on a 3 cm grid)
     from controller.feasibility import walk_samples
 
     a, b = fb.CAUSAL_PAIRS[0]
@@ -119,6 +163,7 @@ def test_no_causal_prepositioner_passes_both_turns_on_the_spot_with_the_handle_a
     p = fb.pair_summary(a, b, tmp_path)
     wall = time.perf_counter() - t0
     assert p["walks"] == [a, b] and p["infeasible"]
+    assert p["e_lag_m"] == fb.held_back_dist(a) > 0.0
     # the split is the last sample at which both walks' hand and head agree (the same user model until then)
     wa, wb = walk_samples(a), walk_samples(b)
     k = int(round(p["t_split_s"] / fb.SIDES["dt"]))

@@ -11,8 +11,9 @@
 A walk is shown infeasible when either bound is broken (at every step for the admittance bound).
 Beside them, a fact about two walks together: for each pair of :data:`CAUSAL_PAIRS` (walks alike until the
 user's turn shows its direction) :func:`controller.side_split.causal_sides` tells whether one state at the
-split serves both with the handle at its goal (F7; cached like the sound bound, about a minute a pair);
-when not, no causal prepositioner passes both (``causal_pair``), though each alone may be feasible.
+split serves both with the handle within the walks' ``held_back_dist`` of its goal (F7 with the lag the
+criteria allow; cached like the sound bound, about half a minute a pair); when not, no causal prepositioner
+passes both (``causal_pair``) without holding the user back, though each alone may be feasible.
 """
 from __future__ import annotations
 
@@ -23,7 +24,7 @@ from pathlib import Path
 from typing import Dict, Optional, Sequence
 
 #: Bump when the bound's definition changes (invalidates the cache).
-VERSION = 5
+VERSION = 6
 
 #: The options of the battery's verdict: the sound bound (handle within held_back_dist of the goal,
 #: time relaxed: valid for both step sizes); and an idealised one (handle at the goal, judged at the
@@ -39,8 +40,10 @@ AD8 = dict(dt=0.043, e_tol=0.0, time_relax=False, omega_max=1.2, k_omega=1.0)
 #: battery walks.)
 CAUSAL_PAIRS = (("turn_on_spot", "turn_on_spot_right"),)
 #: The options of :func:`pair_summary`: the walks sampled every 10 ms, the good set on a 1 cm grid over
-#: the box, components of fewer than 10 cells at the split left out (F7's numbers).
-SIDES = dict(dt=0.01, step=0.01, min_cells=10)
+#: the box, components of fewer than 10 cells at the split left out (F7's numbers); the handle anywhere
+#: within ``e_lag`` of its goal on a 3 cm grid, ``e_lag`` None: the walks' ``held_back_dist`` (the lag the
+#: criteria allow before the user counts as held back, :func:`held_back_dist`).
+SIDES = dict(dt=0.01, step=0.01, min_cells=10, e_lag=None, lag_step=0.03)
 
 
 def _walk_params(walk: str) -> dict:
@@ -49,6 +52,15 @@ def _walk_params(walk: str) -> dict:
 
     return {k: v for k, v in sorted(scenario_parameters(f"walk_{walk}").items())
             if k.startswith(("UserModel.", "Plant."))}
+
+
+def held_back_dist(walk: str) -> float:
+    """The walk's ``UserModel.held_back_dist``, m: how far the handle may lag its goal before the user counts
+    as held back (as :func:`controller.feasibility.walk_samples` takes it for ``e_tol``)."""
+    from user_model.user import UserModel
+
+    return float(UserModel(**{k.split(".", 1)[1]: v for k, v in _walk_params(walk).items()
+                              if k.startswith("UserModel.")}).held_back_dist)
 
 
 def _cached(cache_dir, stem: str, key: dict, compute) -> dict:
@@ -103,25 +115,29 @@ def walk_summary(walk: str, cache_dir="build/feasibility", opts: Optional[dict] 
     return _cached(cache_dir, walk, dict(p=_walk_params(walk), o=opts), compute)
 
 
-def sides_summary(samples: Dict[str, dict], step: float = 0.01, min_cells: int = 10) -> dict:
+def sides_summary(samples: Dict[str, dict], step: float = 0.01, min_cells: int = 10, e_lag: float = 0.0,
+                  lag_step: float = 0.03) -> dict:
     """:func:`controller.side_split.causal_sides` of two walks' samples, with their names (``walks``).
+
+    ``e_lag``, ``lag_step``: the handle within ``e_lag`` of its goal, on a grid of ``lag_step``, m (0: at its goal).
 
     Returns
     -------
     dict
         ``walks`` (the two names), ``t_split_s``, ``components`` (cells, mean x and y at the split),
-        ``empty_at_s`` (walk -> per component: when its region empties, or None) and ``infeasible``
+        ``empty_at_s`` (walk -> per component: when its region empties, or None), ``infeasible``
         (every component empties on one of the walks: no causal prepositioner passes both with the
-        handle at its goal).
+        handle within ``e_lag`` of its goal), ``e_lag_m`` and ``lag_step_m``.
     """
     from controller.side_split import causal_sides
 
-    return dict(causal_sides(samples, step=step, min_cells=min_cells), walks=list(samples))
+    return dict(causal_sides(samples, step=step, min_cells=min_cells, e_lag=e_lag, lag_step=lag_step),
+                walks=list(samples))
 
 
 def pair_summary(walk_a: str, walk_b: str, cache_dir="build/feasibility", opts: Optional[dict] = None) -> dict:
-    """:func:`sides_summary` of a pair of battery walks, alone with the handle at its goal (from the cache
-    when there).
+    """:func:`sides_summary` of a pair of battery walks, alone, with the handle within the lag the criteria
+    allow (default) of its goal (from the cache when there).
 
     Parameters
     ----------
@@ -132,11 +148,14 @@ def pair_summary(walk_a: str, walk_b: str, cache_dir="build/feasibility", opts: 
         both walks' parameters, the options and :data:`VERSION`.
     opts : dict, optional
         ``dt`` (the walks' sample interval, :func:`controller.feasibility.walk_samples`) and the options
-        of :func:`sides_summary` (default :data:`SIDES`).
+        of :func:`sides_summary` (default :data:`SIDES`); ``e_lag`` None: the larger of the two walks'
+        :func:`held_back_dist` (the summary's ``e_lag_m``).
     """
     from controller.feasibility import walk_samples
 
     opts = dict(SIDES if opts is None else opts)
+    if "e_lag" in opts and opts["e_lag"] is None:
+        opts["e_lag"] = max(held_back_dist(w) for w in (walk_a, walk_b))
     kw = {k: v for k, v in opts.items() if k != "dt"}
     return _cached(cache_dir, f"sides-{walk_a}+{walk_b}",
                    dict(p={w: _walk_params(w) for w in (walk_a, walk_b)}, o=opts),
@@ -232,6 +251,11 @@ def add_pair(by_walk: Dict[str, dict], pair: dict) -> None:
         by_walk[w].setdefault("pairs", []).append(dict(pair, other=other))
 
 
+def lag_words(e_lag: float) -> str:
+    """How a pair's summary says the handle lag it assumed: ``at its goal`` or ``within 0.15 m of its goal``."""
+    return "at its goal" if not e_lag else f"within {e_lag:.2f} m of its goal"
+
+
 def _pair_line(p: dict) -> str:
     """One line on a pair's :func:`sides_summary`: the verdict, the split, each component's fate."""
     parts = []
@@ -240,7 +264,8 @@ def _pair_line(p: dict) -> str:
                  for w in p["walks"]]
         parts.append(f"part at y = {c['y']:.2f} m ({c['cells']} cells) empty " + ", ".join(fates))
     return (f"causal pair {' / '.join(p['walks'])}: {'INFEASIBLE' if p['infeasible'] else 'not shown infeasible'}"
-            f" with the handle at its goal (F7), split at {p['t_split_s']:.2f} s; " + "; ".join(parts))
+            f" with the handle {lag_words(p.get('e_lag_m', 0.0))} (F7), split at {p['t_split_s']:.2f} s; "
+            + "; ".join(parts))
 
 
 def _infeasible(b: dict) -> bool:
@@ -251,7 +276,8 @@ def attach(rows, by_walk: Dict[str, dict]) -> None:
     """Add the bound's columns to the battery rows (in place).
 
     ``causal_pair`` (the rows of a walk of a pair :func:`bounds` computed): the pair's other walk when no
-    causal prepositioner passes both with the handle at its goal, else empty.
+    causal prepositioner passes both with the handle within the pair's ``e_lag_m`` of its goal, else empty;
+    ``causal_pair_e_lag_m``: that lag (the largest of the walk's pairs), m.
     """
     for r in rows:
         b = by_walk.get(r["walk"])
@@ -269,6 +295,7 @@ def attach(rows, by_walk: Dict[str, dict]) -> None:
             r["bound_ideal_bad_s"] = b["ideal"]["bad_s"]
         if "pairs" in b:   # the pair is a fact of its own: each walk alone stays as bound_infeasible says
             r["causal_pair"] = " ".join(p["other"] for p in b["pairs"] if p["infeasible"])
+            r["causal_pair_e_lag_m"] = max(p.get("e_lag_m", 0.0) for p in b["pairs"])
 
 
 def verdict(b: Optional[dict]) -> str:

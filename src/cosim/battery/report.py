@@ -79,15 +79,20 @@ def causal_pairs(rows: List[dict]) -> List[tuple]:
 
 
 def causal_pair_summary(rows: List[dict]) -> List[str]:
-    """Per causally infeasible pair (F7, ``causal_pair``): the fact, and which of its walks each method
-    passes at each step (none when the rows lack the column)."""
+    """Per causally infeasible pair (F7, ``causal_pair``): the fact, with the handle lag it assumed
+    (``causal_pair_e_lag_m``, 0 when the rows lack it), and which of its walks each method passes at each
+    step (none when the rows lack the column)."""
     from ..model.scenarios import METHODS
+    from .feasibility import lag_words
 
     out = []
     steps = sorted({r["step_ms"] for r in rows})
     for a, b in causal_pairs(rows):
-        out.append(f"no causal prepositioner passes both {a} and {b} with the handle at its goal "
-                   f"(F7, controller.side_split): a method passes at most one of them unless its handle lags its goal")
+        lag = max(float(r.get("causal_pair_e_lag_m") or 0.0) for r in rows if r["walk"] in (a, b))
+        off = "off its goal" if not lag else f"more than {lag:.2f} m off its goal at times"
+        out.append(f"no causal prepositioner passes both {a} and {b} with the handle {lag_words(lag)} "
+                   f"(F7, controller.side_split): a method passes at most one of them unless its handle "
+                   + ("lags its goal" if not lag else f"is {off}"))
         cells, one = [], 0
         for m in [m for m in METHODS if any(r["method"] == m for r in rows)]:
             for h in steps:
@@ -97,7 +102,7 @@ def causal_pair_summary(rows: List[dict]) -> List[str]:
                 ok = [w for w in (a, b) if sel[w]["passed"]]
                 one += bool(ok)
                 cells.append(f"{m} {h:g} ms " + (ok[0] if len(ok) == 1 else "neither" if not ok
-                                                 else "both (so the handle was off its goal)"))
+                                                 else f"both (so the handle was {off})"))
         out.append(f"  {a} / {b}: at least one passed by {one} of {len(cells)} method x step: " + "; ".join(cells))
     return out
 
