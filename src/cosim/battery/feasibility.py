@@ -58,10 +58,9 @@ def _walk_params(walk: str, overrides=()) -> dict:
 def held_back_dist(walk: str) -> float:
     """The walk's ``UserModel.held_back_dist``, m: how far the handle may lag its goal before the user counts
     as held back (as :func:`cosim.battery.samples.walk_samples` takes it for ``e_tol``)."""
-    from user_model.user import UserModel
+    from .samples import user_model
 
-    return float(UserModel(**{k.split(".", 1)[1]: v for k, v in _walk_params(walk).items()
-                              if k.startswith("UserModel.")}).held_back_dist)
+    return float(user_model(walk).held_back_dist)
 
 
 def _cached(cache_dir, stem: str, key: dict, compute) -> dict:
@@ -219,12 +218,12 @@ def admittance_summary(name: str, overrides=()) -> dict:
 
     from ..model.probes import stop_time, walk_entry
     from ..model.walks import STEP_SIZES
-    from .samples import walk_parameters
+    from .samples import user_parameters, walk_parameters
 
     if walk_entry(name)["walls"]:
         return dict(judged=False, infeasible=False)
     p = walk_parameters(name, overrides)
-    user = {k.split(".", 1)[1]: v for k, v in p.items() if k.startswith("UserModel.")}
+    user = user_parameters(p)
     adm = {k.split(".", 1)[1]: v for k, v in p.items()
            if k.startswith("Admittance.") and not k.startswith("Admittance.x_E0")}
     runs = [ideal_arm_run(user, stop_time(name), h, adm) for h in STEP_SIZES]

@@ -155,11 +155,10 @@ def walk_features(walk: str, dt: float = 0.01) -> Dict[str, float]:
     """
     import numpy as np
 
-    from ..model.scenarios import SCENARIOS, scenario_parameters
-    from user_model.user import UserModel
+    from ..model.scenarios import SCENARIOS
+    from .samples import user_model
 
-    p = scenario_parameters(f"walk_{walk}")
-    m = UserModel(**{k.split(".", 1)[1]: v for k, v in p.items() if k.startswith("UserModel.")})
+    m = user_model(walk)
     m.initialize()
     v, w = [], []
     for k in range(int(round(SCENARIOS[f"walk_{walk}"]["stop_time"] / dt))):

@@ -82,6 +82,18 @@ def walk_parameters(name: str, overrides: Overrides = ()) -> Dict[str, object]:
     return p
 
 
+def user_parameters(params: Mapping[str, object]) -> Dict[str, object]:
+    """The ``UserModel.*`` entries of ``params`` by their names in the user model (``v_walk``, ...)."""
+    return {k.split(".", 1)[1]: v for k, v in params.items() if k.startswith("UserModel.")}
+
+
+def user_model(name: str, overrides: Overrides = ()):
+    """The walk's :class:`user_model.user.UserModel`, not yet initialised (:func:`walk_parameters`)."""
+    from user_model.user import UserModel
+
+    return UserModel(**user_parameters(walk_parameters(name, overrides)))
+
+
 def arm_of(params: Mapping[str, object]):
     """The :class:`controller.feasibility.Arm` of a run's ``Plant.*`` parameters (geometry, drives, box)."""
     from controller.feasibility import Arm
@@ -126,7 +138,7 @@ def walk_samples(name: str, dt: float = 0.01, fine: float = 1e-3, stop_time: Opt
 
     p = walk_parameters(name, overrides)
     stop = float(stop_time if stop_time is not None else walk_stop(name))
-    m = UserModel(**{k.split(".", 1)[1]: v for k, v in p.items() if k.startswith("UserModel.")})
+    m = UserModel(**user_parameters(p))
     if int(m.yield_mode) != int(YieldMode.WALK_ON):
         raise CosimError(f"walk {name}: the bound needs a walk that does not yield (yield_mode 0)")
     m.initialize()
