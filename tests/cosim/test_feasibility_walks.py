@@ -45,3 +45,18 @@ def test_an_overridden_walk_has_its_own_bound_and_cache_key():
     assert fb._walk_params("square_ccw", ["UserModel.v_walk=0.6"]) != key
     assert fb._walk_params("square_ccw", ["Plant.r_body=0.3"]) != key
     assert fb._walk_params("square_ccw", ["Prepositioner.k_dead=0.2"]) == key
+
+
+def test_the_bound_command_prints_a_line_per_walk_and_refuses_bad_input_in_one_line(tmp_path, capsys):
+    from cosim.cli import main
+
+    # the battery's rectangle is infeasible by the admittance alone (AB1); walked at 0.6 m/s it is not
+    assert main(["bound", "rectangle_cw_fast", "--cache", str(tmp_path)]) == 0
+    assert "rectangle_cw_fast: INFEASIBLE" in capsys.readouterr().out
+    assert main(["bound", "rectangle_cw_fast", "--param", "UserModel.v_walk=0.6", "--cache", str(tmp_path)]) == 0
+    assert "rectangle_cw_fast: not shown infeasible" in capsys.readouterr().out
+    for bad in (["no_such_walk"], ["square_ccw", "--param", "Prepositioner.k_dead=1"],
+                ["square_ccw", "--param", "UserModel.v_walk=-3"]):
+        assert main(["bound", *bad, "--cache", str(tmp_path)]) == 2
+        err = capsys.readouterr().err
+        assert err.startswith("error: ") and err.count("\n") == 1 and "Traceback" not in err

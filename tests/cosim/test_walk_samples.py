@@ -65,3 +65,8 @@ def test_bad_overrides_are_refused_naming_what_is_wrong(bad, named):
 def test_an_unknown_walk_is_refused_with_the_names_there_are():
     with pytest.raises(CosimError, match="square_small"):
         walk_samples("no_such_walk")
+
+
+def test_a_value_the_user_model_refuses_is_one_error_naming_it_and_its_range():
+    with pytest.raises(CosimError, match=r"v_walk = -1.*\[0\.0, 2\.5\]"):
+        walk_parameters("square_ccw", ["UserModel.v_walk=-1"])

@@ -63,7 +63,8 @@ def walk_parameters(name: str, overrides: Overrides = ()) -> Dict[str, object]:
     Raises
     ------
     CosimError
-        For an unknown walk, component or parameter, or a value of the wrong type.
+        For an unknown walk, component or parameter, a value of the wrong type, or one the user model
+        refuses (named, with its range).
     """
     from ..model.probes import PROBES, walk_entry
     from ..model.scenarios import derived_parameters, scenario_parameters
@@ -76,7 +77,11 @@ def walk_parameters(name: str, overrides: Overrides = ()) -> Dict[str, object]:
     p.update({f"UserModel.{k}": v for k, v in entry.get("changed", {}).items()})
     given = _typed_overrides(overrides)
     p.update(given)
-    for k, v in derived_parameters(p).items():
+    try:
+        derived = derived_parameters(p)
+    except ValueError as err:       # interface.ParameterError: the user model refuses a value, naming it
+        raise CosimError(f"walk {name}: {err}") from None
+    for k, v in derived.items():
         if k not in given:
             p[k] = v
     return p

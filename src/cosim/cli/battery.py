@@ -34,6 +34,20 @@ def add_parser(sub) -> None:
                    help="skip the feasibility bound column")
     p.set_defaults(func=cmd_battery)
 
+    p = sub.add_parser("bound", help="the feasibility bounds of walks: can any prepositioner pass them?",
+                       description="Print the bounds of battery walks or probes, changed by --param if given: the "
+                       "geometric, speed-aware bound (controller.feasibility: handle within held_back_dist, "
+                       "joints at 1.5 omega_max) and the admittance bound (AB1); no method is run.")
+    p.add_argument("walks", nargs="+", metavar="WALK", help="battery walks or probes (cosim.model.walks, .probes)")
+    p.add_argument("--param", action="append", default=[], metavar="UserModel.name=value",
+                   help="change the walk (UserModel.*) or the device (Plant.*), as --param does for a run")
+    p.add_argument("--ideal", action="store_true", help="also the bound with the hand exactly at its goal")
+    p.add_argument("--ad8", action="store_true",
+                   help="also the AD8 variant (hand at its goal, arm about 1 m/s relative to the PPU): a design "
+                   "question, not a bound")
+    p.add_argument("--cache", default="build/feasibility", help="folder caching the bounds (the battery's)")
+    p.set_defaults(func=cmd_bound)
+
 
 def cmd_battery(args) -> int:
     """``cosim battery``: run, write, print the table and the pass summary."""
@@ -53,3 +67,25 @@ def cmd_battery(args) -> int:
     return 0
 
 
+
+
+def cmd_bound(args) -> int:
+    """``cosim bound``: one line per walk (and per causal pair of the battery's, when both are named)."""
+    from ..battery.feasibility import AD8, bounds, walk_summary
+    from ..battery.samples import walk_parameters
+
+    for w in args.walks:                 # refuse a bad walk or --param in one line before any bound is computed
+        walk_parameters(w, args.param)
+    walk_ov = [o for o in args.param if o.split("=", 1)[0].split(".", 1)[0] in ("UserModel", "Plant")]
+    if len(walk_ov) < len(args.param):
+        from ..errors import CosimError
+
+        raise CosimError("bound: --param changes only the walk (UserModel.*) or the device (Plant.*); "
+                         f"not {', '.join(o for o in args.param if o not in walk_ov)}")
+    bounds(args.walks, args.cache, log=print, ideal=args.ideal, overrides=walk_ov)
+    if args.ad8:
+        for w in args.walks:
+            s = walk_summary(w, args.cache, AD8, walk_ov)
+            print(f"  AD8 variant {w} (not a bound): bad {s['bad_s']:.2f} s of {s['allowance_s']:.2f} s allowed, "
+                  f"PPU up to {s['max_ppu_speed_m_s']:.2f} m/s")
+    return 0
