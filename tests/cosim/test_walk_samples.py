@@ -70,3 +70,13 @@ def test_an_unknown_walk_is_refused_with_the_names_there_are():
 def test_a_value_the_user_model_refuses_is_one_error_naming_it_and_its_range():
     with pytest.raises(CosimError, match=r"v_walk = -1.*\[0\.0, 2\.5\]"):
         walk_parameters("square_ccw", ["UserModel.v_walk=-1"])
+
+
+@pytest.mark.parametrize("bad, named", [
+    (["Plant.l1=0"], r"l1 = 0\.0"),                        # outside its range
+    (["Plant.l1=0.8"], "l1 < l2"),                         # the five-bar needs l1 < l2
+    (["Plant.x_L_max=0.5"], "min < max"),                   # an inverted box
+])
+def test_a_device_the_plant_refuses_is_refused_for_the_bound_too(bad, named):
+    with pytest.raises(CosimError, match=named):
+        walk_samples("circle_r15_ccw", overrides=bad)

@@ -84,6 +84,14 @@ def walk_parameters(name: str, overrides: Overrides = ()) -> Dict[str, object]:
     for k, v in derived.items():
         if k not in given:
             p[k] = v
+    if any(k.startswith("Plant.") for k in given):
+        from ..model import system
+
+        plant = {k.split(".", 1)[1]: v for k, v in p.items() if k.startswith("Plant.")}
+        try:                                # the plant's own check: ranges, l1 < l2, the box on the floor
+            system.component_class("Plant")(**plant)
+        except ValueError as err:
+            raise CosimError(f"walk {name}: Plant {err}") from None
     return p
 
 
