@@ -71,6 +71,17 @@ def test_the_cli_names_an_unknown_probe_in_one_error_line(ssp_dir):
     assert len(lines) == 1 and lines[0].startswith("error:") and "nope" in lines[0] and "square_cw" in lines[0]
 
 
+def test_a_walk_asked_for_among_the_probes_or_a_probe_among_the_walks_is_pointed_to_the_other_list():
+    from cosim.errors import CosimError
+
+    with pytest.raises(CosimError, match=r"'square_ccw' is a walk: without --probes"):
+        battery.tasks(["square_ccw"], probes=True)
+    with pytest.raises(CosimError, match=r"'square_small' is a probe: with --probes"):
+        battery.tasks(["square_small"])
+    with pytest.raises(CosimError, match=r"^no walk 'nope'; walks: "):
+        battery.tasks(["nope"])
+
+
 def test_the_probes_table_carries_the_admittance_bound(ssp_dir, tmp_path):
     # the out-and-back U-turn holds the user back even with the handle exactly at the admittance's
     # reference (AB1): its rows are marked infeasible; the clockwise square's are not

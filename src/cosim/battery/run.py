@@ -118,7 +118,9 @@ def tasks(walks: Optional[Sequence[str]] = None, method_names: Optional[Sequence
     out = []
     for w in walks or list(pool):
         if w not in pool:
-            raise CosimError(f"no {kind} {w!r}; {kind}s: {', '.join(pool)}")
+            other = WALKS if probes else pr.PROBES
+            hint = f" ({w!r} is a {'walk: without' if probes else 'probe: with'} --probes)" if w in other else ""
+            raise CosimError(f"no {kind} {w!r}{hint}; {kind}s: {', '.join(pool)}")
         stop = pr.stop_time(w)
         if horizon is not None:
             stop = min(stop, horizon)
