@@ -55,6 +55,11 @@ def test_the_bound_command_prints_a_line_per_walk_and_refuses_bad_input_in_one_l
     assert "rectangle_cw_fast: INFEASIBLE" in capsys.readouterr().out
     assert main(["bound", "rectangle_cw_fast", "--param", "UserModel.v_walk=0.6", "--cache", str(tmp_path)]) == 0
     assert "rectangle_cw_fast: not shown infeasible" in capsys.readouterr().out
+    # the admittance's own parameters change the admittance bound: less damping, less lag, less held back
+    assert main(["bound", "rectangle_cw_fast", "--param", "Admittance.D_m=2", "--cache", str(tmp_path)]) == 0
+    out = capsys.readouterr().out.splitlines()
+    held = [float(x.split("held back ")[1].split(" s")[0]) for x in out if "held back" in x]
+    assert len(held) == 1 and 0.12 < held[0] < fb.admittance_summary("rectangle_cw_fast")["held_back_s"]
     for bad in (["no_such_walk"], ["square_ccw", "--param", "Prepositioner.k_dead=1"],
                 ["square_ccw", "--param", "UserModel.v_walk=-3"]):
         assert main(["bound", *bad, "--cache", str(tmp_path)]) == 2

@@ -202,9 +202,10 @@ def run_battery(ssp_dir, out_dir, walks=None, method_names=None, step_sizes=None
     (:mod:`cosim.battery.feasibility`: ``bound``, ``bound_bad_s``, ``bound_allowance_s``,
     ``bound_admittance_held_s``, ``bound_infeasible``) and, on the rows of both walks of a causal pair
     (:data:`cosim.battery.feasibility.CAUSAL_PAIRS`, both in the run), ``causal_pair``.  The bounds are of
-    the walk each row ran: a probe's, or a walk changed by ``UserModel.*`` and ``Plant.*`` overrides
-    (:mod:`cosim.battery.samples`; the pairs then left out); not with ``horizon``, which cuts the walk short
-    of what the bound is about.  ``probes`` (:func:`tasks`) get no figures.
+    the walk each row ran: a probe's, or a walk changed by the overrides of
+    :data:`cosim.battery.samples.BOUND_COMPONENTS` (the user, the plant, the admittance; the pairs then left
+    out); not with ``horizon``, which cuts the walk short of what the bound is about.  ``probes``
+    (:func:`tasks`) get no figures.
     """
     out_dir = Path(out_dir)
     ts = tasks(walks, method_names, step_sizes, horizon, seeds, probes)
@@ -240,11 +241,12 @@ def run_battery(ssp_dir, out_dir, walks=None, method_names=None, step_sizes=None
     if horizon is None and (bound_cache is not None or probes):
         from .feasibility import attach, bounds
 
-        # the bounds depend on the walk alone: the user's and the plant's parameters (without a bound cache,
-        # --no-bound, the probes get the admittance bound, a fraction of a second a walk)
-        walk_ov = [o for o in overrides if o.split("=", 1)[0].split(".", 1)[0] in ("UserModel", "Plant")]
+        from .samples import bound_overrides
+
+        # the bounds depend on the walk, the device and the admittance, not on the method (without a bound
+        # cache, --no-bound, the probes get the admittance bound, a fraction of a second a walk)
         attach(rows, bounds(sorted({r["walk"] for r in rows}), bound_cache, log=log, workers=workers,
-                            sound=bound_cache is not None, overrides=walk_ov))
+                            sound=bound_cache is not None, overrides=bound_overrides(overrides)[0]))
     for p in write_table(rows, out_dir):
         log(f"wrote {p}")
     if figures:

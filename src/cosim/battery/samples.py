@@ -10,13 +10,23 @@ row is the bound of the walk that row ran, not of the walk it was changed from.
 """
 from __future__ import annotations
 
-from typing import Dict, Mapping, Optional, Sequence, Union
+from typing import Dict, List, Mapping, Optional, Sequence, Tuple, Union
 
 import numpy as np
 
 from ..errors import CosimError
 
 Overrides = Union[Sequence[str], Mapping[str, Mapping[str, object]]]
+
+#: The components whose parameters the bounds depend on: the walk (``UserModel``), the device (``Plant``: the
+#: geometric bound) and the admittance (``Admittance``: the admittance bound, AB1); the method's do not count.
+BOUND_COMPONENTS = ("UserModel", "Plant", "Admittance")
+
+
+def bound_overrides(items: Sequence[str]) -> Tuple[List[str], List[str]]:
+    """``Component.name=value`` items split into those of :data:`BOUND_COMPONENTS` and the others."""
+    used = [o for o in items if o.split("=", 1)[0].split(".", 1)[0] in BOUND_COMPONENTS]
+    return used, [o for o in items if o not in used]
 
 
 def _typed_overrides(overrides: Overrides) -> Dict[str, object]:

@@ -40,7 +40,8 @@ def add_parser(sub) -> None:
                        "joints at 1.5 omega_max) and the admittance bound (AB1); no method is run.")
     p.add_argument("walks", nargs="+", metavar="WALK", help="battery walks or probes (cosim.model.walks, .probes)")
     p.add_argument("--param", action="append", default=[], metavar="UserModel.name=value",
-                   help="change the walk (UserModel.*) or the device (Plant.*), as --param does for a run")
+                   help="change the walk (UserModel.*), the device (Plant.*) or the admittance (Admittance.*), "
+                   "as --param does for a run")
     p.add_argument("--ideal", action="store_true", help="also the bound with the hand exactly at its goal")
     p.add_argument("--ad8", action="store_true",
                    help="also the AD8 variant (hand at its goal, arm about 1 m/s relative to the PPU): a design "
@@ -72,16 +73,16 @@ def cmd_battery(args) -> int:
 def cmd_bound(args) -> int:
     """``cosim bound``: one line per walk (and per causal pair of the battery's, when both are named)."""
     from ..battery.feasibility import AD8, bounds, walk_summary
-    from ..battery.samples import walk_parameters
+    from ..battery.samples import bound_overrides, walk_parameters
 
-    for w in args.walks:                 # refuse a bad walk or --param in one line before any bound is computed
-        walk_parameters(w, args.param)
-    walk_ov = [o for o in args.param if o.split("=", 1)[0].split(".", 1)[0] in ("UserModel", "Plant")]
-    if len(walk_ov) < len(args.param):
+    walk_ov, other = bound_overrides(args.param)
+    if other:
         from ..errors import CosimError
 
-        raise CosimError("bound: --param changes only the walk (UserModel.*) or the device (Plant.*); "
-                         f"not {', '.join(o for o in args.param if o not in walk_ov)}")
+        raise CosimError("bound: --param changes only the walk (UserModel.*), the device (Plant.*) or the "
+                         f"admittance (Admittance.*); not {', '.join(other)}")
+    for w in args.walks:                 # refuse a bad walk or --param in one line before any bound is computed
+        walk_parameters(w, walk_ov)
     bounds(args.walks, args.cache, log=print, ideal=args.ideal, overrides=walk_ov)
     if args.ad8:
         for w in args.walks:
