@@ -372,10 +372,9 @@ def plot_clairvoyant(walk: str, path, opts: Optional[dict] = None) -> Path:
     from interface.criteria import NEAR_BAND
 
     from ..engine.plots import _floor, _mpl, save_figure
+    from .samples import walk_samples
 
     plt = _mpl()
-
-    from .samples import walk_samples
 
     opts = dict(SOUND if opts is None else opts)
     w = walk_samples(walk, opts.get("dt", 0.01))
