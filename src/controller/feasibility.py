@@ -423,6 +423,18 @@ def bound(t, hand, head, dg, dEg, start: Optional[Tuple[Sequence[float], Sequenc
     return Result(bad_s=n_bad * dt, allowance_s=allowance * T, duration_s=T, dt=dt, trajectory=traj)
 
 
+def split_sample(wa: dict, wb: dict) -> int:
+    """The first sample at which two walks' hand goal or head differ (by more than 1 nm): ``k_s`` of (F6, F7).
+
+    0 when they differ from the start or never (over the shorter walk); a causal prepositioner is in one
+    state on both walks up to sample ``k_s - 1``.
+    """
+    m = min(len(wa["t"]), len(wb["t"]))
+    diff = ((np.hypot(*(np.asarray(wa["hand"][:m]) - np.asarray(wb["hand"][:m])).T) > 1e-9)
+            | (np.hypot(*(np.asarray(wa["head"][:m]) - np.asarray(wb["head"][:m])).T) > 1e-9))
+    return int(np.argmax(diff)) if diff.any() else 0
+
+
 def pair_bound(wa: dict, wb: dict, dt: float = 0.01, e_tol: Optional[float] = None,
                arm: Optional[Arm] = None, n: int = 120, band: float = NEAR_BAND, c_min: float = CLEARANCE_MIN,
                allowance: float = ALLOWANCE, names: Tuple[str, str] = ("a", "b")) -> dict:
@@ -459,10 +471,7 @@ def pair_bound(wa: dict, wb: dict, dt: float = 0.01, e_tol: Optional[float] = No
         common start).
     """
     walk_a, walk_b = names
-    m = min(len(wa["t"]), len(wb["t"]))
-    diff = ((np.hypot(*(wa["hand"][:m] - wb["hand"][:m]).T) > 1e-9)
-            | (np.hypot(*(wa["head"][:m] - wb["head"][:m]).T) > 1e-9))
-    ks = int(np.argmax(diff)) if diff.any() else 0
+    ks = split_sample(wa, wb)
     if ks < 2:
         raise ValueError(f"walks {walk_a} and {walk_b} must start alike and differ later")
     arm = arm or wa.get("arm") or Arm(r_body=max(wa["r_body"], wb["r_body"]))

@@ -51,6 +51,7 @@ import numpy as np
 from interface import geometry as geo
 from interface.criteria import CLEARANCE_MIN
 
+from .feasibility import split_sample
 from .reachability import feasible_mask
 
 #: Largest number of (PPU, handle) pairs evaluated at once (memory of the vectorised clearance).
@@ -305,10 +306,7 @@ def causal_sides(walks: Dict[str, dict], step: float = 0.01, min_cells: int = 10
         ``infeasible`` (no component survives both walks), ``e_lag_m`` and ``lag_step_m`` (the lag assumed).
     """
     (na, a), (nb, b) = walks.items()
-    m = min(len(a["t"]), len(b["t"]))
-    diff = ((np.hypot(*(np.asarray(a["hand"][:m]) - b["hand"][:m]).T) > 1e-9)
-            | (np.hypot(*(np.asarray(a["head"][:m]) - b["head"][:m]).T) > 1e-9))
-    ks = int(np.argmax(diff)) if diff.any() else 0
+    ks = split_sample(a, b)
     if ks < 1:
         raise ValueError(f"walks {na} and {nb} must start alike and differ later")
     from scipy import ndimage
