@@ -49,6 +49,24 @@ def add_parser(sub) -> None:
     p.add_argument("--cache", default="build/feasibility", help="folder caching the bounds (the battery's)")
     p.set_defaults(func=cmd_bound)
 
+    p = sub.add_parser("witness", help="the bound's path in the closed loop: can the plant follow it? (F9)",
+                       description="Run method 4 (constrained) on a battery walk or probe until --from, then make the "
+                       "feasibility bound's best path from where the PPU and the handle are the planner's target, and "
+                       "run the rest of the walk in the closed loop (pymunk plant, direct backend). Passing shows the "
+                       "walk passable in the plant by a prepositioner that knows the walk from --from on (clairvoyant, "
+                       "no causal method).")
+    p.add_argument("walk", metavar="WALK", help="a battery walk or probe (cosim.model.walks, .probes)")
+    p.add_argument("--from", dest="t_from", type=float, default=0.0, metavar="T",
+                   help="time at which the path takes over from method 4, s (default 0: the walk's start)")
+    p.add_argument("--variant", choices=("sound", "ad8"), default="ad8",
+                   help="the bound the path comes from: ad8 (handle at its goal, joints at 1.2 rad/s; default) or "
+                   "sound (handle within held_back_dist, joints at 1.5 omega_max, the gantry free)")
+    p.add_argument("--step-ms", type=float, default=10.0, help="step of the closed loop, ms (default 10)")
+    p.add_argument("--param", action="append", default=[], metavar="Component.name=value",
+                   help="override a parameter of the walk or the device (UserModel.*, Plant.*, Admittance.*)")
+    p.add_argument("--ssp-dir", default="build/ssp")
+    p.set_defaults(func=cmd_witness)
+
 
 def cmd_battery(args) -> int:
     """``cosim battery``: run, write, print the table and the pass summary."""
@@ -89,4 +107,32 @@ def cmd_bound(args) -> int:
             s = walk_summary(w, args.cache, AD8, walk_ov)
             print(f"  AD8 variant {w} (not a bound): bad {s['bad_s']:.2f} s of {s['allowance_s']:.2f} s allowed, "
                   f"PPU up to {s['max_ppu_speed_m_s']:.2f} m/s")
+    return 0
+
+
+def cmd_witness(args) -> int:
+    """``cosim witness``: the closed loop's verdict on the bound's path (F9), one line."""
+    import math
+
+    from ..battery.samples import bound_overrides, walk_parameters
+    from ..battery.witness import witness
+    from ..engine.experiment import check_step
+    from ..errors import CosimError
+
+    walk_ov, other = bound_overrides(args.param)
+    if other:
+        raise CosimError("witness: --param changes only the walk (UserModel.*), the device (Plant.*) or the "
+                         f"admittance (Admittance.*); not {', '.join(other)}")
+    walk_parameters(args.walk, walk_ov)
+    if not (math.isfinite(args.t_from) and args.t_from >= 0.0):
+        raise CosimError(f"--from {args.t_from!r} s: it must be a finite time >= 0")
+    h = check_step(args.step_ms / 1000.0)
+    r = witness(args.walk, args.t_from, args.variant, h, args.ssp_dir, walk_ov)
+    m = r["metrics"]
+    verdict = "PASSES in the plant" if not r["failed"] else "fails in the plant (" + ", ".join(r["failed"]) + ")"
+    print(f"{args.walk}: method 4 until {args.t_from:g} s, then the {args.variant} bound's path "
+          f"(bad {r['bound_bad_s']:.2f} s of {r['bound_allowance_s']:.2f} s in the bound's model), "
+          f"step {args.step_ms:g} ms: {verdict}; clearance >= {m['min_user_clearance_m']:.3f} m, "
+          f"held back {m['time_held_back_s']:.2f} s, near a stop {m['time_near_workspace_limit_s']:.2f} s, "
+          f"PPU up to {r['ppu_lag_max_m']:.2f} m from the path")
     return 0

@@ -1,0 +1,161 @@
+"""The bound's witness in the closed loop: can the plant follow the path that the bound finds? (F9)
+
+The feasibility bound (:func:`controller.feasibility.bound`, F1-F5) is a relaxation: the PPU free of
+the gantry's limits, the joints at ``k_omega omega_max``, the handle anywhere within ``held_back_dist``
+of its goal.  "Not shown infeasible" therefore says little about whether the *plant* can pass a walk.
+The witness answers that from the other side.  Method 4 (the constrained prepositioner) runs the walk
+until ``t_from``; from the PPU and handle it has there, the bound's best path over the rest of the
+walk becomes the planner's target (its PPU positions ``p(t)``, linearly interpolated), and the plant
+(pymunk linkage, admittance, gantry with its own limits, the Prepositioner's clip and rate limits) runs
+the rest of the walk in the closed loop:
+
+    x_L,target(t) = method 4 (t < t_from),   p_bound(t | state at t_from)  (t >= t_from)        (F9)
+
+A witness that passes the criteria in the closed loop shows the walk **passable in the plant** by a
+prepositioner that behaves as method 4 until ``t_from`` and knows the walk after it (clairvoyant
+from ``t_from`` on: it is no causal method).  The latest ``t_from`` from which it passes is where method
+4 loses the walk (its point of no return).  A witness that fails in the plant is evidence, not proof,
+that the bound's relaxations matter on that walk: another path might pass.
+"""
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Optional, Sequence
+
+import numpy as np
+
+from ..errors import CosimError
+
+#: The bound variants a witness may come from: the sound bound (handle within held_back_dist, joints at
+#: 1.5 omega_max, every 10 ms) and the AD8 variant (handle at its goal, joints at 1.2 rad/s, every 43 ms).
+VARIANTS = ("sound", "ad8")
+
+
+def method_state(walk: str, t_from: float, step_size: float = 0.01, ssp_dir="build/ssp",
+                 overrides: Sequence[str] = ()) -> tuple:
+    """``(PPU, handle)`` of method 4 on ``walk`` at ``t_from`` (the walk's start at 0), m."""
+    from .samples import walk_samples
+
+    if t_from <= 0.0:
+        return walk_samples(walk, 0.01, overrides=overrides, stop_time=0.05)["start"]
+    res = _run(walk, step_size, t_from, ssp_dir, overrides, None)
+    d = res["data"]
+    return ((float(d["Plant.x_L_x"][-1]), float(d["Plant.x_L_y"][-1])),
+            (float(d["Plant.x_E_x"][-1]), float(d["Plant.x_E_y"][-1])))
+
+
+def witness_path(walk: str, t_from: float, start: tuple, variant: str = "sound", overrides: Sequence[str] = ()):
+    """The bound's best path (:class:`controller.feasibility.Result`) over ``walk`` from ``t_from`` on,
+    starting from ``start = (PPU, handle)``."""
+    from controller.feasibility import bound
+
+    from .feasibility import AD8
+    from .samples import walk_samples
+
+    if variant not in VARIANTS:
+        raise CosimError(f"variant {variant!r}: choose one of {', '.join(VARIANTS)}")
+    opts = dict(AD8) if variant == "ad8" else dict(dt=0.01)
+    dt = opts.pop("dt")
+    w = walk_samples(walk, dt, overrides=overrides)
+    k = int(round(t_from / dt))
+    if not 0 <= k < len(w["t"]) - 2:
+        raise CosimError(f"--from {t_from:g} s: the walk {walk} runs from 0 to {w['t'][-1]:.2f} s")
+    arm = w["arm"]
+    om = opts.pop("omega_max", None)
+    if om is not None:
+        arm.omega_max = float(om)
+    ko = opts.pop("k_omega", None)
+    if ko is not None:
+        arm.k_omega = float(ko)
+    opts.setdefault("e_tol", w["e_tol"])
+    s = slice(k, None)
+    return bound(w["t"][s], w["hand"][s], w["head"][s], w["dg"][s], w["dEg"][s], start=start, arm=arm,
+                 duration=w["duration"], **opts)
+
+
+def _run(walk, step_size, stop_time, ssp_dir, overrides, path):
+    """One closed-loop run of method 4 on ``walk``, its target replaced by ``path = (t_from, t, p)`` if given."""
+    from ..engine.master import simulate
+    from ..model import probes
+    from ..model.scenarios import METHODS
+    from .run import MemoryRecorder
+
+    ssp = Path(ssp_dir) / f"walk_{probes.archive_walk(walk)}.ssp"
+    if not ssp.is_file():
+        raise CosimError(f"{ssp} is missing: run 'make ssp' first")
+    recs = []
+
+    def make_recorder(master):
+        if path is not None:
+            _follow(master.units["Prepositioner"].model, *path)
+        recs.append(MemoryRecorder(master.columns))
+        return recs[-1]
+
+    ov = probes.overrides(walk)
+    simulate(ssp, None, backend="direct", stop_time=stop_time, step_size=step_size,
+             overrides=[f"Prepositioner.method={METHODS['constrained']}", *ov, *overrides],
+             make_recorder=make_recorder)
+    return dict(data=recs[0].data())
+
+
+def _follow(model, t_from: float, t, p) -> None:
+    """Make method 4's planner in the Prepositioner ``model`` return the path ``p(t)`` from ``t_from`` on
+    (its own state still advances, so the outputs it reports stay defined)."""
+    orig = model._step_constrained
+    clock = [0.0]
+    px, py = np.asarray(p[:, 0], float), np.asarray(p[:, 1], float)
+    t = np.asarray(t, float)
+
+    def step_constrained(tt, dt):
+        pl = model._planner
+        if getattr(pl, "_witness", False) is False:
+            plan = pl.step
+
+            def step(dx, dy, vdx, vdy, hx, hy, h):
+                out = plan(dx, dy, vdx, vdy, hx, hy, h)
+                clock[0] += h
+                if clock[0] >= t_from - 1e-9:
+                    return float(np.interp(clock[0], t, px)), float(np.interp(clock[0], t, py))
+                return out
+
+            pl.step = step
+            pl._witness = True
+        orig(tt, dt)
+
+    model._step_constrained = step_constrained
+
+
+def witness(walk: str, t_from: float = 0.0, variant: str = "sound", step_size: float = 0.01,
+            ssp_dir="build/ssp", overrides: Sequence[str] = (), stop_time: Optional[float] = None) -> dict:
+    """F9: method 4 until ``t_from``, then the bound's path from its state there, in the closed loop.
+
+    Returns
+    -------
+    dict
+        ``walk, t_from_s, variant, step_s``, ``bound_bad_s`` / ``bound_allowance_s`` (the path's own,
+        in the bound's model), ``start`` ((PPU, handle) at ``t_from``), ``metrics`` (the closed loop's
+        whole-run metrics), ``failed`` (the criteria it breaks, :func:`cosim.battery.criteria.passes`),
+        ``ppu_lag_max_m`` (the PPU's largest distance from the path).
+    """
+    from ..engine import metrics
+    from ..model.probes import stop_time as walk_stop
+    from .criteria import passes
+
+    if variant not in VARIANTS:
+        raise CosimError(f"variant {variant!r}: choose one of {', '.join(VARIANTS)}")
+    stop = float(stop_time if stop_time is not None else walk_stop(walk))
+    if not 0.0 <= t_from < stop - 0.1:
+        raise CosimError(f"--from {t_from:g} s: the walk {walk} runs from 0 to {stop:g} s")
+    start = method_state(walk, t_from, step_size, ssp_dir, overrides)
+    res = witness_path(walk, t_from, start, variant, overrides)
+    tr = res.trajectory
+    run = _run(walk, step_size, stop, ssp_dir, overrides, (t_from, tr["t"], tr["p"]))
+    d = run["data"]
+    m = metrics.compute(d)["all"]
+    tt = np.asarray(d["time"])
+    after = tt >= t_from
+    path = np.column_stack([np.interp(tt[after], tr["t"], tr["p"][:, 0]), np.interp(tt[after], tr["t"], tr["p"][:, 1])])
+    lag = np.hypot(np.asarray(d["Plant.x_L_x"])[after] - path[:, 0], np.asarray(d["Plant.x_L_y"])[after] - path[:, 1])
+    return dict(walk=walk, t_from_s=float(t_from), variant=variant, step_s=float(step_size),
+                bound_bad_s=res.bad_s, bound_allowance_s=res.allowance_s, start=start, metrics=m,
+                failed=passes(m), ppu_lag_max_m=float(lag.max()) if len(lag) else 0.0)
