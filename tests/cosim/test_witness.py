@@ -1,4 +1,4 @@
-"""F9, the bound's witness in the closed loop (cosim.battery.witness): the path the AD8 variant of the bound
+"""F8, the bound's witness in the closed loop (cosim.battery.witness): the path the AD8 variant of the bound
 finds, made method 4's target, is followed by the pymunk plant, and the closed loop meets the criteria where
 the bound says the walk is passable and breaks them where it says it is not."""
 from __future__ import annotations

@@ -1,4 +1,4 @@
-"""The bound's witness in the closed loop: can the plant follow the path that the bound finds? (F9)
+"""The bound's witness in the closed loop: can the plant follow the path that the bound finds? (F8)
 
 The feasibility bound (:func:`controller.feasibility.bound`, F1-F5) is a relaxation: the PPU free of
 the gantry's limits, the joints at ``k_omega omega_max``, the handle anywhere within ``held_back_dist``
@@ -9,7 +9,7 @@ walk becomes the planner's target (its PPU positions ``p(t)``, linearly interpol
 (pymunk linkage, admittance, gantry with its own limits, the Prepositioner's clip and rate limits) runs
 the rest of the walk in the closed loop:
 
-    x_L,target(t) = method 4 (t < t_from),   p_bound(t | state at t_from)  (t >= t_from)        (F9)
+    x_L,target(t) = method 4 (t < t_from),   p_bound(t | state at t_from)  (t >= t_from)        (F8)
 
 A witness that passes the criteria in the closed loop shows the walk **passable in the plant** by a
 prepositioner that behaves as method 4 until ``t_from`` and knows the walk after it (clairvoyant
@@ -127,7 +127,7 @@ def _follow(model, t_from: float, t, p) -> None:
 
 def witness(walk: str, t_from: float = 0.0, variant: str = "sound", step_size: float = 0.01,
             ssp_dir="build/ssp", overrides: Sequence[str] = (), stop_time: Optional[float] = None) -> dict:
-    """F9: method 4 until ``t_from``, then the bound's path from its state there, in the closed loop.
+    """F8: method 4 until ``t_from``, then the bound's path from its state there, in the closed loop.
 
     Returns
     -------

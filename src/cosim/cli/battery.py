@@ -49,7 +49,7 @@ def add_parser(sub) -> None:
     p.add_argument("--cache", default="build/feasibility", help="folder caching the bounds (the battery's)")
     p.set_defaults(func=cmd_bound)
 
-    p = sub.add_parser("witness", help="the bound's path in the closed loop: can the plant follow it? (F9)",
+    p = sub.add_parser("witness", help="the bound's path in the closed loop: can the plant follow it? (F8)",
                        description="Run method 4 (constrained) on a battery walk or probe until --from, then make the "
                        "feasibility bound's best path from where the PPU and the handle are the planner's target, and "
                        "run the rest of the walk in the closed loop (pymunk plant, direct backend). Passing shows the "
@@ -111,7 +111,7 @@ def cmd_bound(args) -> int:
 
 
 def cmd_witness(args) -> int:
-    """``cosim witness``: the closed loop's verdict on the bound's path (F9), one line."""
+    """``cosim witness``: the closed loop's verdict on the bound's path (F8), one line."""
     import math
 
     from ..battery.samples import bound_overrides, walk_parameters
