@@ -162,12 +162,15 @@ class Grid:
     within ``m`` cells, else ``m`` cells towards it) stays within half a cell of it at every
     sample, so the cell test of :func:`cell_costs` (dilated by half a cell) stays sound and the
     relaxation does not accumulate: the lattice's rate bound is ``m w / dt``, not more.
+
+    ``exact``: no dilation at all; the cell centre alone is judged (for a path to follow, not a bound).
     """
 
-    def __init__(self, arm: Arm, n: int = 120, band: float = NEAR_BAND):
+    def __init__(self, arm: Arm, n: int = 120, band: float = NEAR_BAND, exact: bool = False):
         self.arm = arm
         self.n = n
         self.band = band
+        self.exact = bool(exact)
         self._static: Dict[tuple, dict] = {}
         self.w = 2.0 * math.pi / n
         q = (np.arange(n) + 0.5) * self.w
@@ -203,7 +206,8 @@ class Grid:
             return self._static[key]
         arm = self.arm
         r_i, r_e = arm.l2 - arm.l1, arm.l1 + arm.l2
-        h = 0.5 * self.w + (0.5 * arm.omega_b * dt if time_relax else 0.0)
+        # exact (the witness's paths, F8): the cell centre alone, judged at the sample's instant
+        h = 0.0 if self.exact else 0.5 * self.w + (0.5 * arm.omega_b * dt if time_relax else 0.0)
         rc = self.r
         r_hi = arm.radius(np.clip(self.delta - h, 0.0, math.pi))
         r_lo = arm.radius(np.clip(self.delta + h, 0.0, math.pi))
@@ -334,7 +338,7 @@ def bad_counts(grid: Grid, hand, head, dg, dEg, dt: float, e_tol: float, c_min: 
 def bound(t, hand, head, dg, dEg, start: Optional[Tuple[Sequence[float], Sequence[float]]] = None,
           arm: Optional[Arm] = None, e_tol: float = 0.15, duration: Optional[float] = None,
           allowance: float = ALLOWANCE, band: float = NEAR_BAND, c_min: float = CLEARANCE_MIN,
-          n: int = 120, time_relax: bool = True) -> Result:
+          n: int = 120, time_relax: bool = True, exact: bool = False) -> Result:
     """The minimum bad time (F5) over every joint trajectory obeying (F1), and the path that attains it.
 
     Parameters
@@ -361,6 +365,10 @@ def bound(t, hand, head, dg, dEg, start: Optional[Tuple[Sequence[float], Sequenc
         Cells per joint turn (:class:`Grid`).
     time_relax : bool
         As :func:`cell_costs`.
+    exact : bool
+        Judge each cell at its centre only, at the sample's instant (:class:`Grid`'s ``exact``): no
+        longer a bound (a motion between the cells may be good where no centre is), but every sample of
+        the path it returns is good as it stands (the witness's paths, F8, :mod:`cosim.battery.witness`).
 
     Returns
     -------
@@ -370,7 +378,9 @@ def bound(t, hand, head, dg, dEg, start: Optional[Tuple[Sequence[float], Sequenc
         ``bad``).
     """
     arm = arm or Arm()
-    grid = Grid(arm, n, band)
+    grid = Grid(arm, n, band, exact)
+    if exact:
+        time_relax = False
     t = np.asarray(t, float)
     n = len(t)
     dt = float(t[1] - t[0]) if n > 1 else 0.01

@@ -116,3 +116,32 @@ def test_clearances_array_is_the_scalar_clearances(seed):
     for k in range(n):
         c, l_ = clearances(P[k, 0], P[k, 1], 0.25, P[k, 2], P[k, 3], 0.15, *P[k, 4:10], 0.02)
         assert abs(c - ca[k]) <= 1e-12 and abs(l_ - la[k]) <= 1e-12
+
+
+def test_an_exact_path_is_good_at_every_sample_it_calls_good_and_never_beats_the_bound():
+    """``exact`` (the witness's paths, F8) judges the cell centre alone: every sample its path calls good
+    meets the criteria as it stands (plant kinematics, clearance >= 5 cm, annulus, box), and its least bad
+    time is never below the dilated bound's (it only removes relaxations)."""
+    # standing at the PPU box's corner with the hand beyond it, circling by 3 cm (the end of s2_inside):
+    # the dilated cells lend the bound centimetres of clearance there
+    dt = 0.043
+    t = np.arange(0.0, 3.0, dt)
+    G = np.column_stack([3.6 + 0.03 * np.cos(2 * np.pi * t), 0.15 + 0.03 * np.sin(2 * np.pi * t)])
+    E = np.tile((3.2, 0.6), (len(t), 1))
+    z = np.zeros(len(t))
+    arm = Arm(omega_max=1.2, k_omega=1.0)
+    dilated = bound(t, G, E, z, z, e_tol=0.0, time_relax=False, arm=arm)
+    exact = bound(t, G, E, z, z, e_tol=0.0, exact=True, arm=arm)
+    assert exact.bad_s >= dilated.bad_s
+    tr = exact.trajectory
+    good = 0
+    for k in np.flatnonzero(~tr["bad"]):
+        p, h = tr["p"][k], G[k]
+        r = math.hypot(h[0] - p[0], h[1] - p[1])
+        assert R_I + 0.02 - 1e-9 <= r <= R_E - 0.02 + 1e-9
+        assert g.BOX_X_MIN <= p[0] <= g.BOX_X_MAX and g.BOX_Y_MIN <= p[1] <= g.BOX_Y_MAX
+        e = elbows(p[0], p[1], h[0], h[1], g.L1, g.L2)
+        c_ppu, c_links = clearances(E[k, 0], E[k, 1], 0.25, p[0], p[1], 0.15, *e, h[0], h[1], 0.02)
+        assert min(c_ppu, c_links) >= 0.05 - 1e-9
+        good += 1
+    assert good > len(G) // 2

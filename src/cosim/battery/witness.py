@@ -5,7 +5,8 @@ the gantry's limits, the joints at ``k_omega omega_max``, the handle anywhere wi
 of its goal.  "Not shown infeasible" therefore says little about whether the *plant* can pass a walk.
 The witness answers that from the other side.  Method 4 (the constrained prepositioner) runs the walk
 until ``t_from``; from the PPU and handle it has there, the bound's best path over the rest of the
-walk becomes the planner's target (its PPU positions ``p(t)``, linearly interpolated), and the plant
+walk, run exact (``bound(..., exact=True)``: each cell judged at its centre, so that every sample it
+calls good is good as it stands), becomes the planner's target (its PPU positions ``p(t)``, linearly interpolated), and the plant
 (pymunk linkage, admittance, gantry with its own limits, the Prepositioner's clip and rate limits) runs
 the rest of the walk in the closed loop:
 
@@ -44,7 +45,8 @@ def method_state(walk: str, t_from: float, step_size: float = 0.01, ssp_dir="bui
             (float(d["Plant.x_E_x"][-1]), float(d["Plant.x_E_y"][-1])))
 
 
-def witness_path(walk: str, t_from: float, start: tuple, variant: str = "sound", overrides: Sequence[str] = ()):
+def witness_path(walk: str, t_from: float, start: tuple, variant: str = "sound", overrides: Sequence[str] = (),
+                 exact: bool = True, n: int = 120, c_min: Optional[float] = None):
     """The bound's best path (:class:`controller.feasibility.Result`) over ``walk`` from ``t_from`` on,
     starting from ``start = (PPU, handle)``."""
     from controller.feasibility import bound
@@ -68,9 +70,11 @@ def witness_path(walk: str, t_from: float, start: tuple, variant: str = "sound",
     if ko is not None:
         arm.k_omega = float(ko)
     opts.setdefault("e_tol", w["e_tol"])
+    if c_min is not None:
+        opts["c_min"] = float(c_min)
     s = slice(k, None)
     return bound(w["t"][s], w["hand"][s], w["head"][s], w["dg"][s], w["dEg"][s], start=start, arm=arm,
-                 duration=w["duration"], **opts)
+                 duration=w["duration"], exact=exact, n=n, **opts)
 
 
 def _run(walk, step_size, stop_time, ssp_dir, overrides, path):
