@@ -6,9 +6,9 @@ of its goal.  "Not shown infeasible" therefore says little about whether the *pl
 The witness answers that from the other side.  Method 4 (the constrained prepositioner) runs the walk
 until ``t_from``; from the PPU and handle it has there, the bound's best path over the rest of the
 walk, run exact (``bound(..., exact=True)``: each cell judged at its centre, so that every sample it
-calls good is good as it stands), becomes the planner's target (its PPU positions ``p(t)``, linearly interpolated), and the plant
-(pymunk linkage, admittance, gantry with its own limits, the Prepositioner's clip and rate limits) runs
-the rest of the walk in the closed loop:
+calls good is good as it stands), becomes the planner's target (its PPU positions ``p(t)``, linearly
+interpolated), and the plant (pymunk linkage, admittance, gantry with its own limits, the Prepositioner's
+clip and rate limits) runs the rest of the walk in the closed loop:
 
     x_L,target(t) = method 4 (t < t_from),   p_bound(t | state at t_from)  (t >= t_from)        (F8)
 
