@@ -296,7 +296,10 @@ class Prepositioner(Component):
             # towards a box edge and beyond it, fast: the raised limits of the reference (C12)
             self._track(tx, ty, dt, pl.a_L_ref_edge, pl.v_L_ref_edge)
         else:
-            self._track(tx, ty, dt, self.a_L_ref_max)
+            # walking, the gantry's acceleration for the transients (a corner at the box edge); standing,
+            # a gentler reference (the relaxed level's re-choices, C9)
+            a = self.a_L_ref_max if pl.v_walk >= pl.v_hold else min(self.a_L_ref_max, self.a_L_ref_stand)
+            self._track(tx, ty, dt, a)
 
     # ------------------------------------------------------------------ helpers
     def _update_geometry(self):

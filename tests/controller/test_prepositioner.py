@@ -282,6 +282,24 @@ def test_method4_reference_acceleration_is_limited_and_brakes_in_time():
     assert acc[4.0, 1.05] <= max(4.0, p.a_L_ref_edge) * (1 + 1e-9)
 
 
+def test_method4_reference_is_gentler_while_the_user_stands():
+    """Standing (the user turns on the spot by 90 degrees for 1.5 s before walking off), method 4's
+    reference accelerates at most a_L_ref_stand; the same start with a_L_ref_stand = a_L_ref_max moves it
+    harder, so the limit binds; walking, it may use a_L_ref_max."""
+    rows = circle_walk(R=1.2, phi0=math.pi, s_end=4.0, mismatch=math.pi / 2, t_turn=1.5)
+    n_stand = sum(1 for r in rows if r[0] < 1.5)
+    acc = {}
+    for stand in (4.0, 8.0):
+        p = make(int(Method.CONSTRAINED), rows, a_L_ref_max=8.0, a_L_ref_stand=stand)
+        res = run(p, rows)
+        v = np.diff(res[:, 4:6], axis=0) / DT
+        a = np.hypot(*np.diff(v, axis=0).T) / DT
+        acc[stand] = a[:n_stand - 2].max(), a.max()
+    assert acc[4.0][0] <= 4.0 * (1 + 1e-9)
+    assert acc[8.0][0] > 4.0 * 1.2
+    assert max(acc[4.0][1], acc[8.0][1]) <= 8.0 * (1 + 1e-9)
+
+
 def test_reference_acceleration_limit_stops_at_a_fixed_target_in_the_least_time():
     """Rest to rest over 1 m with v = 1.5 m/s, a = 4 m/s^2: the trapezoid's d/v + v/a = 1.04 s,
     no overshoot beyond 1 um (braking in time, in discrete steps)."""
