@@ -102,8 +102,8 @@ SIGNALS = flatten(
       "Maximum speed of the PPU reference x_L_ref (rate limit; large value = off).",
       1.0e-3, 1.0e3),
     P("a_L_ref_max", "Real", "m/s2", 8.0,
-      "Method 4: largest acceleration of the PPU reference x_L_ref while the user walks (v_hold or "
-      "faster); its rate limit then brakes in time (speed at most about sqrt(2 a_L_ref_max d) at "
+      "Method 4: largest acceleration of the PPU reference x_L_ref while the user walks (v_hold + "
+      "dv_a_ref or faster); its rate limit then brakes in time (speed at most about sqrt(2 a_L_ref_max d) at "
       "distance d from the target; 0 = off).",
       0.0, 1.0e3),
     P("a_L_ref_stand", "Real", "m/s2", 4.0,
@@ -111,6 +111,10 @@ SIGNALS = flatten(
       "v_hold), at most a_L_ref_max: standing, the reference follows the relaxed level's small "
       "re-choices (eq. C9), which a faster reference turns into jerks (0 = off).",
       0.0, 1.0e3),
+    P("dv_a_ref", "Real", "m/s", 0.3,
+      "Method 4: walking faster than v_hold, the reference's acceleration limit rises from a_L_ref_stand "
+      "to a_L_ref_max over this much more walking speed (0 = a step at v_hold).",
+      0.0, 10.0),
     P("tau_v_ref", "Real", "s", 0.02,
       "Time constant of the low-pass on the reference velocity v_L_ref used by the PD.",
       0.0, 10.0),
