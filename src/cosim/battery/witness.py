@@ -27,9 +27,10 @@ import numpy as np
 
 from ..errors import CosimError
 
-#: The bound variants a witness may come from: the sound bound (handle within held_back_dist, joints at
-#: 1.5 omega_max, every 10 ms) and the AD8 variant (handle at its goal, joints at 1.2 rad/s, every 43 ms).
-VARIANTS = ("sound", "ad8")
+#: The bound variants a witness may come from, the default first: the AD8 variant (handle at its goal, joints
+#: at 1.2 rad/s, every 43 ms; the plant follows its paths) and the sound bound (handle within held_back_dist,
+#: joints at 1.5 omega_max, every 10 ms; its paths lean on the handle's lag and a free gantry).
+VARIANTS = ("ad8", "sound")
 
 
 def method_state(walk: str, t_from: float, step_size: float = 0.01, ssp_dir="build/ssp",
@@ -45,7 +46,7 @@ def method_state(walk: str, t_from: float, step_size: float = 0.01, ssp_dir="bui
             (float(d["Plant.x_E_x"][-1]), float(d["Plant.x_E_y"][-1])))
 
 
-def witness_path(walk: str, t_from: float, start: tuple, variant: str = "sound", overrides: Sequence[str] = (),
+def witness_path(walk: str, t_from: float, start: tuple, variant: str = "ad8", overrides: Sequence[str] = (),
                  exact: bool = True, n: int = 120, c_min: Optional[float] = None):
     """The bound's best path (:class:`controller.feasibility.Result`) over ``walk`` from ``t_from`` on,
     starting from ``start = (PPU, handle)``."""
@@ -129,7 +130,7 @@ def _follow(model, t_from: float, t, p) -> None:
     model._step_constrained = step_constrained
 
 
-def witness(walk: str, t_from: float = 0.0, variant: str = "sound", step_size: float = 0.01,
+def witness(walk: str, t_from: float = 0.0, variant: str = "ad8", step_size: float = 0.01,
             ssp_dir="build/ssp", overrides: Sequence[str] = (), stop_time: Optional[float] = None) -> dict:
     """F8: method 4 until ``t_from``, then the bound's path from its state there, in the closed loop.
 

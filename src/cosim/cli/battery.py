@@ -6,6 +6,8 @@ import os
 
 def add_parser(sub) -> None:
     """The ``battery`` sub-command."""
+    from ..battery.witness import VARIANTS
+
     p = sub.add_parser("battery", help="run the walk battery: every walk x method x step size x seed",
                        description="Run every walk of the battery with every method; write a table "
                        "(walk x method x metrics), one figure per walk, and print which walks each method passes.")
@@ -58,7 +60,7 @@ def add_parser(sub) -> None:
     p.add_argument("walk", metavar="WALK", help="a battery walk or probe (cosim.model.walks, .probes)")
     p.add_argument("--from", dest="t_from", type=float, default=0.0, metavar="T",
                    help="time at which the path takes over from method 4, s (default 0: the walk's start)")
-    p.add_argument("--variant", choices=("sound", "ad8"), default="ad8",
+    p.add_argument("--variant", choices=VARIANTS, default=VARIANTS[0],
                    help="the bound the path comes from: ad8 (handle at its goal, joints at 1.2 rad/s; default) or "
                    "sound (handle within held_back_dist, joints at 1.5 omega_max, the gantry free)")
     p.add_argument("--step-ms", type=float, default=10.0, help="step of the closed loop, ms (default 10)")
