@@ -149,6 +149,7 @@ def witness(walk: str, t_from: float = 0.0, variant: str = "ad8", step_size: flo
     if variant not in VARIANTS:
         raise CosimError(f"variant {variant!r}: choose one of {', '.join(VARIANTS)}")
     stop = float(stop_time if stop_time is not None else walk_stop(walk))
+    t_from = round(t_from / step_size) * step_size          # whole steps: method 4's run stops there
     if not 0.0 <= t_from < stop - 0.1:
         raise CosimError(f"--from {t_from:g} s: the walk {walk} runs from 0 to {stop:g} s")
     start = method_state(walk, t_from, step_size, ssp_dir, overrides)
@@ -164,3 +165,4 @@ def witness(walk: str, t_from: float = 0.0, variant: str = "ad8", step_size: flo
     return dict(walk=walk, t_from_s=float(t_from), variant=variant, step_s=float(step_size),
                 bound_bad_s=res.bad_s, bound_allowance_s=res.allowance_s, start=start, metrics=m,
                 failed=passes(m), ppu_lag_max_m=float(lag.max()) if len(lag) else 0.0)
+
