@@ -132,7 +132,7 @@ def cmd_witness(args) -> int:
     r = witness(args.walk, args.t_from, args.variant, h, args.ssp_dir, walk_ov)
     m = r["metrics"]
     verdict = "PASSES in the plant" if not r["failed"] else "fails in the plant (" + ", ".join(r["failed"]) + ")"
-    print(f"{args.walk}: method 4 until {args.t_from:g} s, then the {args.variant} bound's path "
+    print(f"{args.walk}: method 4 until {r['t_from_s']:g} s, then the {args.variant} bound's path "
           f"(bad {r['bound_bad_s']:.2f} s of {r['bound_allowance_s']:.2f} s in the bound's model), "
           f"step {args.step_ms:g} ms: {verdict}; clearance >= {m['min_user_clearance_m']:.3f} m, "
           f"held back {m['time_held_back_s']:.2f} s, near a stop {m['time_near_workspace_limit_s']:.2f} s, "
