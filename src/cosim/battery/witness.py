@@ -49,7 +49,22 @@ def method_state(walk: str, t_from: float, step_size: float = 0.01, ssp_dir="bui
 def witness_path(walk: str, t_from: float, start: tuple, variant: str = "ad8", overrides: Sequence[str] = (),
                  exact: bool = True, n: int = 120, c_min: Optional[float] = None):
     """The bound's best path (:class:`controller.feasibility.Result`) over ``walk`` from ``t_from`` on,
-    starting from ``start = (PPU, handle)``."""
+    starting from ``start = (PPU, handle)``.
+
+    Parameters
+    ----------
+    variant : {"ad8", "sound"}
+        :data:`VARIANTS`: the AD8 variant's limits (:data:`cosim.battery.feasibility.AD8`) or the sound bound's.
+    overrides : sequence of str
+        ``UserModel.*``, ``Plant.*``, ``Admittance.*`` changes of the walk (:func:`cosim.battery.samples.walk_samples`).
+    exact : bool
+        Judge each cell at its centre (default; :func:`controller.feasibility.bound`): every sample the path
+        calls good is good; without, the bound's dilated cells, which lend centimetres of clearance.
+    n : int
+        Cells per joint turn (120: the AD8 lattice moves a joint one cell, 1.22 rad/s, per 43 ms sample).
+    c_min : float, optional
+        Clearance the path keeps, m (default the criteria's 5 cm).
+    """
     from controller.feasibility import bound
 
     from .feasibility import AD8
