@@ -88,21 +88,26 @@ def cmd_battery(args) -> int:
     return 0
 
 
+def _walk_overrides(command: str, params, walks):
+    """The ``--param`` overrides of ``command`` that change the walk, the device or the admittance, checked
+    against each of ``walks`` (a bad walk, name or value refused in one line before any work is done)."""
+    from ..battery.samples import bound_overrides, walk_parameters
+    from ..errors import CosimError
+
+    walk_ov, other = bound_overrides(params)
+    if other:
+        raise CosimError(f"{command}: --param changes only the walk (UserModel.*), the device (Plant.*) or the "
+                         f"admittance (Admittance.*); not {', '.join(other)}")
+    for w in walks:
+        walk_parameters(w, walk_ov)
+    return walk_ov
 
 
 def cmd_bound(args) -> int:
     """``cosim bound``: one line per walk (and per causal pair of the battery's, when both are named)."""
     from ..battery.feasibility import AD8, bounds, walk_summary
-    from ..battery.samples import bound_overrides, walk_parameters
 
-    walk_ov, other = bound_overrides(args.param)
-    if other:
-        from ..errors import CosimError
-
-        raise CosimError("bound: --param changes only the walk (UserModel.*), the device (Plant.*) or the "
-                         f"admittance (Admittance.*); not {', '.join(other)}")
-    for w in args.walks:                 # refuse a bad walk or --param in one line before any bound is computed
-        walk_parameters(w, walk_ov)
+    walk_ov = _walk_overrides("bound", args.param, args.walks)
     bounds(args.walks, args.cache, log=print, ideal=args.ideal, overrides=walk_ov)
     if args.ad8:
         for w in args.walks:
@@ -116,16 +121,11 @@ def cmd_witness(args) -> int:
     """``cosim witness``: the closed loop's verdict on the bound's path (F8), one line."""
     import math
 
-    from ..battery.samples import bound_overrides, walk_parameters
     from ..battery.witness import witness
     from ..engine.experiment import check_step
     from ..errors import CosimError
 
-    walk_ov, other = bound_overrides(args.param)
-    if other:
-        raise CosimError("witness: --param changes only the walk (UserModel.*), the device (Plant.*) or the "
-                         f"admittance (Admittance.*); not {', '.join(other)}")
-    walk_parameters(args.walk, walk_ov)
+    walk_ov = _walk_overrides("witness", args.param, [args.walk])
     if not (math.isfinite(args.t_from) and args.t_from >= 0.0):
         raise CosimError(f"--from {args.t_from!r} s: it must be a finite time >= 0")
     h = check_step(args.step_ms / 1000.0)
