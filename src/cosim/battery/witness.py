@@ -158,9 +158,11 @@ def witness(walk: str, t_from: float = 0.0, variant: str = "ad8", step_size: flo
         ``ppu_lag_max_m`` (the PPU's largest distance from the path).
     """
     from ..engine import metrics
+    from ..engine.experiment import check_step
     from ..model.probes import stop_time as walk_stop
     from .criteria import passes
 
+    check_step(step_size)
     if variant not in VARIANTS:
         raise CosimError(f"variant {variant!r}: choose one of {', '.join(VARIANTS)}")
     stop = float(stop_time if stop_time is not None else walk_stop(walk))
