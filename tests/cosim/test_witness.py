@@ -61,6 +61,7 @@ def test_the_witness_command_prints_one_line_and_refuses_bad_input_in_one_line(s
     assert main(["witness", "s2_inside_reverse", "--from", "0.505", "--ssp-dir", str(ssp_dir)]) == 0
     assert "method 4 until 0.5 s" in capsys.readouterr().out
     for bad in (["no_such_walk"], ["figure_eight", "--from", "-1"], ["figure_eight", "--from", "99"],
+                ["figure_eight", "--from", "inf"],
                 ["figure_eight", "--param", "Prepositioner.T_pred=1"], ["figure_eight", "--step-ms", "0"],
                 ["figure_eight", "--param", "UserModel.v_walk=-3"]):
         assert main(["witness", *bad, "--ssp-dir", str(ssp_dir)]) == 2

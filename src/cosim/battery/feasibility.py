@@ -24,6 +24,8 @@ from functools import partial
 from pathlib import Path
 from typing import Dict, Optional, Sequence
 
+from ..errors import CosimError
+
 #: Bump when the bound's definition changes (invalidates the cache).
 VERSION = 6
 
@@ -91,24 +93,30 @@ def _cached(cache_dir, stem: str, key: dict, compute) -> dict:
 
 
 def walk_bound(name: str, dt: float = 0.01, e_tol: Optional[float] = None, omega_max: Optional[float] = None,
-               k_omega: Optional[float] = None, overrides=(), **kw):
+               k_omega: Optional[float] = None, overrides=(), t_from: float = 0.0, start=None, **kw):
     """:func:`controller.feasibility.bound` for a battery walk or probe (its start, arm and ``held_back_dist``).
 
     ``overrides`` (``Component.name=value``) change the walk as ``--param`` changes the run
     (:func:`cosim.battery.samples.walk_samples`); ``omega_max``, ``k_omega`` override the
-    :class:`controller.feasibility.Arm`'s drive limit and margin.
+    :class:`controller.feasibility.Arm`'s drive limit and margin.  ``t_from`` and ``start`` (PPU, handle)
+    begin the bound later, from another state (default: the walk's start; :mod:`cosim.battery.witness`).
     """
     from controller.feasibility import bound
 
     from .samples import walk_samples
 
     w = walk_samples(name, dt, overrides=overrides)
+    k = int(round(t_from / dt))
+    if not 0 <= k < len(w["t"]) - 2:
+        raise CosimError(f"--from {t_from:g} s: the walk {name} runs from 0 to {w['t'][-1]:.2f} s")
     arm = kw.pop("arm", None) or w["arm"]
     if omega_max is not None:
         arm.omega_max = float(omega_max)
     if k_omega is not None:
         arm.k_omega = float(k_omega)
-    return bound(w["t"], w["hand"], w["head"], w["dg"], w["dEg"], start=w["start"], arm=arm,
+    s = slice(k, None)
+    return bound(w["t"][s], w["hand"][s], w["head"][s], w["dg"][s], w["dEg"][s],
+                 start=w["start"] if start is None else start, arm=arm,
                  e_tol=w["e_tol"] if e_tol is None else e_tol, duration=w["duration"], **kw)
 
 

@@ -145,6 +145,33 @@ def whole_steps(stop: float, h: float) -> float:
     return stop if exact else n * h
 
 
+def simulate_walk(ssp_dir, walk: str, step_size: float, stop_time: float, overrides: Sequence[str] = (),
+                  backend: str = "direct", on_master=None) -> Dict[str, np.ndarray]:
+    """One run of a battery walk's archive (a probe: its battery walk's), every column kept in memory.
+
+    ``overrides`` (``Component.name=value``) as ``cosim run --param``; ``on_master(master)``, if given, sees
+    the :class:`cosim.engine.master.Master` before its first step (:mod:`cosim.battery.witness` replaces the
+    planner's target there).
+    """
+    from ..engine.master import simulate
+    from ..model.probes import archive_walk
+
+    ssp = Path(ssp_dir) / f"walk_{archive_walk(walk)}.ssp"
+    if not ssp.is_file():
+        raise CosimError(f"{ssp} is missing: run 'make ssp' first")
+    recs = []
+
+    def make_recorder(master):
+        if on_master is not None:
+            on_master(master)
+        recs.append(MemoryRecorder(master.columns))
+        return recs[-1]
+
+    simulate(ssp, None, backend=backend, stop_time=stop_time, step_size=step_size, overrides=list(overrides),
+             make_recorder=make_recorder)
+    return recs[0].data()
+
+
 def run_task(task: dict, ssp_dir, backend: str = "direct", keep_data: bool = False) -> dict:
     """One battery run: the walk's archive with the method and seed set; metrics, optionally data.
 
@@ -154,28 +181,12 @@ def run_task(task: dict, ssp_dir, backend: str = "direct", keep_data: bool = Fal
         The task plus ``metrics`` (:func:`cosim.engine.metrics.compute`), ``wall_s``, ``error`` (None or
         the message) and, with ``keep_data``, ``data`` (the kept columns).
     """
-    from ..engine.master import simulate
-
     t0 = time.perf_counter()
     res = dict(task, error=None)
-    from ..model.probes import archive_walk
-
-    ssp = Path(ssp_dir) / f"walk_{archive_walk(task['walk'])}.ssp"
-    recs = []
-
-    def make_recorder(master):
-        recs.append(MemoryRecorder(master.columns))
-        return recs[-1]
-
     try:
-        if not ssp.is_file():
-            raise CosimError(f"{ssp} is missing: run 'make ssp' first")
-        simulate(ssp, None, backend=backend, stop_time=task["stop_time"], step_size=task["step_size"],
-                 overrides=[f"Prepositioner.method={task['code']}", f"UserModel.seed={task['seed']}",
-                            *task.get("overrides", ())],
-                 make_recorder=make_recorder)
-        rec = recs[0]
-        data = rec.data()
+        data = simulate_walk(ssp_dir, task["walk"], task["step_size"], task["stop_time"],
+                             [f"Prepositioner.method={task['code']}", f"UserModel.seed={task['seed']}",
+                              *task.get("overrides", ())], backend=backend)
         res["metrics"] = metrics.compute(data)
         if keep_data:   # for the figures: at most every 10 ms
             k = max(1, int(round(0.01 / task["step_size"])))

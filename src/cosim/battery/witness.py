@@ -20,7 +20,7 @@ that the bound's relaxations matter on that walk: another path might pass.
 """
 from __future__ import annotations
 
-from pathlib import Path
+import math
 from typing import Optional, Sequence
 
 import numpy as np
@@ -65,57 +65,30 @@ def witness_path(walk: str, t_from: float, start: tuple, variant: str = "ad8", o
     c_min : float, optional
         Clearance the path keeps, m (default the criteria's 5 cm).
     """
-    from controller.feasibility import bound
-
-    from .feasibility import AD8
-    from .samples import walk_samples
+    from .feasibility import AD8, walk_bound
 
     if variant not in VARIANTS:
         raise CosimError(f"variant {variant!r}: choose one of {', '.join(VARIANTS)}")
-    opts = dict(AD8) if variant == "ad8" else dict(dt=0.01)
-    dt = opts.pop("dt")
-    w = walk_samples(walk, dt, overrides=overrides)
-    k = int(round(t_from / dt))
-    if not 0 <= k < len(w["t"]) - 2:
-        raise CosimError(f"--from {t_from:g} s: the walk {walk} runs from 0 to {w['t'][-1]:.2f} s")
-    arm = w["arm"]
-    om = opts.pop("omega_max", None)
-    if om is not None:
-        arm.omega_max = float(om)
-    ko = opts.pop("k_omega", None)
-    if ko is not None:
-        arm.k_omega = float(ko)
-    opts.setdefault("e_tol", w["e_tol"])
+    opts = dict(AD8) if variant == "ad8" else {}
     if c_min is not None:
         opts["c_min"] = float(c_min)
-    s = slice(k, None)
-    return bound(w["t"][s], w["hand"][s], w["head"][s], w["dg"][s], w["dEg"][s], start=start, arm=arm,
-                 duration=w["duration"], exact=exact, n=n, **opts)
+    return walk_bound(walk, overrides=overrides, t_from=t_from, start=start, exact=exact, n=n, **opts)
 
 
 def _run(walk, step_size, stop_time, ssp_dir, overrides, path):
     """One closed-loop run of method 4 on ``walk``, its target replaced by ``path = (t_from, t, p)`` if given."""
-    from ..engine.master import simulate
     from ..model import probes
     from ..model.scenarios import METHODS
-    from .run import MemoryRecorder
+    from .run import simulate_walk
 
-    ssp = Path(ssp_dir) / f"walk_{probes.archive_walk(walk)}.ssp"
-    if not ssp.is_file():
-        raise CosimError(f"{ssp} is missing: run 'make ssp' first")
-    recs = []
-
-    def make_recorder(master):
+    def on_master(master):
         if path is not None:
             _follow(master.units["Prepositioner"].model, *path)
-        recs.append(MemoryRecorder(master.columns))
-        return recs[-1]
 
-    ov = probes.overrides(walk)
-    simulate(ssp, None, backend="direct", stop_time=stop_time, step_size=step_size,
-             overrides=[f"Prepositioner.method={METHODS['constrained']}", *ov, *overrides],
-             make_recorder=make_recorder)
-    return dict(data=recs[0].data())
+    data = simulate_walk(ssp_dir, walk, step_size, stop_time,
+                         [f"Prepositioner.method={METHODS['constrained']}", *probes.overrides(walk), *overrides],
+                         on_master=on_master)
+    return dict(data=data)
 
 
 def _follow(model, t_from: float, t, p) -> None:
@@ -165,6 +138,8 @@ def witness(walk: str, t_from: float = 0.0, variant: str = "ad8", step_size: flo
     check_step(step_size)
     if variant not in VARIANTS:
         raise CosimError(f"variant {variant!r}: choose one of {', '.join(VARIANTS)}")
+    if not (math.isfinite(t_from) and t_from >= 0.0):
+        raise CosimError(f"--from {t_from!r} s: it must be a finite time >= 0")
     stop = float(stop_time if stop_time is not None else walk_stop(walk))
     t_from = round(t_from / step_size) * step_size          # whole steps: method 4's run stops there
     if not 0.0 <= t_from < stop - 0.1:

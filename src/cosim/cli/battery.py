@@ -119,17 +119,10 @@ def cmd_bound(args) -> int:
 
 def cmd_witness(args) -> int:
     """``cosim witness``: the closed loop's verdict on the bound's path (F8), one line."""
-    import math
-
     from ..battery.witness import witness
-    from ..engine.experiment import check_step
-    from ..errors import CosimError
 
     walk_ov = _walk_overrides("witness", args.param, [args.walk])
-    if not (math.isfinite(args.t_from) and args.t_from >= 0.0):
-        raise CosimError(f"--from {args.t_from!r} s: it must be a finite time >= 0")
-    h = check_step(args.step_ms / 1000.0)
-    r = witness(args.walk, args.t_from, args.variant, h, args.ssp_dir, walk_ov)
+    r = witness(args.walk, args.t_from, args.variant, args.step_ms / 1000.0, args.ssp_dir, walk_ov)
     m = r["metrics"]
     verdict = "PASSES in the plant" if not r["failed"] else "fails in the plant (" + ", ".join(r["failed"]) + ")"
     print(f"{args.walk}: method 4 until {r['t_from_s']:g} s, then the {args.variant} bound's path "
