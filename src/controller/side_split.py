@@ -19,7 +19,10 @@ A continuously moving PPU, however fast, cannot leave the component it is in bet
 unless the set itself changes (the walk moves a few millimetres per 10 ms sample, the grid is 1 cm),
 so ``R_k`` empty means that no prepositioner starting in ``R_0`` keeps the criteria's clearance, stops
 and box to the end; and when two walks agree up to a time and each component of the good set then
-empties on one of them, **no causal prepositioner passes both**.
+empties on one of them, **no causal prepositioner passes both**.  On one walk alone (F9,
+:func:`carried`), ``R_0 = G(0)`` whole: a passing run is in ``G`` at every sample (or holds the user back,
+or breaks a criterion), so ``R_k`` empty means that **no prepositioner, however fast and whatever it knows
+of the walk, passes it without holding the user back** (the handle more than ``e_lag`` off its goal).
 
 **Handle lag** (``e_lag``).  The criteria let the handle lag its goal by up to ``held_back_dist`` before
 the user counts as held back.  With ``e_lag > 0`` the good set is the projection onto the PPU plane of
@@ -279,6 +282,43 @@ def propagate(start, hands, heads, r_body: float, PX, PY, e_lag: float = 0.0, la
     """
     return _carry([start], hands, heads, r_body, np.asarray(PX, dtype=float), np.asarray(PY, dtype=float),
                   e_lag=e_lag, lag_step=lag_step, **kw)[0]
+
+
+def carried(w: dict, step: float = 0.01, e_lag: float = 0.0, lag_step: float = 0.03, **kw) -> dict:
+    """The good set of one walk carried from its start to its end (F9), PPU speed unlimited.
+
+    Parameters
+    ----------
+    w : dict
+        ``dict(t, hand, head, r_body)`` (e.g. :func:`cosim.battery.samples.walk_samples`).
+    step : float
+        Grid step over the box, m.
+    e_lag, lag_step : float
+        The handle within ``e_lag`` of its goal, on a grid of ``lag_step`` (:func:`good_set`), m.
+    kw
+        The other options of :func:`good_set` (``c_min``, ``band``, ``r_ppu``, ``r_link``).
+
+    Returns
+    -------
+    dict
+        ``empty_at_s`` (the first sample at which ``R_k`` is empty, or None: the walk may be passable),
+        ``cells_start`` (of ``G(0) = R_0``), ``cells_end`` (of the last ``R_k``), ``e_lag_m``, ``lag_step_m``.
+
+    Notes
+    -----
+    ``R_0`` is all of ``G(0)``: whatever state a run starts in, it must be in ``G`` at each sample to keep
+    the clearance, the stops and the handle within ``e_lag``, and a continuously moving PPU stays in one
+    component of it (module docstring).  So an empty ``R_k`` shows that every run holds the user back
+    (the handle beyond ``e_lag``) or breaks a hard criterion at some sample up to ``t_k``; whether the
+    criteria's held-back allowance (1 % of the run) can bridge it, this does not say (the PPU's speed is
+    unlimited, so one held sample could let it jump).  Judged at the sample instants, on the grid
+    points, the handle on its grid: a bridge thinner than a cell could be missed (F7's caveats).
+    """
+    PX, PY = box_grid(step)
+    start = good_set(w["hand"][0], w["head"][0], w["r_body"], PX, PY, e_lag=e_lag, lag_step=lag_step, **kw)
+    k, R = _carry([start], w["hand"], w["head"], w["r_body"], PX, PY, e_lag=e_lag, lag_step=lag_step, **kw)[0]
+    return dict(empty_at_s=None if k is None else float(w["t"][k]), cells_start=int(start.sum()),
+                cells_end=int(R.sum()), e_lag_m=float(e_lag), lag_step_m=float(lag_step))
 
 
 def causal_sides(walks: Dict[str, dict], step: float = 0.01, min_cells: int = 10, e_lag: float = 0.0,

@@ -6,7 +6,7 @@ import pytest
 from scipy import ndimage
 
 from controller.reachability import elbows_array, feasible_mask
-from controller.side_split import box_grid, causal_sides, good_set, lag_offsets, propagate
+from controller.side_split import box_grid, carried, causal_sides, good_set, lag_offsets, propagate
 from interface import geometry as geo
 from interface.criteria import CLEARANCE_MIN
 from plant.kinematics import elbows
@@ -50,6 +50,35 @@ def test_the_same_turn_with_the_hand_inside_the_box_can_be_served_from_one_state
     r = causal_sides(turns(head), step=0.015)
     assert not r["infeasible"]
     assert any(a is None and b is None for a, b in zip(r["empty_at_s"]["left"], r["empty_at_s"]["right"]))
+
+
+def _left_back_right(head, hand_dist=0.45, rate=1.5, dt=0.01, stand=0.2):
+    """One scripted walk: facing +x (hand ``hand_dist`` ahead), the user turns 180 degrees left on the spot,
+    back, then 180 degrees right (as :func:`scripted_walks.turns`, the three turns in a row)."""
+    n0, n1 = int(round(stand / dt)), int(round(math.pi / rate / dt))
+    up = rate * dt * np.arange(1, n1 + 1)
+    ang = np.concatenate([np.zeros(n0), up, math.pi - up, -up, np.full(n0, -math.pi)])
+    hand = np.stack([head[0] + hand_dist * np.cos(ang), head[1] + hand_dist * np.sin(ang)], axis=1)
+    return dict(t=dt * np.arange(len(ang)), hand=hand, head=np.tile(head, (len(ang), 1)), r_body=0.25), n0 + 2 * n1
+
+
+def test_one_walk_that_turns_left_back_and_right_at_the_box_edge_cannot_be_passed_without_holding_back():
+    # F9: the hand beyond x_max, the left turn needs the PPU north of the body and the right turn south of it
+    # (F7); facing the edge again between the two, the two sides are apart (hand beyond the edge, body behind),
+    # so no PPU, however fast, keeps the criteria through both: the region empties in the right turn, though
+    # the good set never does and each turn alone passes
+    head = (geo.BOX_X_MAX - 0.30, MIDDLE_Y)
+    w, k_right = _left_back_right(head)
+    r = carried(w, step=0.015)
+    assert r["empty_at_s"] is not None and r["cells_start"] > 0 and r["cells_end"] == 0
+    assert w["t"][k_right] < r["empty_at_s"] < w["t"][k_right] + 0.5 * math.pi / 1.5
+    PX, PY = box_grid(0.015)
+    assert all(good_set(w["hand"][k], w["head"][k], 0.25, PX, PY).any() for k in range(0, len(w["t"]), 5))
+    for one in turns(head).values():
+        assert carried(one, step=0.015)["empty_at_s"] is None
+    # with the hand inside the box edge, the PPU can pass ahead of it from one side to the other
+    w_in, _ = _left_back_right((geo.BOX_X_MAX - 0.60, MIDDLE_Y))
+    assert carried(w_in, step=0.015)["empty_at_s"] is None
 
 
 def test_the_walks_must_part():

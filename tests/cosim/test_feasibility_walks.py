@@ -52,9 +52,14 @@ def test_the_bound_command_prints_a_line_per_walk_and_refuses_bad_input_in_one_l
 
     # the battery's rectangle is infeasible by the admittance alone (AB1); walked at 0.6 m/s it is not
     assert main(["bound", "rectangle_cw_fast", "--cache", str(tmp_path)]) == 0
-    assert "rectangle_cw_fast: INFEASIBLE" in capsys.readouterr().out
-    assert main(["bound", "rectangle_cw_fast", "--param", "UserModel.v_walk=0.6", "--cache", str(tmp_path)]) == 0
-    assert "rectangle_cw_fast: not shown infeasible" in capsys.readouterr().out
+    out = capsys.readouterr().out
+    assert "rectangle_cw_fast: INFEASIBLE" in out
+    # F9 (the good set carried): the rectangle leaves a state with the handle within 0.15 m throughout
+    assert "passable with the handle within 0.15 m of its goal as far as F9 sees" in out
+    assert main(["bound", "rectangle_cw_fast", "--param", "UserModel.v_walk=0.6", "--no-hold",
+                 "--cache", str(tmp_path)]) == 0
+    out = capsys.readouterr().out
+    assert "rectangle_cw_fast: not shown infeasible" in out and "F9" not in out
     # the admittance's own parameters change the admittance bound: less damping, less lag, less held back
     assert main(["bound", "rectangle_cw_fast", "--param", "Admittance.D_m=2", "--cache", str(tmp_path)]) == 0
     out = capsys.readouterr().out.splitlines()
@@ -65,3 +70,27 @@ def test_the_bound_command_prints_a_line_per_walk_and_refuses_bad_input_in_one_l
         assert main(["bound", *bad, "--cache", str(tmp_path)]) == 2
         err = capsys.readouterr().err
         assert err.startswith("error: ") and err.count("\n") == 1 and "Traceback" not in err
+
+
+@pytest.mark.battery
+def test_the_reverse_inside_corner_cannot_be_passed_without_holding_the_user_back_and_the_forward_one_can(tmp_path):
+    # F9 on the battery's inside corners (about 10 s each): walking along the box's y_max edge into the x_min
+    # corner, the hand beyond the x_min edge, the part of the good set the PPU can be in (beside the body, on
+    # the room's side) is squeezed out as the head nears the edge; the one left (behind the body, along the
+    # y_max edge) cannot be reached without a state with the handle more than held_back_dist off its goal
+    from cosim.battery.samples import walk_samples
+    from interface import geometry as geo
+
+    rev = fb.carry_summary("s2_inside_reverse", tmp_path)
+    assert rev["e_lag_m"] == fb.held_back_dist("s2_inside_reverse") == 0.15
+    t = rev["empty_at_s"]
+    assert t is not None and rev["cells_end"] == 0
+    w = walk_samples("s2_inside_reverse")
+    k = int(round(t / fb.CARRY["dt"]))
+    assert w["hand"][k][0] < geo.BOX_X_MIN < w["head"][k][0] < geo.BOX_X_MIN + 0.2
+    # the walk the other way round ends in the other corner standing, with a state left
+    fwd = fb.carry_summary("s2_inside", tmp_path)
+    assert fwd["empty_at_s"] is None and fwd["cells_end"] > 0
+    # cached: the same answer from the file
+    assert fb.carry_summary("s2_inside_reverse", tmp_path) == rev
+    assert len(list(tmp_path.glob("carry-s2_inside_reverse-*.json"))) == 1

@@ -15,6 +15,11 @@ user's turn shows its direction) :func:`controller.side_split.causal_sides` tell
 split serves both with the handle within the walks' ``held_back_dist`` of its goal (F7 with the lag the
 criteria allow; cached like the sound bound, about half a minute a pair); when not, no causal prepositioner
 passes both (``causal_pair``) without holding the user back, though each alone may be feasible.
+And a fact about each walk alone (F9): :func:`controller.side_split.carried` carries the walk's good set from
+start to end with the handle within its ``held_back_dist``, the PPU as fast as it likes; when the part a PPU
+can be in empties (``hold_needed_at_s``), no prepositioner passes the walk without holding the user back
+(cached like the sound bound, 2-60 s a walk).  The criteria allow 1 % of holding back, so it is not counted as
+infeasible.
 """
 from __future__ import annotations
 
@@ -47,6 +52,8 @@ CAUSAL_PAIRS = (("turn_on_spot", "turn_on_spot_right"),)
 #: within ``e_lag`` of its goal on a 3 cm grid, ``e_lag`` None: the walks' ``held_back_dist`` (the lag the
 #: criteria allow before the user counts as held back, :func:`held_back_dist`).
 SIDES = dict(dt=0.01, step=0.01, min_cells=10, e_lag=None, lag_step=0.03)
+#: The options of :func:`carry_summary` (F9): as :data:`SIDES`, one walk.
+CARRY = dict(dt=0.01, step=0.01, e_lag=None, lag_step=0.03)
 
 
 def _walk_params(walk: str, overrides=()) -> dict:
@@ -57,12 +64,12 @@ def _walk_params(walk: str, overrides=()) -> dict:
             if k.startswith(("UserModel.", "Plant."))}
 
 
-def held_back_dist(walk: str) -> float:
+def held_back_dist(walk: str, overrides=()) -> float:
     """The walk's ``UserModel.held_back_dist``, m: how far the handle may lag its goal before the user counts
     as held back (as :func:`cosim.battery.samples.walk_samples` takes it for ``e_tol``)."""
     from .samples import user_model
 
-    return float(user_model(walk).held_back_dist)
+    return float(user_model(walk, overrides).held_back_dist)
 
 
 def _cached(cache_dir, stem: str, key: dict, compute) -> dict:
@@ -202,6 +209,39 @@ def pair_summary(walk_a: str, walk_b: str, cache_dir="build/feasibility", opts: 
                    lambda: sides_summary({w: walk_samples(w, opts["dt"]) for w in (walk_a, walk_b)}, **kw))
 
 
+def carry_summary(walk: str, cache_dir="build/feasibility", opts: Optional[dict] = None, overrides=()) -> dict:
+    """:func:`controller.side_split.carried` (F9) of one walk, with the handle within its ``held_back_dist``
+    (default) of its goal (from the cache when there).
+
+    Parameters
+    ----------
+    walk : str
+        A battery walk or a probe.
+    cache_dir : path-like or None
+        Cache folder (None: no cache); the file is ``carry-<walk>-<key>.json``.
+    opts : dict, optional
+        ``dt`` and the options of :func:`controller.side_split.carried` (default :data:`CARRY`); ``e_lag``
+        None: the walk's :func:`held_back_dist`.
+    overrides : sequence of str
+        ``Component.name=value`` as the runs have them (``--param``).
+
+    Returns
+    -------
+    dict
+        :func:`controller.side_split.carried`'s summary and ``walk``.
+    """
+    from controller.side_split import carried
+
+    from .samples import walk_samples
+
+    opts = dict(CARRY if opts is None else opts)
+    if opts.get("e_lag") is None:
+        opts["e_lag"] = held_back_dist(walk, overrides)
+    kw = {k: v for k, v in opts.items() if k != "dt"}
+    return _cached(cache_dir, f"carry-{walk}", dict(p=_walk_params(walk, overrides), o=opts),
+                   lambda: dict(carried(walk_samples(walk, opts["dt"], overrides=overrides), **kw), walk=walk))
+
+
 def pairs_in(walks: Sequence[str]) -> list:
     """The pairs of :data:`CAUSAL_PAIRS` with both walks in ``walks``."""
     return [p for p in CAUSAL_PAIRS if set(p) <= set(walks)]
@@ -243,20 +283,22 @@ def admittance_summary(name: str, overrides=()) -> dict:
 
 
 def bounds(walks: Sequence[str], cache_dir="build/feasibility", log=None, ideal: bool = False,
-           workers: int = 1, sound: bool = True, overrides=()) -> Dict[str, dict]:
+           workers: int = 1, sound: bool = True, overrides=(), carry: bool = True) -> Dict[str, dict]:
     """``walk -> {"sound": summary[, "ideal": summary], "admittance": summary[, "pairs": [...]]}`` for the
     battery table.
 
     ``pairs``: per pair of :data:`CAUSAL_PAIRS` with both walks in ``walks``, its :func:`pair_summary` and
     ``other`` (the pair's other walk).  With ``workers > 1`` the walks and pairs not in the cache are
     computed on that many processes first; ``sound`` False leaves the geometric bound and the pairs out
-    (only the admittance bound, a fraction of a second a walk).  ``overrides`` (``Component.name=value``)
+    (only the admittance bound, a fraction of a second a walk); ``carry`` False leaves F9 out (``carry``:
+    :func:`carry_summary`, computed with the geometric bound).  ``overrides`` (``Component.name=value``)
     change the walks as the runs' ``--param`` does; the pairs are then left out (they are facts about the
     battery's walks as they are).
     """
     pairs = pairs_in(walks) if sound and not overrides else []
     opts = ((SOUND, IDEAL) if ideal else (SOUND,)) if sound else ()
     todo = ([partial(walk_summary, w, cache_dir, o, overrides) for w in walks for o in opts]
+            + ([partial(carry_summary, w, cache_dir, None, overrides) for w in walks] if sound and carry else [])
             + [partial(pair_summary, a, b, cache_dir) for a, b in pairs])
     if workers > 1 and cache_dir is not None and len(todo) > 1:
         import multiprocessing
@@ -269,6 +311,8 @@ def bounds(walks: Sequence[str], cache_dir="build/feasibility", log=None, ideal:
         out[w] = {"admittance": admittance_summary(w, overrides)}
         if sound:
             out[w]["sound"] = walk_summary(w, cache_dir, SOUND, overrides)
+        if sound and carry:
+            out[w]["carry"] = carry_summary(w, cache_dir, None, overrides)
         if sound and ideal:
             out[w]["ideal"] = walk_summary(w, cache_dir, IDEAL, overrides)
         if log:
@@ -278,7 +322,8 @@ def bounds(walks: Sequence[str], cache_dir="build/feasibility", log=None, ideal:
                    f" allowed" if sound else " (")
                 + (f"{'; ' if sound else ''}admittance: held back {a['held_back_s']:.2f} s of {a['allowance_s']:.2f} s)"
                    if a["judged"] else f"{'; ' if sound else ''}admittance: not judged, walls)")
-                + (f"; ideal hand {out[w]['ideal']['bad_s']:.2f} s" if sound and ideal else ""))
+                + (f"; ideal hand {out[w]['ideal']['bad_s']:.2f} s" if sound and ideal else "")
+                + (f"; {_carry_words(out[w]['carry'])}" if "carry" in out[w] else ""))
     for a, b in pairs:
         p = pair_summary(a, b, cache_dir)
         add_pair(out, p)
@@ -311,6 +356,14 @@ def _pair_line(p: dict) -> str:
             + "; ".join(parts))
 
 
+def _carry_words(c: dict) -> str:
+    """How the log says a walk's :func:`carry_summary`: whether it needs the user held back (F9), and when."""
+    if c["empty_at_s"] is None:
+        return f"passable with the handle {lag_words(c['e_lag_m'])} as far as F9 sees"
+    return (f"HOLDS THE USER BACK: no state with the handle {lag_words(c['e_lag_m'])} lasts past "
+            f"{c['empty_at_s']:.2f} s (F9)")
+
+
 def _infeasible(b: dict) -> bool:
     return any(b[k]["infeasible"] for k in ("sound", "admittance") if k in b)
 
@@ -320,7 +373,9 @@ def attach(rows, by_walk: Dict[str, dict]) -> None:
 
     ``causal_pair`` (the rows of a walk of a pair :func:`bounds` computed): the pair's other walk when no
     causal prepositioner passes both with the handle within the pair's ``e_lag_m`` of its goal, else empty;
-    ``causal_pair_e_lag_m``: that lag (the largest of the walk's pairs), m.
+    ``causal_pair_e_lag_m``: that lag (the largest of the walk's pairs), m.  ``hold_needed_at_s`` (F9,
+    :func:`carry_summary`): the time by which every run has held the user back (the handle more than
+    ``hold_e_lag_m`` off its goal), empty when the walk may pass without.
     """
     for r in rows:
         b = by_walk.get(r["walk"])
@@ -336,6 +391,10 @@ def attach(rows, by_walk: Dict[str, dict]) -> None:
         r["bound_infeasible"] = _infeasible(b)
         if "ideal" in b:
             r["bound_ideal_bad_s"] = b["ideal"]["bad_s"]
+        if "carry" in b:   # a fact of its own too: the criteria allow some holding back
+            c = b["carry"]
+            r["hold_needed_at_s"] = "" if c["empty_at_s"] is None else c["empty_at_s"]
+            r["hold_e_lag_m"] = c["e_lag_m"]
         if "pairs" in b:   # the pair is a fact of its own: each walk alone stays as bound_infeasible says
             r["causal_pair"] = " ".join(p["other"] for p in b["pairs"] if p["infeasible"])
             r["causal_pair_e_lag_m"] = max(p.get("e_lag_m", 0.0) for p in b["pairs"])
@@ -343,7 +402,8 @@ def attach(rows, by_walk: Dict[str, dict]) -> None:
 
 def verdict(b: Optional[dict]) -> str:
     """The table cell: the sound bound's ``INFEAS <bad_s>`` or ``ok <bad_s>``, then the admittance bound's
-    ``adm INFEAS <held_back_s>`` where it is broken (``-`` when neither was computed)."""
+    ``adm INFEAS <held_back_s>`` where it is broken, then ``hold <t>`` where every run holds the user back by
+    ``t`` (F9, :func:`carry_summary`) (``-`` when none was computed)."""
     if not b:
         return "-"
     cells = []
@@ -354,6 +414,9 @@ def verdict(b: Optional[dict]) -> str:
     if a is not None and (a["infeasible"] or "sound" not in b):
         cells.append(f"adm {'INFEAS' if a['infeasible'] else 'ok'} {a['held_back_s']:.2f}" if a["judged"]
                      else "adm -")
+    c = b.get("carry")
+    if c is not None and c["empty_at_s"] is not None:
+        cells.append(f"hold {c['empty_at_s']:.2f}")
     return " ".join(cells) or "-"
 
 

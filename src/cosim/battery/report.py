@@ -65,8 +65,30 @@ def pass_summary(rows: List[dict]) -> str:
         inf = [w for w, r in walks.items() if r["bound_infeasible"]]
         out.append(f"shown infeasible for any prepositioner (controller.feasibility, controller.admittance_bound): "
                    f"{', '.join(inf) or 'none'} of {len(walks)} walks")
+    out += hold_summary(rows)
     out += causal_pair_summary(rows)
     return "\n".join(out)
+
+
+def hold_summary(rows: List[dict]) -> List[str]:
+    """The walks no prepositioner passes without holding the user back (F9, ``hold_needed_at_s``), with the
+    handle lag assumed (``hold_e_lag_m``) and which methods pass them all the same (their handle then lagged
+    more, within the criteria's allowance); none when the rows lack the column."""
+    from .feasibility import lag_words
+
+    walks = {}
+    for r in rows:
+        if r.get("hold_needed_at_s") not in (None, ""):
+            walks.setdefault(r["walk"], r)
+    if not walks:
+        return []
+    out = ["no prepositioner passes these walks without holding the user back (F9, controller.side_split.carried; "
+           "PPU speed unlimited; the criteria allow 1 % of holding back, so they are not counted infeasible):"]
+    for w, r in walks.items():
+        ok = [f"{x['method']} {x['step_ms']:g} ms" for x in rows if x["walk"] == w and x["passed"]]
+        out.append(f"  {w}: no state with the handle {lag_words(float(r['hold_e_lag_m']))} lasts past "
+                   f"{float(r['hold_needed_at_s']):.2f} s; passed by {', '.join(ok) or 'none'}")
+    return out
 
 
 def causal_pairs(rows: List[dict]) -> List[tuple]:

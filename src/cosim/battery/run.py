@@ -211,7 +211,8 @@ def run_battery(ssp_dir, out_dir, walks=None, method_names=None, step_sizes=None
     ``overrides`` (``Component.name=value``) apply to every run, after the method and the seed.
     With ``bound_cache`` (a folder), each row also gets the walk's feasibility bounds
     (:mod:`cosim.battery.feasibility`: ``bound``, ``bound_bad_s``, ``bound_allowance_s``,
-    ``bound_admittance_held_s``, ``bound_infeasible``) and, on the rows of both walks of a causal pair
+    ``bound_admittance_held_s``, ``bound_infeasible``, ``hold_needed_at_s``, ``hold_e_lag_m``) and, on the
+    rows of both walks of a causal pair
     (:data:`cosim.battery.feasibility.CAUSAL_PAIRS`, both in the run), ``causal_pair``.  The bounds are of
     the walk each row ran: a probe's, or a walk changed by the overrides of
     :data:`cosim.battery.samples.BOUND_COMPONENTS` (the user, the plant, the admittance; the pairs then left

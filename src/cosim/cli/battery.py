@@ -39,7 +39,8 @@ def add_parser(sub) -> None:
     p = sub.add_parser("bound", help="the feasibility bounds of walks: can any prepositioner pass them?",
                        description="Print the bounds of battery walks or probes, changed by --param if given: the "
                        "geometric, speed-aware bound (controller.feasibility: handle within held_back_dist, "
-                       "joints at 1.5 omega_max) and the admittance bound (AB1); no method is run.")
+                       "joints at 1.5 omega_max), the admittance bound (AB1) and whether any run must hold the user "
+                       "back (F9, controller.side_split.carried); no method is run.")
     p.add_argument("walks", nargs="+", metavar="WALK", help="battery walks or probes (cosim.model.walks, .probes)")
     p.add_argument("--param", action="append", default=[], metavar="UserModel.name=value",
                    help="change the walk (UserModel.*), the device (Plant.*) or the admittance (Admittance.*), "
@@ -48,6 +49,9 @@ def add_parser(sub) -> None:
     p.add_argument("--ad8", action="store_true",
                    help="also the AD8 variant (hand at its goal, arm about 1 m/s relative to the PPU): a design "
                    "question, not a bound")
+    p.add_argument("--no-hold", dest="carry", action="store_false",
+                   help="skip F9 (whether the walk needs the user held back: its good set carried with the handle "
+                   "within held_back_dist, 2-60 s a walk)")
     p.add_argument("--cache", default="build/feasibility", help="folder caching the bounds (the battery's)")
     p.set_defaults(func=cmd_bound)
 
@@ -108,7 +112,7 @@ def cmd_bound(args) -> int:
     from ..battery.feasibility import AD8, bounds, walk_summary
 
     walk_ov = _walk_overrides("bound", args.param, args.walks)
-    bounds(args.walks, args.cache, log=print, ideal=args.ideal, overrides=walk_ov)
+    bounds(args.walks, args.cache, log=print, ideal=args.ideal, overrides=walk_ov, carry=args.carry)
     if args.ad8:
         for w in args.walks:
             s = walk_summary(w, args.cache, AD8, walk_ov)
