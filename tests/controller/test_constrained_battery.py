@@ -48,10 +48,10 @@ _INSIDE = ("the hand goes 0.4 m into the room corner beyond the box; the feasibi
            "the relaxed level's search (C9) keeps 3.7 cm; the best static PPU position keeps 5.9 cm at "
            "r = 0.967 m, 2 cm inside the box, with the goal circling by 3 cm, and the fused head is off "
            "by 0.9-1.3 cm (95 %) there: marginal")
-_INSIDE_REV = ("after the corner the good PPU positions split into one ahead of the hand and two behind it at "
-               "the box edge; the one ahead vanishes near the left edge and the PPU cannot pass behind the "
-               "hand (with the hand at its goal no PPU path exists from t = 11 s; the feasibility bound, "
-               "letting the handle lag <= 0.15 m, finds one)")
+_INSIDE_REV = ("no prepositioner passes it without holding the user back (F9, controller.side_split.carried): the "
+               "good set's part beside the body empties as the head nears x_min (11.38 s with the handle within "
+               "0.15 m, 11.07 s at its goal), and the strip behind the body that serves the rest is reachable only "
+               "with the handle 0.18-0.21 m off its goal; not counted infeasible, the criteria allow 1 % held back")
 NOT_YET = {
     ("s2_inside", 1.0): _INSIDE, ("s2_inside", 10.0): _INSIDE,
     ("s2_inside_reverse", 1.0): _INSIDE_REV, ("s2_inside_reverse", 10.0): _INSIDE_REV,
