@@ -159,6 +159,7 @@ class ConstrainedPlanner(RelaxedLevel, EdgeBudget, Reversal):
         self.jump2 = 0.03 * 0.03                      # a head step longer than 3 cm is a jump
         self.s_start = float(p.s_start)
         self.tau_walk = 0.3                          # s, low-pass of the walking speed
+        self.tau_stand = float(p.tau_stand)          # s, standing: the relaxed choice followed (C14)
         self.T_box = float(p.T_box)
         self.level = 0
         self.w_travel = float(p.w_travel)
@@ -400,6 +401,7 @@ class ConstrainedPlanner(RelaxedLevel, EdgeBudget, Reversal):
         if dt != self._k_dt:
             self._k_dt = dt
             self._k_walk, self._k_v, self._k_r = dt / (self.tau_walk + dt), dt / (self.tau_v + dt), dt / (0.3 + dt)
+            self._k_stand = dt / (self.tau_stand + dt)
         self.v_walk += self._k_walk * (ds / dt - self.v_walk)
         # low-passed hand velocity and prediction (C1)
         T = self.T_pred
@@ -447,10 +449,19 @@ class ConstrainedPlanner(RelaxedLevel, EdgeBudget, Reversal):
         dw = lim if dw > lim else (-lim if dw < -lim else dw)
         self.w += dw
         phi += self.w * dt
+        kr = self._k_r
+        if self.level >= 2 and self.v_walk < self.v_hold:
+            # standing at the relaxed level, the direction and the radius follow the (polished) choice
+            # within tau_stand, the way round that avoids the body (C14): its optimum moves with the hand's
+            # wander, and through the 0.3 s radius and the direction's loop the reference lagged it by
+            # 2-3 cm of radius, 1-2 cm of clearance (the reference's own limits still smooth the PPU)
+            phi = self.phi + self._k_stand * err
+            self.w = 0.0
+            kr = self._k_stand
         self.phi = phi
         r = self.r
         if r != r_t:
-            r += self._k_r * (r_t - r)                  # radius changes over about 0.3 s
+            r += kr * (r_t - r)                  # radius changes over about 0.3 s (standing: C14)
             self.r = r
         x, y = px + r * _cos(phi), py + r * _sin(phi)
         x0, x1, y0, y1 = self.box_clip

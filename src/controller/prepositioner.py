@@ -299,9 +299,7 @@ class Prepositioner(Component):
             # walking, the gantry's acceleration for the transients (a corner at the box edge); standing,
             # a gentler reference (the relaxed level's re-choices, C9); in between, rising with the walk
             lo = min(self.a_L_ref_max, self.a_L_ref_stand)
-            f = (pl.v_walk - pl.v_hold) / self.dv_a_ref if self.dv_a_ref > 0.0 else 1.0
-            a = lo + (self.a_L_ref_max - lo) * (0.0 if f <= 0.0 else (1.0 if f >= 1.0 else f))
-            self._track(tx, ty, dt, a)
+            self._track(tx, ty, dt, lo + (self.a_L_ref_max - lo) * pl.walk_fraction())
 
     # ------------------------------------------------------------------ helpers
     def _update_geometry(self):

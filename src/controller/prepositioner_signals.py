@@ -113,7 +113,8 @@ SIGNALS = flatten(
       0.0, 1.0e3),
     P("dv_a_ref", "Real", "m/s", 0.3,
       "Method 4: walking faster than v_hold, the reference's acceleration limit rises from a_L_ref_stand "
-      "to a_L_ref_max over this much more walking speed (0 = a step at v_hold).",
+      "to a_L_ref_max, and the relaxed level's margin to r_e from margin_r_stand to margin_r_min, over "
+      "this much more walking speed (0 = a step at v_hold; eqs. A-P12, C9, C14).",
       0.0, 10.0),
     P("tau_v_ref", "Real", "s", 0.02,
       "Time constant of the low-pass on the reference velocity v_L_ref used by the PD.",
@@ -163,6 +164,9 @@ SIGNALS = flatten(
       "Method 4: for a user standing (walking slower than v_hold) the relaxed level counts its margin to "
       "r_e from r_e - margin_r_stand (eq. C9; 1 cm beyond the criteria's 2 cm band).",
       0.0, 0.3),
+    P("tau_stand", "Real", "s", 0.05,
+      "Method 4: standing (slower than v_hold) at the relaxed level, the direction and the radius follow "
+      "the relaxed level's polished choice with this time constant (eq. C14).", 1.0e-3, 10.0),
     P("dr_slide", "Real", "m", 0.2,
       "Method 4: where the box clips the reference to less than r_opt - dr_slide from the hand (or "
       "more than 5 cm beyond its radius), the reference slides along the box edge to its radius "

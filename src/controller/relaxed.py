@@ -29,6 +29,12 @@ _OUT = object()                                      # a direction no candidate 
 S_SEARCH = 0.05
 #: ... and comes at least this often, s.
 T_SEARCH_MAX = 0.5
+#: Standing, the polish (C14) of the relaxed choice: first steps in direction (rad) and radius (m), halved
+#: to the second level (the finest 5 mrad and 1.25 mm; the neighbourhood's steps, C9, are 0.04 rad and 1 cm).
+POLISH_DA, POLISH_DR, POLISH_LEVELS = 0.01, 0.0025, 2
+#: ... after a whole grid, and after a move of the hand or the head by more than this since the last polish, m
+#: (its cost: about ten margins; in between the neighbourhood keeps the polished choice, C9).
+S_POLISH = 0.02
 #: Standing, the last choice's neighbourhood follows a move of the hand or the head by more than this
 #: since its last search; in between the choice stands, m.
 S_FOLLOW = 0.01
@@ -53,7 +59,9 @@ class RelaxedLevel:
         self.radii2 = [self.r_top - i * self._dr2 for i in range(n_r)]
         self._dirs2 = [i * _TWO_PI / 24 for i in range(24)]
         self.clear_min = float(p.clear_body_min)
+        self.dv_walk = float(p.dv_a_ref)             # the band from standing to walking (A-P12, C9, C14)
         self._last2 = None
+        self._pol_at = None                          # standing: hand and head at the last polish (C14)
         self.T_relax = 0.3                           # s, look-ahead of the relaxed level
         self.T_search, self._t_search = 0.1, 0.0      # s, the relaxed level's whole grid at most this often
         self._full_at = None                         # hand and head at the last whole grid
@@ -177,6 +185,69 @@ class RelaxedLevel:
         gap = min(gap, _TWO_PI - (hi - lo) - gap)        # the other way round
         return gap > self.wind_max + 1e-9
 
+    def walk_fraction(self) -> float:
+        """How far the user is from standing to walking: ``clip((v_walk - v_hold) / dv_a_ref, 0, 1)``.
+
+        0 below ``v_hold`` (standing), 1 from ``v_hold + dv_a_ref`` on (``dv_a_ref`` 0: a step at ``v_hold``).
+        The reference's acceleration limit (A-P12) and the relaxed level's ``r_hi`` (C9) move from their
+        standing to their walking values with it.
+        """
+        dv = self.dv_walk
+        f = (self.v_walk - self.v_hold) / dv if dv > 0.0 else (1.0 if self.v_walk >= self.v_hold else 0.0)
+        return 0.0 if f <= 0.0 else (1.0 if f >= 1.0 else f)
+
+    def _polish_due(self, px, py, ex, ey, full):
+        """Standing: True where the polish (C14) runs at this search: after a whole grid, and once the hand
+        ``(px, py)`` or the head ``(ex, ey)`` has moved ``S_POLISH`` since the last polish."""
+        at = self._pol_at
+        if not full and at is not None:
+            s2 = S_POLISH * S_POLISH
+            if ((px - at[0]) * (px - at[0]) + (py - at[1]) * (py - at[1]) <= s2
+                    and (ex - at[2]) * (ex - at[2]) + (ey - at[3]) * (ey - at[3]) <= s2):
+                return False
+        self._pol_at = (px, py, ex, ey)
+        return True
+
+    def _polish(self, top, m, px, py, qx, qy, d, body_c, walking, head):
+        """Standing, the relaxed choice moved uphill on its own margin (C14): ``((a, r), m)``.
+
+        A pattern search from ``top = (a, r)`` (margin ``m``, :meth:`_margin`): a step of ``+-POLISH_DA``
+        in direction or ``+-POLISH_DR`` in radius is taken while it raises the margin (by more than 1 um),
+        then the steps are halved, ``POLISH_LEVELS`` times; after a step the same one is tried first and its
+        reverse (where the climb came from) not at all.  The grid (C9) is 0.26 rad and 7 cm coarse,
+        refined to a quarter of that; standing at the box's edge with the hand beyond it the margin's
+        ridge is narrower than that, and the polish climbs it.  It never lowers the margin and keeps the
+        choice's side of the body (it moves by small steps only).  ``head`` (the head as the arm model has
+        it): a step whose cheap upper bound cannot beat the margin is not judged further (``win`` of
+        :meth:`_margin`, as the search's pruning; the same climb).
+        """
+        a0, r0 = top
+        bx, by = head
+        prune, margin = self.PRUNE, self._margin
+        da, dr = POLISH_DA, POLISH_DR
+        r_lo, r_top = self.r_lo, self.r_top
+        order = (0, 1, 2, 3)                         # +a, -a, +r, -r; k ^ 1 is the reverse of k
+        for _ in range(POLISH_LEVELS):
+            steps = ((da, 0.0), (-da, 0.0), (0.0, dr), (0.0, -dr))
+            back, moved = -1, True
+            while moved:
+                moved = False
+                for k in order:
+                    if k == back:
+                        continue
+                    sa, sr = steps[k]
+                    rr = r0 + sr
+                    if not r_lo <= rr <= r_top:
+                        continue
+                    mm = margin(a0 + sa, rr, px, py, qx, qy, d, body_c, walking, m,
+                                (0.0, 0.0, m + 1e-6, bx, by) if prune else None)
+                    if mm is not None and mm > m + 1e-6:
+                        a0, r0, m, moved, back = a0 + sa, rr, mm, True, k ^ 1
+                        order = (k,) + tuple(j for j in (0, 1, 2, 3) if j != k)
+                        break
+            da, dr = 0.5 * da, 0.5 * dr
+        return (a0, r0), m
+
     def _search(self, px, py, ex, ey, body_c, d, full=None):
         """The relaxed level (C9): ``(target, r_t, level)``, the candidate of the largest margin.
 
@@ -206,7 +277,9 @@ class RelaxedLevel:
         Level 2 if its margin is >= 0, else 3 (the best there is).  For a user standing (walking slower
         than ``v_hold``) ``r_hi`` is ``r_e - margin_r_stand`` instead: the hand then moves by its wander
         only, and the criteria's band is 2 cm from the stop, so the margin to ``r_e`` counts from 1 cm
-        beyond that band, as the clearance's counts from 1 cm beyond its 5 cm (``clear_body_min``).
+        beyond that band, as the clearance's counts from 1 cm beyond its 5 cm (``clear_body_min``); from
+        ``v_hold`` to ``v_hold + dv_a_ref`` it moves to the walking value (:meth:`walk_fraction`).  Standing,
+        the choice is then polished on its margin (:meth:`_polish`, C14).
         """
         if full is None:
             full = self._full_due(px, py, ex, ey)
@@ -215,7 +288,9 @@ class RelaxedLevel:
         po = self.phi_out
         qx, qy, walking = self._ahead(px, py)
         # standing, the hand moves by its wander only: the margin to r_e may count from margin_r_stand
-        self.r_hi = self._r_hi_stand if standing else self._r_hi_walk
+        # (from v_hold it moves to the walking value over dv_a_ref of walking speed, as the reference's
+        # acceleration limit does: a step held the margin to r_e back while the user slowed to a stop, C14)
+        self.r_hi = self._r_hi_stand + (self._r_hi_walk - self._r_hi_stand) * self.walk_fraction()
         bx, by = px + d * _cos(body_c), py + d * _sin(body_c)     # the head as the arm model has it
         prune = self.PRUNE
         # the last choice first, with its neighbours, and a bonus: a grid point must be better by
@@ -260,6 +335,8 @@ class RelaxedLevel:
             cands = [(a0 + i * da, r0 + j * dr, 0.0) for i in (-1, -0.5, 0.5, 1) for j in (-1, -0.5, 0, 0.5, 1)
                      if self.r_lo <= r0 + j * dr <= self.r_top]
             cands += [(a0, r0 + j * dr, 0.0) for j in (-1, -0.5, 0.5, 1) if self.r_lo <= r0 + j * dr <= self.r_top]
+        if top is not None and standing and self._polish_due(px, py, ex, ey, full):
+            top, top_raw = self._polish(top, top_raw, px, py, qx, qy, d, body_c, walking, (bx, by))   # (C14)
         self._last2 = top
         if top is None:
             return body_c + _PI, self.r_opt, 3

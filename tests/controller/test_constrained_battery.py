@@ -32,6 +32,7 @@ INFEASIBLE: dict = {
 _EIGHT = ("0.8 m lobes near the box edges: the direction must swing about 1.6 rad per lobe (AD8); it reaches "
           "the inside of the lobe too late, the PPU trails along the box edge and the links pass over the body "
           "(no stop since the anti-windup C11, held back 0.9-1.5 s)")
+#: turn_on_spot passes at both steps since C14 (the relaxed choice polished and followed standing).
 _SPOT_SIDE = ("walking head-on to the box edge, the user stops with the hand beyond it and turns on the spot: the PPU "
               "must be on the side the hand turns to before the turn shows which (F7, controller.side_split: with the "
               "hand at its goal the admissible PPU positions split into a left and a right part, and from the wrong "
@@ -39,15 +40,10 @@ _SPOT_SIDE = ("walking head-on to the box edge, the user stops with the hand bey
               "room's middle and the tracker's noise (the left at both steps since the curvature's dead band, C4; "
               "the right on some seeds; the walk on the room's centre line), so the links meet the body in the "
               "other turn")
-_SPOT_END = ("on the right side for its turn, and walking back straight since the reversal rule (C13), the PPU keeps "
-             "4.4/4.7 cm at 1/10 ms (5 cm needed) with the user stopping at the end, the hand 0.4 m beyond x_min "
-             "and wandering by +-4 cm; the best PPU position there keeps 4.5-6.6 cm at r <= r_e - 5 cm, 6.5-8.6 cm "
-             "at r <= r_e - 2.5 cm")
-_INSIDE = ("the hand goes 0.4 m into the room corner beyond the box; the feasibility bound shows a motion "
-           "that keeps the criteria (handle lagging <= 0.15 m, or arm turned 1.7 rad away from the user); "
-           "the relaxed level's search (C9) keeps 3.7 cm; the best static PPU position keeps 5.9 cm at "
-           "r = 0.967 m, 2 cm inside the box, with the goal circling by 3 cm, and the fused head is off "
-           "by 0.9-1.3 cm (95 %) there: marginal")
+_INSIDE = ("the user stands in the room corner, the hand beyond both box edges and wandering: the best PPU "
+           "position (hand at its goal, plant's clearance) keeps 3.7 cm at some instant within method 4's clip box "
+           "(2 cm) and r <= r_e - 3 cm, 5.2 cm 5 mm from the box limit and 2.5 cm from r_e; method 4 keeps "
+           "4.2/4.1 cm (1/10 ms, with the polish C14): marginal for any prepositioner")
 _INSIDE_REV = ("no prepositioner passes it without holding the user back (F9, controller.side_split.carried): the "
                "good set's part beside the body empties as the head nears x_min (11.38 s with the handle within "
                "0.15 m, 11.07 s at its goal), and the strip behind the body that serves the rest is reachable only "
@@ -56,7 +52,6 @@ NOT_YET = {
     ("s2_inside", 1.0): _INSIDE, ("s2_inside", 10.0): _INSIDE,
     ("s2_inside_reverse", 1.0): _INSIDE_REV, ("s2_inside_reverse", 10.0): _INSIDE_REV,
     ("figure_eight", 1.0): _EIGHT, ("figure_eight", 10.0): _EIGHT,
-    ("turn_on_spot", 1.0): _SPOT_END, ("turn_on_spot", 10.0): _SPOT_END,
     ("turn_on_spot_right", 1.0): _SPOT_SIDE, ("turn_on_spot_right", 10.0): _SPOT_SIDE,
 }
 

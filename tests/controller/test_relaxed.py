@@ -9,6 +9,7 @@ import pytest
 
 from controller import relaxed as R
 from controller.prepositioner import Prepositioner
+from controller.side_split import box_grid, good_set
 from interface import geometry as g
 
 
@@ -137,3 +138,123 @@ def test_standing_at_the_box_corner_the_reference_keeps_the_annulus_as_the_hand_
             r = math.hypot(p.x_L_ref_x - p.x_E_x, p.x_L_ref_y - p.x_E_y)
             worst = min(worst, r - g.R_I, g.R_E - r)
     assert worst > 0.02
+
+
+def test_the_walk_fraction_grades_standing_to_walking_over_dv_a_ref():
+    # 0 below v_hold, 1 from v_hold + dv_a_ref, linear between; dv_a_ref 0: a step at v_hold
+    pl = _planner()
+    dv = pl.dv_walk
+    assert dv > 0.0
+    for v, f in ((0.0, 0.0), (pl.v_hold, 0.0), (pl.v_hold + 0.5 * dv, 0.5), (pl.v_hold + dv, 1.0), (2.0, 1.0)):
+        pl.v_walk = v
+        assert pl.walk_fraction() == pytest.approx(f, abs=1e-12)
+    pl.dv_walk = 0.0
+    pl.v_walk = 0.99 * pl.v_hold
+    assert pl.walk_fraction() == 0.0
+    pl.v_walk = pl.v_hold
+    assert pl.walk_fraction() == 1.0
+
+
+def test_the_relaxed_levels_margin_to_r_e_moves_from_standing_to_walking_with_the_walk():
+    # C9 with C14: r_hi = r_e - margin_r_stand standing, r_e - margin_r_min walking, graded in between (no
+    # step at v_hold: a user slowing to a stop at the box edge kept the walking margin to the last)
+    pl = _planner()
+    stand, walk = g.R_E - 0.03, g.R_E - 0.05
+    got = []
+    dv = pl.dv_walk
+    for v in (0.0, pl.v_hold, pl.v_hold + 0.25 * dv, pl.v_hold + 0.75 * dv, pl.v_hold + dv, 1.0):
+        pl.v_walk, pl._last2, pl._full_at = v, None, None
+        pl._search(0.35, 2.1, 0.8, 2.1, 0.0, 0.45)
+        got.append(pl.r_hi)
+    assert got[0] == got[1] == pytest.approx(stand, abs=1e-12)
+    assert got[-1] == got[-2] == pytest.approx(walk, abs=1e-12)
+    assert got[2] == pytest.approx(stand + 0.25 * (walk - stand), abs=1e-12)
+    assert all(a >= b for a, b in zip(got, got[1:]))
+
+
+@pytest.mark.parametrize("seed", [6, 7])
+def test_standing_the_polish_never_lowers_the_margin_and_ends_where_no_step_raises_it(seed):
+    # C14: from the search's choice the polish climbs the margin; at its end no step of the finest size in
+    # direction or in radius raises it by more than the climb's 1 um
+    pl = _planner()
+    fine_a, fine_r = R.POLISH_DA / 2 ** (R.POLISH_LEVELS - 1), R.POLISH_DR / 2 ** (R.POLISH_LEVELS - 1)
+    n = 0
+    for ex, ey, dx, dy, phi_out, _, _ in _scenes(120, seed):
+        pl.phi = pl.phi_out = phi_out
+        pl.v_walk, pl.psi = 0.0, phi_out + math.pi
+        bx, by = ex - dx, ey - dy
+        d, body_c = math.hypot(bx, by), math.atan2(by, bx)
+        qx, qy, walking = pl._ahead(dx, dy)
+        for a in (phi_out, phi_out + 0.5, phi_out - 0.5):
+            m0 = pl._margin(a, pl.r_opt, dx, dy, qx, qy, d, body_c, walking)
+            if m0 is None:
+                continue
+            (a1, r1), m1 = pl._polish((a, pl.r_opt), m0, dx, dy, qx, qy, d, body_c, walking, (ex, ey))
+            pl.PRUNE = False                          # the pruning skips only steps that cannot win
+            assert pl._polish((a, pl.r_opt), m0, dx, dy, qx, qy, d, body_c, walking, (ex, ey)) == ((a1, r1), m1)
+            pl.PRUNE = True
+            assert m1 >= m0 and pl._margin(a1, r1, dx, dy, qx, qy, d, body_c, walking) == m1
+            for sa in (-fine_a, 0.0, fine_a):
+                for sr in (-fine_r, 0.0, fine_r):
+                    if pl.r_lo <= r1 + sr <= pl.r_top:
+                        m = pl._margin(a1 + sa, r1 + sr, dx, dy, qx, qy, d, body_c, walking)
+                        assert m is None or m <= m1 + 1e-6 or (sa and sr), (a1, r1, sa, sr)
+            n += m1 > m0
+    assert n > 50                                   # the polish moved the choice in many scenes
+
+
+def _stand(x_head, ahead, seconds=5.0, settle=2.0):
+    """Method 4 with a user standing facing the box's x_min edge, the hand ``ahead`` of the head (beyond the
+    edge), wandering as the user model's hand does (lateral and fore-aft sines of its default amplitudes and
+    frequencies), the PPU on its reference: ``[(hand, reference), ...]`` after ``settle`` s, every 50 ms."""
+    from user_model.signals import SIGNALS as USER
+
+    u = {s.name: s.start for s in USER}
+    a_l, f_l, a_f, f_f = u["wander_lat_amp"], u["wander_lat_freq"], u["wander_fa_amp"], u["wander_fa_freq"]
+    p = Prepositioner(method=4)
+    p.initialize()
+    out = []
+    for k in range(int(round(seconds / 1e-3))):
+        t = k * 1e-3
+        wl, wf = 2.0 * math.pi * f_l, 2.0 * math.pi * f_f
+        p.x_E_x, p.x_E_y = x_head - ahead + a_f * math.sin(wf * t), 2.1 + a_l * math.sin(wl * t)
+        p.v_E_x, p.v_E_y = a_f * wf * math.cos(wf * t), a_l * wl * math.cos(wl * t)
+        p.x_head_meas_x, p.x_head_meas_y, p.head_valid = x_head, 2.1, True
+        p.x_L_x, p.x_L_y, p.v_L_x, p.v_L_y = p.x_L_ref_x, p.x_L_ref_y, p.v_L_ref_x, p.v_L_ref_y
+        p.step(t, 1e-3)
+        if t >= settle and k % 50 == 0:
+            out.append(((p.x_E_x, p.x_E_y), (p.x_L_ref_x, p.x_L_ref_y)))
+    return out
+
+
+@pytest.mark.parametrize("x_head, ahead", [(0.80, 0.45), (0.85, 0.45), (0.90, 0.45), (0.85, 0.50), (0.80, 0.50)])
+def test_standing_at_the_box_edge_the_reference_keeps_the_clearance_a_ppu_on_its_side_can(x_head, ahead):
+    # the end of turn_on_spot (head 5-15 cm inside x_min, the hand 0.3-0.4 m beyond it, wandering): where some
+    # PPU position on the reference's side of the body (in the clip box, r <= r_e - margin_r_stand) keeps
+    # 6.5 cm at every instant, method 4's reference keeps 5.5 cm (the criterion's 5 cm with 5 mm to spare).
+    # The best position is found apart from the planner (controller.side_split.good_set: the plant's clearance
+    # on a grid).  Before C14 (the polish, the graded r_e margin, the choice followed within tau_stand) the
+    # first and the third kept 5.4 and 5.45 cm.
+    from interface.clearance import clearances
+    from plant.kinematics import elbows
+
+    run = _stand(x_head, ahead)
+    pl = Prepositioner(method=4)
+    clip = pl.clip_margin
+    side = run[0][1][1] > 2.1                        # the side the PPU took (above or below the head)
+    box = (g.BOX_X_MIN + clip, g.BOX_X_MAX - clip) + ((2.1, g.BOX_Y_MAX - clip) if side else (g.BOX_Y_MIN + clip, 2.1))
+    PX, PY = box_grid(0.01, box)
+    worst_ref, worst_best = 1.0, 1.0
+    for (hx, hy), (px, py) in run[::2]:
+        assert (py > 2.1) == side                    # it keeps its side
+        c = min(clearances(x_head, 2.1, pl.r_body, px, py, pl.r_ppu_body, *elbows(px, py, hx, hy, g.L1, g.L2),
+                           hx, hy, pl.r_link))
+        worst_ref = min(worst_ref, c)
+        lo, hi = 0.0, 0.2                            # the best clearance any PPU on that side keeps now
+        for _ in range(8):
+            mid = 0.5 * (lo + hi)
+            ok = good_set((hx, hy), (x_head, 2.1), pl.r_body, PX, PY, c_min=mid, band=pl.margin_r_stand).any()
+            lo, hi = (mid, hi) if ok else (lo, mid)
+        worst_best = min(worst_best, lo)
+    assert worst_best >= 0.065
+    assert worst_ref >= 0.055
