@@ -33,8 +33,9 @@ T_SEARCH_MAX = 0.5
 #: to the second level (the finest 5 mrad and 1.25 mm; the neighbourhood's steps, C9, are 0.04 rad and 1 cm).
 POLISH_DA, POLISH_DR, POLISH_LEVELS = 0.01, 0.0025, 2
 #: ... after a whole grid, and after a move of the hand or the head by more than this since the last polish, m
-#: (its cost: about ten margins; in between the neighbourhood keeps the polished choice, C9).
-S_POLISH = 0.02
+#: (its cost: about ten margins; in between the neighbourhood keeps the polished choice, C9; 2 cm: the
+#: corner bench at 2.0x the rope method, the same turn passes).
+S_POLISH = 0.03
 #: Standing, the last choice's neighbourhood follows a move of the hand or the head by more than this
 #: since its last search; in between the choice stands, m.
 S_FOLLOW = 0.01

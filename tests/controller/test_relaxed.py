@@ -258,3 +258,17 @@ def test_standing_at_the_box_edge_the_reference_keeps_the_clearance_a_ppu_on_its
         worst_best = min(worst_best, lo)
     assert worst_best >= 0.065
     assert worst_ref >= 0.055
+
+
+def test_standing_the_polish_follows_a_whole_grid_and_a_move_of_s_polish():
+    # C14a: the polish runs at a whole grid, and at a neighbourhood search only once the hand or the head has
+    # moved more than S_POLISH since the last polish
+    pl = _planner()
+    assert pl._polish_due(0.35, 2.1, 0.8, 2.1, False)            # the first one
+    assert not pl._polish_due(0.35 + 0.9 * R.S_POLISH, 2.1, 0.8, 2.1, False)
+    assert pl._polish_due(0.35, 2.1, 0.8, 2.1, True)              # a whole grid
+    assert not pl._polish_due(0.35, 2.1, 0.8, 2.1 - 0.9 * R.S_POLISH, False)
+    assert pl._polish_due(0.35, 2.1, 0.8, 2.1 - 1.1 * R.S_POLISH, False)
+    assert not pl._polish_due(0.35, 2.1, 0.8, 2.1 - 1.1 * R.S_POLISH, False)   # measured from the last polish
+    assert pl._polish_due(0.35 + 1.1 * R.S_POLISH, 2.1, 0.8, 2.1 - 1.1 * R.S_POLISH, False)
+    assert R.S_FOLLOW < R.S_POLISH                                 # the neighbourhood follows more often
