@@ -214,8 +214,8 @@ class RelaxedLevel:
 
         A pattern search from ``top = (a, r)`` (margin ``m``, :meth:`_margin`): a step of ``+-POLISH_DA``
         in direction or ``+-POLISH_DR`` in radius is taken while it raises the margin (by more than 1 um),
-        then the steps are halved, ``POLISH_LEVELS`` times; after a step the same one is tried first and its
-        reverse (where the climb came from) not at all.  The grid (C9) is 0.26 rad and 7 cm coarse,
+        then the same at half the steps (``POLISH_LEVELS`` step sizes in all); after a step the same one is
+        tried first and its reverse (where the climb came from) not at all.  The grid (C9) is 0.26 rad and 7 cm coarse,
         refined to a quarter of that; standing at the box's edge with the hand beyond it the margin's
         ridge is narrower than that, and the polish climbs it.  It never lowers the margin and keeps the
         choice's side of the body (it moves by small steps only).  ``head`` (the head as the arm model has
