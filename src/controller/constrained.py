@@ -433,31 +433,32 @@ class ConstrainedPlanner(RelaxedLevel, EdgeBudget, Reversal):
         e = (body_c - phi + _PI) % _TWO_PI - _PI
         if err != 0.0 and (e > 0.0) == (err > 0.0) and abs(e) < abs(err):
             err -= math.copysign(_TWO_PI, err)
-        w_des = err / self.T_phi
-        kk = self.k
-        lim = (abs(om) + self.omega_lead) if kk * kk < self.k_steady2 else 0.0
-        if lim > self.omega_cap:
-            lim = self.omega_cap
-        if lim < self.omega_max:
-            lim = self.omega_max
-        b2 = 2.0 * self.alpha_max * abs(err)
-        if b2 < lim * lim:
-            lim = _sqrt(b2)
-        w_des = lim if w_des > lim else (-lim if w_des < -lim else w_des)
-        dw = w_des - self.w
-        lim = self.alpha_max * dt
-        dw = lim if dw > lim else (-lim if dw < -lim else dw)
-        self.w += dw
-        phi += self.w * dt
         kr = self._k_r
         if self.level >= 2 and self.v_walk < self.v_hold:
             # standing at the relaxed level, the direction and the radius follow the (polished) choice
             # within tau_stand, the way round that avoids the body (C14): its optimum moves with the hand's
             # wander, and through the 0.3 s radius and the direction's loop the reference lagged it by
             # 2-3 cm of radius, 1-2 cm of clearance (the reference's own limits still smooth the PPU)
-            phi = self.phi + self._k_stand * err
+            phi += self._k_stand * err
             self.w = 0.0
             kr = self._k_stand
+        else:
+            w_des = err / self.T_phi
+            kk = self.k
+            lim = (abs(om) + self.omega_lead) if kk * kk < self.k_steady2 else 0.0
+            if lim > self.omega_cap:
+                lim = self.omega_cap
+            if lim < self.omega_max:
+                lim = self.omega_max
+            b2 = 2.0 * self.alpha_max * abs(err)
+            if b2 < lim * lim:
+                lim = _sqrt(b2)
+            w_des = lim if w_des > lim else (-lim if w_des < -lim else w_des)
+            dw = w_des - self.w
+            lim = self.alpha_max * dt
+            dw = lim if dw > lim else (-lim if dw < -lim else dw)
+            self.w += dw
+            phi += self.w * dt
         self.phi = phi
         r = self.r
         if r != r_t:

@@ -356,12 +356,16 @@ def _pair_line(p: dict) -> str:
             + "; ".join(parts))
 
 
+def hold_words(e_lag: float, t: float) -> str:
+    """The fact F9 found, as the log and the summary say it: ``no state with the handle ... lasts past t s``."""
+    return f"no state with the handle {lag_words(e_lag)} lasts past {t:.2f} s"
+
+
 def _carry_words(c: dict) -> str:
     """How the log says a walk's :func:`carry_summary`: whether it needs the user held back (F9), and when."""
     if c["empty_at_s"] is None:
         return f"passable with the handle {lag_words(c['e_lag_m'])} as far as F9 sees"
-    return (f"HOLDS THE USER BACK: no state with the handle {lag_words(c['e_lag_m'])} lasts past "
-            f"{c['empty_at_s']:.2f} s (F9)")
+    return f"HOLDS THE USER BACK: {hold_words(c['e_lag_m'], c['empty_at_s'])} (F9)"
 
 
 def _infeasible(b: dict) -> bool:

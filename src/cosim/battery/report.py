@@ -74,7 +74,7 @@ def hold_summary(rows: List[dict]) -> List[str]:
     """The walks no prepositioner passes without holding the user back (F9, ``hold_needed_at_s``), with the
     handle lag assumed (``hold_e_lag_m``) and which methods pass them all the same (their handle then lagged
     more, within the criteria's allowance); none when the rows lack the column."""
-    from .feasibility import lag_words
+    from .feasibility import hold_words
 
     walks = {}
     for r in rows:
@@ -86,8 +86,8 @@ def hold_summary(rows: List[dict]) -> List[str]:
            "PPU speed unlimited; the criteria allow 1 % of holding back, so they are not counted infeasible):"]
     for w, r in walks.items():
         ok = [f"{x['method']} {x['step_ms']:g} ms" for x in rows if x["walk"] == w and x["passed"]]
-        out.append(f"  {w}: no state with the handle {lag_words(float(r['hold_e_lag_m']))} lasts past "
-                   f"{float(r['hold_needed_at_s']):.2f} s; passed by {', '.join(ok) or 'none'}")
+        out.append(f"  {w}: {hold_words(float(r['hold_e_lag_m']), float(r['hold_needed_at_s']))}; "
+                   f"passed by {', '.join(ok) or 'none'}")
     return out
 
 
