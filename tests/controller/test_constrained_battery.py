@@ -31,7 +31,8 @@ INFEASIBLE: dict = {
 #: (walk, step in ms) -> why method 4 does not pass it yet (docs/prepositioner.md, where it breaks down)
 _EIGHT = ("0.8 m lobes near the box edges: the direction must swing about 1.6 rad per lobe (AD8); it reaches "
           "the inside of the lobe too late, the PPU trails along the box edge and the links pass over the body "
-          "(no stop since the anti-windup C11, held back 0.9-1.5 s)")
+          "(no stop since the anti-windup C11, held back 0.9-1.5 s); a guess in practice (F8): the first lobe's "
+          "side by 1.3-1.4 s, and at the second crossing no path passes from method 4's state 0.13 s after it")
 #: turn_on_spot passes at both steps since C14 (the relaxed choice polished and followed standing).
 _SPOT_SIDE = ("walking head-on to the box edge, the user stops with the hand beyond it and turns on the spot: the PPU "
               "must be on the side the hand turns to before the turn shows which (F7, controller.side_split: with the "
@@ -43,7 +44,7 @@ _SPOT_SIDE = ("walking head-on to the box edge, the user stops with the hand bey
 _INSIDE = ("the user stands in the room corner, the hand beyond both box edges and wandering: the best PPU "
            "position (hand at its goal, plant's clearance) keeps 3.7 cm at some instant within method 4's clip box "
            "(2 cm) and r <= r_e - 3 cm, 5.2 cm 5 mm from the box limit and 2.5 cm from r_e; method 4 keeps "
-           "4.2/4.1 cm (1/10 ms, with the polish C14): marginal for any prepositioner")
+           "4.0/4.0 cm (1/10 ms, with the polish C14): marginal for any prepositioner")
 _INSIDE_REV = ("no prepositioner passes it without holding the user back (F9, controller.side_split.carried): the "
                "good set's part beside the body empties as the head nears x_min (11.38 s with the handle within "
                "0.15 m, 11.07 s at its goal), and the strip behind the body that serves the rest is reachable only "

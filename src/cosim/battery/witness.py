@@ -128,7 +128,10 @@ def witness(walk: str, t_from: float = 0.0, variant: str = "ad8", step_size: flo
         ``walk, t_from_s, variant, step_s``, ``bound_bad_s`` / ``bound_allowance_s`` (the path's own,
         in the bound's model), ``start`` ((PPU, handle) at ``t_from``), ``metrics`` (the closed loop's
         whole-run metrics), ``failed`` (the criteria it breaks, :func:`cosim.battery.criteria.passes`),
-        ``ppu_lag_max_m`` (the PPU's largest distance from the path).
+        ``metrics_after`` (the same metrics over ``t >= t_from`` only, :func:`cosim.engine.metrics.over`),
+        ``failed_after`` (the criteria the part after ``t_from`` breaks on its own, judged with the whole
+        run's allowances: where method 4 lost the walk before ``t_from``, whether the path would still have
+        passed the rest), ``ppu_lag_max_m`` (the PPU's largest distance from the path).
     """
     from ..engine import metrics
     from ..engine.experiment import check_step
@@ -152,9 +155,12 @@ def witness(walk: str, t_from: float = 0.0, variant: str = "ad8", step_size: flo
     m = metrics.compute(d)["all"]
     tt = np.asarray(d["time"])
     after = tt >= t_from
+    m_after = metrics.over(d, after)
     path = np.column_stack([np.interp(tt[after], tr["t"], tr["p"][:, 0]), np.interp(tt[after], tr["t"], tr["p"][:, 1])])
     lag = np.hypot(np.asarray(d["Plant.x_L_x"])[after] - path[:, 0], np.asarray(d["Plant.x_L_y"])[after] - path[:, 1])
     return dict(walk=walk, t_from_s=float(t_from), variant=variant, step_s=float(step_size),
                 bound_bad_s=res.bad_s, bound_allowance_s=res.allowance_s, start=start, metrics=m,
-                failed=passes(m), ppu_lag_max_m=float(lag.max()) if len(lag) else 0.0)
+                failed=passes(m), metrics_after=m_after,
+                failed_after=passes(dict(m_after, duration_s=m["duration_s"])) if m_after else [],
+                ppu_lag_max_m=float(lag.max()) if len(lag) else 0.0)
 

@@ -133,5 +133,16 @@ def cmd_witness(args) -> int:
           f"(bad {r['bound_bad_s']:.2f} s of {r['bound_allowance_s']:.2f} s in the bound's model), "
           f"step {args.step_ms:g} ms: {verdict}; clearance >= {m['min_user_clearance_m']:.3f} m, "
           f"held back {m['time_held_back_s']:.2f} s, near a stop {m['time_near_workspace_limit_s']:.2f} s, "
-          f"PPU up to {r['ppu_lag_max_m']:.2f} m from the path")
+          f"PPU up to {r['ppu_lag_max_m']:.2f} m from the path{_after_words(r)}")
     return 0
+
+
+def _after_words(r: dict) -> str:
+    """The witness line's tail: the part after ``--from`` on its own, where method 4 broke a criterion before it."""
+    a = r["metrics_after"]
+    if not r["t_from_s"] or not a or not r["failed"]:
+        return ""
+    verdict = "breaks none" if not r["failed_after"] else "breaks " + ", ".join(r["failed_after"])
+    return (f"; after {r['t_from_s']:g} s alone (the whole run's allowances) it {verdict}: clearance >= "
+            f"{a['min_user_clearance_m']:.3f} m, held back {a['time_held_back_s']:.2f} s, near a stop "
+            f"{a['time_near_workspace_limit_s']:.2f} s")

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import json
 from pathlib import Path
-from typing import Dict
+from typing import Dict, Optional
 
 import numpy as np
 
@@ -235,17 +235,29 @@ def compute(data: Dict[str, np.ndarray], r_i: float = g.R_I, r_e: float = g.R_E,
     masks = {"all": np.ones_like(t, dtype=bool), "after_startup": s >= startup_distance}
     out = {"duration_s": float(t[-1] - t[0]) if len(t) else 0.0, "samples": int(len(t))}
     for key, m in masks.items():
-        if not m.any():
-            out[key] = None
-            continue
-        res = {}
-        for f in METRICS:
-            v = f(run, m)
-            if v is not None:
-                res[f.__name__] = v
-        res["duration_s"] = float(run.dt[m].sum())
-        out[key] = res
+        out[key] = _over(run, m)
     return out
+
+
+def over(data: Dict[str, np.ndarray], mask: np.ndarray, r_i: float = g.R_I, r_e: float = g.R_E,
+         floor=(g.FLOOR_X, g.FLOOR_Y), r_body: float = 0.25) -> Optional[dict]:
+    """Every metric of :data:`METRICS` over the samples in ``mask`` only (e.g. ``time >= t_from``), as
+    :func:`compute`'s ``all``; None when ``mask`` is empty.  A time metric is then the time within the
+    window, a minimum the window's minimum."""
+    _need(data, "time", "Plant.x_E_x", "Plant.x_E_y", "Plant.x_L_x", "Plant.x_L_y")
+    return _over(Run(data, r_i, r_e, floor, r_body), np.asarray(mask, dtype=bool))
+
+
+def _over(run: Run, m: np.ndarray) -> Optional[dict]:
+    if not m.any():
+        return None
+    res = {}
+    for f in METRICS:
+        v = f(run, m)
+        if v is not None:
+            res[f.__name__] = v
+    res["duration_s"] = float(run.dt[m].sum())
+    return res
 def table(named: Dict[str, dict], part: str = "all") -> str:
     """A plain-text table with one column per run."""
     names = list(named)
