@@ -88,11 +88,9 @@ def aggregate(results: List[dict]) -> List[dict]:
         row["passed"] = bool(ok) and not errors and not failed
         row["failed"] = ",".join(sorted(failed)) if not errors else "error"
         rows.append(row)
-    from ..model.probes import PROBES
+    from ..model.probes import order_key
     from ..model.scenarios import METHODS
-    from ..model.walks import WALKS
 
-    order = {w: i for i, w in enumerate(list(WALKS) + list(PROBES))}
     mo = {m: i for i, m in enumerate(METHODS)}
-    rows.sort(key=lambda r: (order.get(r["walk"], 99), r["step_ms"], mo.get(r["method"], 99)))
+    rows.sort(key=lambda r: (order_key(r["walk"]), r["step_ms"], mo.get(r["method"], 99)))
     return rows

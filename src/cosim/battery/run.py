@@ -102,7 +102,7 @@ def tasks(walks: Optional[Sequence[str]] = None, method_names: Optional[Sequence
         Use at most this many of each walk's seeds.
     probes : bool
         The probe walks of :data:`cosim.model.probes.PROBES` instead of the battery's (``walks`` then
-        names probes); each task carries its probe's ``overrides``.
+        names probes, or random walks ``random_<seed>``); each task carries its probe's ``overrides``.
     """
     from ..model import probes as pr
     from ..model.walks import STEP_SIZES, WALKS
@@ -117,10 +117,11 @@ def tasks(walks: Optional[Sequence[str]] = None, method_names: Optional[Sequence
     ms = methods()
     out = []
     for w in walks or list(pool):
-        if w not in pool:
-            other = WALKS if probes else pr.PROBES
-            hint = f" ({w!r} is a {'walk: without' if probes else 'probe: with'} --probes)" if w in other else ""
-            raise CosimError(f"no {kind} {w!r}{hint}; {kind}s: {', '.join(pool)}")
+        if not (pr.is_probe(w) if probes else w in WALKS):
+            other = w in WALKS if probes else pr.is_probe(w)
+            hint = f" ({w!r} is a {'walk: without' if probes else 'probe: with'} --probes)" if other else ""
+            more = " and random_<seed>" if probes else ""
+            raise CosimError(f"no {kind} {w!r}{hint}; {kind}s: {', '.join(pool)}{more}")
         stop = pr.stop_time(w)
         if horizon is not None:
             stop = min(stop, horizon)
@@ -131,7 +132,7 @@ def tasks(walks: Optional[Sequence[str]] = None, method_names: Optional[Sequence
                 t = whole_steps(stop, h)
                 if t <= 0.0:
                     raise CosimError(f"step size {h!r} s is longer than the run of {w} ({stop!r} s)")
-                for seed in pool[w]["seeds"][:seeds]:
+                for seed in pr.walk_entry(w)["seeds"][:seeds]:
                     out.append(dict(walk=w, method=m, code=ms[m], step_size=h, seed=seed, stop_time=t,
                                     overrides=pr.overrides(w)))
     out.sort(key=lambda t: -t["stop_time"] / t["step_size"])

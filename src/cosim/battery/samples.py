@@ -76,12 +76,13 @@ def walk_parameters(name: str, overrides: Overrides = ()) -> Dict[str, object]:
         For an unknown walk, component or parameter, a value of the wrong type, or one the user model
         refuses (named, with its range).
     """
-    from ..model.probes import PROBES, walk_entry
+    from ..model.probes import PROBES, is_probe, walk_entry
     from ..model.scenarios import derived_parameters, scenario_parameters
     from ..model.walks import WALKS
 
-    if name not in WALKS and name not in PROBES:
-        raise CosimError(f"no walk or probe {name!r}; walks: {', '.join(WALKS)}; probes: {', '.join(PROBES)}")
+    if name not in WALKS and not is_probe(name):
+        raise CosimError(f"no walk or probe {name!r}; walks: {', '.join(WALKS)}; probes: {', '.join(PROBES)} "
+                         "and random_<seed>")
     entry = walk_entry(name)
     p = dict(scenario_parameters(f"walk_{entry.get('base', name)}"))
     p.update({f"UserModel.{k}": v for k, v in entry.get("changed", {}).items()})

@@ -17,6 +17,11 @@ def add_parser(sub) -> None:
     p.add_argument("--probes", action="store_true",
                    help="run the probe walks (cosim.model.probes: battery walks changed, not pass criteria) "
                    "instead of the battery's, each with its own bounds; no figures")
+    p.add_argument("--random", type=int, metavar="N",
+                   help="run N random walks (cosim.model.random_walks: polylines drawn from a seed, random_<seed>) "
+                   "as probes, instead of the battery's walks; with --walks, after them")
+    p.add_argument("--random-from", type=int, default=1, metavar="SEED",
+                   help="the first random walk's seed (default 1): --random 20 runs random_1 .. random_20")
     p.add_argument("--methods", nargs="+", help="only these methods (default: all of cosim.model.scenarios.METHODS)")
     p.add_argument("--step-ms", nargs="+", type=float,
                    help="step sizes in ms (default: 1 10); a step that does not divide a walk's length runs "
@@ -79,12 +84,22 @@ def cmd_battery(args) -> int:
     from ..battery.report import format_table, pass_summary
     from ..battery.run import run_battery
 
+    from ..errors import CosimError
+    from ..model.random_walks import PREFIX
+
     step_sizes = [s * 1e-3 for s in args.step_ms] if args.step_ms else None
-    out = args.out or ("results/probes" if args.probes else "results/battery")
-    rows = run_battery(args.ssp_dir, out, walks=args.walks, method_names=args.methods, step_sizes=step_sizes,
+    walks, probes = args.walks, args.probes
+    if args.random is not None:
+        if args.random < 1 or args.random_from < 0:
+            raise CosimError(f"--random {args.random} --random-from {args.random_from}: at least one walk, "
+                             "seeds from 0")
+        walks = list(walks or []) + [f"{PREFIX}{args.random_from + i}" for i in range(args.random)]
+        probes = True
+    out = args.out or ("results/probes" if probes else "results/battery")
+    rows = run_battery(args.ssp_dir, out, walks=walks, method_names=args.methods, step_sizes=step_sizes,
                        horizon=args.horizon, seeds=args.seeds, workers=args.workers, backend=args.backend,
                        figures=args.figures, overrides=args.param,
-                       bound_cache=args.bound_cache if args.bound else None, probes=args.probes)
+                       bound_cache=args.bound_cache if args.bound else None, probes=probes)
     print()
     print(format_table(rows))
     print()

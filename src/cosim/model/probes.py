@@ -4,7 +4,8 @@ Each probe is a battery walk with some of its user parameters changed: the squar
 faster, slower and smaller; a triangle, a zig-zag, an out-and-back U-turn; circles of other radii and
 speeds; the figure-eight mirrored.  A probe runs on its battery walk's archive with the changes as
 ``--param`` overrides (the master re-derives the start values), so it needs no archive of its own.
-The probes are no pass criteria (the battery's walks are, issue #15); ``python -m cosim battery
+Random walks (``random_<seed>``, :mod:`cosim.model.random_walks`) are probes too, drawn from a seed instead
+of written by hand.  The probes are no pass criteria (the battery's walks are, issue #15); ``python -m cosim battery
 --probes`` runs them and prints the same table, with each probe's own bounds (the geometric one and the
 admittance bound of :mod:`cosim.battery.feasibility`, computed from the probe's walk by
 :mod:`cosim.battery.samples`) and without figures.
@@ -45,9 +46,35 @@ PROBES: Dict[str, dict] = {
 }
 
 
+def is_probe(name: str) -> bool:
+    """True for a probe of :data:`PROBES` and for a random walk (``random_<seed>``, :mod:`.random_walks`)."""
+    from .random_walks import seed_of
+
+    return name in PROBES or seed_of(name) is not None
+
+
 def walk_entry(name: str) -> dict:
-    """The entry of a battery walk (:data:`cosim.model.walks.WALKS`) or of a probe (:data:`PROBES`)."""
-    return WALKS[name] if name in WALKS else PROBES[name]
+    """The entry of a battery walk (:data:`cosim.model.walks.WALKS`), of a probe (:data:`PROBES`) or of a random
+    walk (``random_<seed>``, drawn from its seed: :func:`cosim.model.random_walks.entry`)."""
+    if name in WALKS:
+        return WALKS[name]
+    if name in PROBES:
+        return PROBES[name]
+    from .random_walks import entry
+
+    return entry(name)
+
+
+def order_key(name: str) -> tuple:
+    """Where a walk's rows go in a table: the battery's walks, then the probes, in their order; then random
+    walks by seed."""
+    from .random_walks import seed_of
+
+    names = list(WALKS) + list(PROBES)
+    if name in names:
+        return (0, names.index(name))
+    seed = seed_of(name)
+    return (1, seed) if seed is not None else (2, 0)
 
 
 def archive_walk(name: str) -> str:

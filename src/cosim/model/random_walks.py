@@ -1,0 +1,119 @@
+"""Random walks: polylines a person might walk on the floor, drawn from a seed, none of them designed.
+
+The battery's walks and the probes were written by hand, and a method tuned on them may hold on them
+only.  A random walk is drawn from its seed alone: ``random_<seed>`` names it everywhere a walk or a
+probe is taken (``python -m cosim battery --random N``, ``bound``, ``witness``), and the same seed gives
+the same walk on every machine (``numpy.random.default_rng``, PCG64).  Like a probe it runs on the
+square's archive (``walk_square_ccw.ssp``, a waypoint path) with its user parameters as ``--param``
+overrides, and it is no pass criterion.
+
+The draw (each quantity uniform in its range, :data:`RANGES`):
+
+* the start point in the middle of the floor, then ``legs`` legs of a polyline, each turning from the
+  last by ``turn`` degrees to the left or the right (never a reversal: the path refuses those) and
+  ``length`` long; a leg whose end would leave the floor's walkable part (:data:`MARGIN` from its
+  edges) is drawn again;
+* the corner radius ``r_turn`` and the walking speed ``v_walk``, one each a walk; the hand straight
+  ahead of the head (``hand_lateral`` 0, as the square).
+
+A draw the user model refuses (a corner's arcs longer than their legs) is drawn again from the same
+generator, so the name still decides the walk.
+"""
+from __future__ import annotations
+
+import math
+import re
+from typing import Dict, Optional
+
+import numpy as np
+
+from interface import geometry as g
+
+#: The prefix of a random walk's name: ``random_<seed>`` with the seed a non-negative integer.
+PREFIX = "random_"
+#: The battery walk whose archive (a waypoint path) a random walk runs on.
+BASE = "square_ccw"
+#: Ranges of the draw: number of legs, leg length (m), turn at a corner (degrees), corner radius (m), speed (m/s).
+RANGES = dict(legs=(3, 6), length=(0.8, 2.4), turn=(30.0, 135.0), r_turn=(0.25, 0.5), v_walk=(0.5, 1.0))
+#: Distance of every waypoint from the floor's edges, m (the body's radius and a step).
+MARGIN = 0.6
+#: Draws a walk may take before it is given up (none has needed more than a few).
+_TRIES = 200
+
+_NAME = re.compile(r"random_(\d{1,9})$")
+
+
+def seed_of(name: str) -> Optional[int]:
+    """The seed of a random walk's name (``random_17`` -> 17), or None for any other name."""
+    m = _NAME.match(name)
+    return int(m.group(1)) if m else None
+
+
+def draw(seed: int) -> Dict[str, object]:
+    """The UserModel parameters that differ from the square's for the random walk of ``seed``.
+
+    Returns
+    -------
+    dict
+        ``waypoints`` (``"x,y;x,y;..."``, m), ``r_turn`` (m), ``v_walk`` (m/s), ``hand_lateral`` (0).
+    """
+    from interface.errors import ParameterError
+
+    from .walks import WALKS
+
+    rng = np.random.default_rng(seed)
+    lo, hi = MARGIN, min(g.FLOOR_X, g.FLOOR_Y) - MARGIN
+    base = WALKS[BASE]["user"]
+    for _ in range(_TRIES):
+        n = int(rng.integers(RANGES["legs"][0], RANGES["legs"][1] + 1))
+        p = rng.uniform(1.3, 2.7, size=2)
+        heading = rng.uniform(-math.pi, math.pi)
+        pts = [p]
+        while len(pts) <= n:
+            for _ in range(_TRIES):
+                if len(pts) > 1:
+                    turn = math.radians(rng.uniform(*RANGES["turn"])) * (1.0 if rng.random() < 0.5 else -1.0)
+                else:
+                    turn = 0.0
+                h = heading + turn
+                q = pts[-1] + rng.uniform(*RANGES["length"]) * np.array([math.cos(h), math.sin(h)])
+                if lo <= q[0] <= hi and lo <= q[1] <= hi:
+                    heading = h
+                    pts.append(q)
+                    break
+            else:
+                break
+        if len(pts) <= n:
+            continue
+        changed = dict(waypoints=";".join(f"{x:.3f},{y:.3f}" for x, y in pts),
+                       r_turn=round(float(rng.uniform(*RANGES["r_turn"])), 3),
+                       v_walk=round(float(rng.uniform(*RANGES["v_walk"])), 3), hand_lateral=0.0)
+        try:
+            _check(dict(base, **changed))
+        except ParameterError:
+            continue
+        return changed
+    raise RuntimeError(f"random walk {seed}: no walk drawn in {_TRIES} tries")   # pragma: no cover
+
+
+def _check(user: dict) -> None:
+    """Build the walk's path as the user model does: raises ``ParameterError`` where it refuses it."""
+    from user_model.user import UserModel
+
+    UserModel(**user).initialize()
+
+
+def entry(name: str) -> dict:
+    """A random walk's entry, as a probe's (:data:`cosim.model.probes.PROBES`): the square's with the drawn
+    ``changed`` parameters, ``base`` and a ``description`` that says what was drawn."""
+    from .walks import WALKS
+
+    seed = seed_of(name)
+    if seed is None:
+        raise KeyError(name)
+    changed = draw(seed)
+    legs = changed["waypoints"].count(";")
+    e = dict(WALKS[BASE])
+    return dict(e, description=(f"random polyline (seed {seed}): {legs} legs, corners r_turn {changed['r_turn']:g} m, "
+                                f"{changed['v_walk']:g} m/s"),
+                user=dict(e["user"], **changed), base=BASE, changed=changed)

@@ -1,0 +1,83 @@
+"""Random walks (cosim.model.random_walks): polylines drawn from a seed, run as probes by name."""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from cosim.model import probes as pr
+from cosim.model import random_walks as rw
+
+SEEDS = range(1, 21)
+
+
+def _points(changed):
+    return np.array([[float(v) for v in p.split(",")] for p in changed["waypoints"].split(";")])
+
+
+def test_a_seed_decides_its_walk_and_twenty_seeds_give_twenty_walks():
+    assert rw.draw(7) == rw.draw(7)
+    assert rw.entry("random_7") == rw.entry("random_7")
+    ways = {rw.draw(s)["waypoints"] for s in SEEDS}
+    assert len(ways) == len(SEEDS)
+
+
+@pytest.mark.parametrize("seed", SEEDS)
+def test_a_drawn_walk_keeps_the_ranges_it_is_drawn_from(seed):
+    c = rw.draw(seed)
+    p = _points(c)
+    legs = np.diff(p, axis=0)
+    lo, hi = rw.RANGES["legs"]
+    assert lo <= len(legs) <= hi
+    length = np.hypot(*legs.T)
+    assert np.all((length >= rw.RANGES["length"][0] - 2e-3) & (length <= rw.RANGES["length"][1] + 2e-3))
+    heading = np.arctan2(legs[:, 1], legs[:, 0])
+    turn = np.degrees(np.abs((np.diff(heading) + math.pi) % (2 * math.pi) - math.pi))
+    assert np.all((turn >= rw.RANGES["turn"][0] - 0.5) & (turn <= rw.RANGES["turn"][1] + 0.5)), turn
+    assert np.all((p >= rw.MARGIN - 1e-3) & (p <= 4.0 - rw.MARGIN + 1e-3))
+    assert rw.RANGES["r_turn"][0] <= c["r_turn"] <= rw.RANGES["r_turn"][1]
+    assert rw.RANGES["v_walk"][0] <= c["v_walk"] <= rw.RANGES["v_walk"][1]
+
+
+@pytest.mark.parametrize("seed", [1, 2, 3])
+def test_the_user_model_walks_a_drawn_walk_on_the_floor_to_its_last_waypoint(seed):
+    # the real user model (no prepositioner): the head keeps the body on the floor and ends at the last waypoint
+    from cosim.battery.samples import walk_samples
+
+    s = walk_samples(f"random_{seed}")
+    head = np.asarray(s["head"])
+    r_body = s["r_body"]
+    assert np.all((head >= r_body) & (head <= 4.0 - r_body))
+    end = _points(rw.draw(seed))[-1]
+    assert np.hypot(*(head[-1] - end)) < 0.02
+
+
+def test_a_random_walks_name_works_where_a_probes_does():
+    from cosim.battery import run as battery
+    from cosim.battery.samples import walk_parameters
+
+    assert pr.is_probe("random_3") and pr.is_probe("square_small") and not pr.is_probe("square_ccw")
+    assert not pr.is_probe("random_") and not pr.is_probe("random_x") and not pr.is_probe("random_-1")
+    assert pr.archive_walk("random_3") == rw.BASE
+    t = battery.tasks(["random_3"], ["constrained"], [0.01], probes=True)
+    assert len(t) == 1 and f"UserModel.waypoints={rw.draw(3)['waypoints']}" in t[0]["overrides"]
+    assert t[0]["stop_time"] == pr.stop_time("random_3") > 5.0
+    assert walk_parameters("random_3")["UserModel.v_walk"] == rw.draw(3)["v_walk"]
+    assert pr.order_key("random_2") < pr.order_key("random_10")
+    assert pr.order_key("figure_eight_mirror") < pr.order_key("random_0")
+
+
+def test_the_battery_runs_random_walks_and_refuses_a_bad_count_in_one_line(ssp_dir, tmp_path, capsys):
+    from cosim.cli import main
+
+    assert main(["battery", "--random", "2", "--random-from", "5", "--methods", "constrained", "--step-ms", "10",
+                 "--no-bound", "--workers", "1", "--ssp-dir", str(ssp_dir), "--out", str(tmp_path)]) == 0
+    out = capsys.readouterr().out
+    rows = [ln.split()[0] for ln in out.splitlines() if ln.startswith("random_")]
+    assert rows == ["random_5", "random_6"]
+    assert "constrained at 10 ms passes" in out
+    for bad in (["--random", "0"], ["--random", "1", "--random-from", "-2"]):
+        assert main(["battery", *bad, "--no-bound", "--ssp-dir", str(ssp_dir), "--out", str(tmp_path)]) == 2
+        err = capsys.readouterr().err
+        assert err.startswith("error: ") and err.count("\n") == 1
