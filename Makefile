@@ -22,7 +22,7 @@ GEN_SOURCES  := $(shell find src/interface src/plant src/controller src/user_mod
 export PYTHONPATH := $(CURDIR)/src:$(CURDIR)/fmus
 export MPLBACKEND := Agg
 
-.PHONY: all venv fmus ssp generate run test slow bench battery probes docs clean help examples containers tool-libs
+.PHONY: all venv fmus ssp generate run test slow bench battery probes random docs clean help examples containers tool-libs
 all: fmus ssp
 
 help:
@@ -103,6 +103,10 @@ battery: $(SSP_STAMP)
 # the probe walks (cosim.model.probes): battery walks changed, to see whether a method holds beyond them
 probes: $(SSP_STAMP)
 	$(PY) -m cosim battery --probes --ssp-dir build/ssp --out results/probes
+
+# walks nobody designed: polylines drawn from the seeds 1-20 (src/cosim/model/random_walks.py)
+random: $(SSP_STAMP)
+	$(PY) -m cosim battery --random 20 --ssp-dir build/ssp --out results/random
 
 # the 1-hour run at 1 ms whose metrics must stay under 500 MiB (tests/cosim/test_memory_hour.py)
 slow: $(SSP_STAMP)

@@ -81,3 +81,17 @@ def test_the_battery_runs_random_walks_and_refuses_a_bad_count_in_one_line(ssp_d
         assert main(["battery", *bad, "--no-bound", "--ssp-dir", str(ssp_dir), "--out", str(tmp_path)]) == 2
         err = capsys.readouterr().err
         assert err.startswith("error: ") and err.count("\n") == 1
+
+
+@pytest.mark.battery
+@pytest.mark.parametrize("seed", [1, 7])
+def test_random_walks_method_4_fails_are_within_the_plants_reach(seed, ssp_dir):
+    # the bound's AD8 path (F8), made the planner's target from the start, passes these walks in the plant with
+    # centimetres to spare: a prepositioner that knew the walk could pass them (method 4 does not yet:
+    # docs/prepositioner.md, random walks)
+    from cosim.battery import witness as W
+
+    r = W.witness(f"random_{seed}", 0.0, "ad8", 0.01, ssp_dir)
+    assert r["bound_bad_s"] <= r["bound_allowance_s"]
+    assert r["failed"] == []
+    assert r["metrics"]["min_user_clearance_m"] >= 0.07
