@@ -258,6 +258,8 @@ def _over(run: Run, m: np.ndarray) -> Optional[dict]:
             res[f.__name__] = v
     res["duration_s"] = float(run.dt[m].sum())
     return res
+
+
 def table(named: Dict[str, dict], part: str = "all") -> str:
     """A plain-text table with one column per run."""
     names = list(named)

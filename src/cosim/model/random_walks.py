@@ -23,7 +23,8 @@ from __future__ import annotations
 
 import math
 import re
-from typing import Dict, Optional
+from functools import lru_cache
+from typing import Dict, Optional, Tuple
 
 import numpy as np
 
@@ -55,8 +56,15 @@ def draw(seed: int) -> Dict[str, object]:
     Returns
     -------
     dict
-        ``waypoints`` (``"x,y;x,y;..."``, m), ``r_turn`` (m), ``v_walk`` (m/s), ``hand_lateral`` (0).
+        ``waypoints`` (``"x,y;x,y;..."``, m), ``r_turn`` (m), ``v_walk`` (m/s), ``hand_lateral`` (0); a new
+        dict each call (the draw itself is made once a seed and process).
     """
+    return dict(_drawn(seed))
+
+
+@lru_cache(maxsize=256)
+def _drawn(seed: int) -> Tuple[tuple, ...]:
+    """:func:`draw`'s items, drawn once a seed (a battery task asks for its walk's entry several times)."""
     from interface.errors import ParameterError
 
     from .walks import WALKS
@@ -92,7 +100,7 @@ def draw(seed: int) -> Dict[str, object]:
             _check(dict(base, **changed))
         except ParameterError:
             continue
-        return changed
+        return tuple(changed.items())
     raise RuntimeError(f"random walk {seed}: no walk drawn in {_TRIES} tries")   # pragma: no cover
 
 
