@@ -433,21 +433,25 @@ def bound(t, hand, head, dg, dEg, start: Optional[Tuple[Sequence[float], Sequenc
     return Result(bad_s=n_bad * dt, allowance_s=allowance * T, duration_s=T, dt=dt, trajectory=traj)
 
 
-def split_sample(wa: dict, wb: dict) -> int:
-    """The first sample at which two walks' hand goal or head differ (by more than 1 nm): ``k_s`` of (F6, F7).
+def split_sample(wa: dict, wb: dict, tol: float = 1e-9) -> int:
+    """The first sample at which two walks' hand goal or head differ (by more than ``tol``, 1 nm): ``k_s`` of
+    (F6, F7).
 
     0 when they differ from the start or never (over the shorter walk); a causal prepositioner is in one
-    state on both walks up to sample ``k_s - 1``.
+    state on both walks up to sample ``k_s - 1``.  A larger ``tol`` (1 um) lets two walks whose waypoints
+    agree only to their written digits part where their paths do, not where rounding parts their speed
+    profiles by nanometres.
     """
     m = min(len(wa["t"]), len(wb["t"]))
-    diff = ((np.hypot(*(np.asarray(wa["hand"][:m]) - np.asarray(wb["hand"][:m])).T) > 1e-9)
-            | (np.hypot(*(np.asarray(wa["head"][:m]) - np.asarray(wb["head"][:m])).T) > 1e-9))
+    diff = ((np.hypot(*(np.asarray(wa["hand"][:m]) - np.asarray(wb["hand"][:m])).T) > tol)
+            | (np.hypot(*(np.asarray(wa["head"][:m]) - np.asarray(wb["head"][:m])).T) > tol))
     return int(np.argmax(diff)) if diff.any() else 0
 
 
 def pair_bound(wa: dict, wb: dict, dt: float = 0.01, e_tol: Optional[float] = None,
                arm: Optional[Arm] = None, n: int = 120, band: float = NEAR_BAND, c_min: float = CLEARANCE_MIN,
-               allowance: float = ALLOWANCE, names: Tuple[str, str] = ("a", "b")) -> dict:
+               allowance: float = ALLOWANCE, names: Tuple[str, str] = ("a", "b"), time_relax: bool = True,
+               split_tol: float = 1e-9) -> dict:
     """Whether one causal prepositioner can pass both of two walks that agree up to a time (F6).
 
     A prepositioner that sees only the walk so far (every method of this project) is in the same
@@ -471,6 +475,11 @@ def pair_bound(wa: dict, wb: dict, dt: float = 0.01, e_tol: Optional[float] = No
         :func:`cosim.battery.samples.walk_samples` makes them for the battery's walks).
     names : (str, str)
         The walks' names, for the result's keys.
+    time_relax : bool
+        As :func:`bound`'s: a cell judged over its sample's interval (True, sound) or at the sample's
+        instant only (False: the AD8 variant's "judged at the instants", no bound).
+    split_tol : float
+        :func:`split_sample`'s ``tol``, m.
 
     Returns
     -------
@@ -481,7 +490,7 @@ def pair_bound(wa: dict, wb: dict, dt: float = 0.01, e_tol: Optional[float] = No
         common start).
     """
     walk_a, walk_b = names
-    ks = split_sample(wa, wb)
+    ks = split_sample(wa, wb, split_tol)
     if ks < 2:
         raise ValueError(f"walks {walk_a} and {walk_b} must start alike and differ later")
     arm = arm or wa.get("arm") or Arm(r_body=max(wa["r_body"], wb["r_body"]))
@@ -489,15 +498,15 @@ def pair_bound(wa: dict, wb: dict, dt: float = 0.01, e_tol: Optional[float] = No
     et = max(wa["e_tol"], wb["e_tol"]) if e_tol is None else e_tol
     C0 = np.where(_start_cells(grid, wa["start"]), 0.0, np.inf)
     sl = slice(0, ks)
-    pre = bad_counts(grid, wa["hand"][sl], wa["head"][sl], wa["dg"][sl], wa["dEg"][sl], dt, et, c_min, True, C0)
+    pre = bad_counts(grid, wa["hand"][sl], wa["head"][sl], wa["dg"][sl], wa["dEg"][sl], dt, et, c_min, time_relax, C0)
     shared, _ = cell_costs(grid, wa["hand"][ks - 1], wa["head"][ks - 1], float(wa["dg"][ks - 1]),
-                           float(wa["dEg"][ks - 1]), dt, et, c_min, True)     # the last common sample
+                           float(wa["dEg"][ks - 1]), dt, et, c_min, time_relax)     # the last common sample
     out = dict(walks=(walk_a, walk_b), t_split_s=float(wa["t"][ks - 1]), allowance_s={}, alone_bad_s={})
     ok = np.ones(grid.shape, dtype=bool)
     worst = np.zeros(grid.shape)
     for name, w in ((walk_a, wa), (walk_b, wb)):
         r = slice(len(w["t"]) - 1, ks - 2, -1)      # the rest, backwards, down to k_s - 1 (k_s >= 2)
-        rest = bad_counts(grid, w["hand"][r], w["head"][r], w["dg"][r], w["dEg"][r], dt, et, c_min, True)
+        rest = bad_counts(grid, w["hand"][r], w["head"][r], w["dg"][r], w["dEg"][r], dt, et, c_min, time_relax)
         total = pre + rest - shared
         b = np.maximum(total - 2.0, 0.0) * dt
         allow = allowance * (float(w["duration"]) + dt)

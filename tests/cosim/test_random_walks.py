@@ -12,6 +12,10 @@ from cosim.model import random_walks as rw
 SEEDS = range(1, 21)
 
 
+def _cross(u, v):
+    return float(u[0] * v[1] - u[1] * v[0])
+
+
 def _points(changed):
     return np.array([[float(v) for v in p.split(",")] for p in changed["waypoints"].split(";")])
 
@@ -95,3 +99,33 @@ def test_random_walks_method_4_fails_are_within_the_plants_reach(seed, ssp_dir):
     assert r["bound_bad_s"] <= r["bound_allowance_s"]
     assert r["failed"] == []
     assert r["metrics"]["min_user_clearance_m"] >= 0.07
+
+
+@pytest.mark.parametrize("seed", [1, 3, 5, 7])
+def test_a_corner_pair_is_the_first_corner_and_its_mirror_at_one_length(seed):
+    a, b = (_points({"waypoints": w}) for w in rw.corner_pair(seed))
+    assert np.array_equal(a[:2], b[:2]) and len(a) == len(b) == 3
+    u = (a[1] - a[0]) / np.hypot(*(a[1] - a[0]))
+    side = [_cross(u, p[2] - a[0]) for p in (a, b)]
+    assert side[0] == pytest.approx(-side[1], abs=1e-8) and abs(side[0]) > 0.1       # mirrored about the first leg
+    assert np.hypot(*(a[2] - a[1])) == pytest.approx(np.hypot(*(b[2] - b[1])), abs=1e-8)
+    assert np.all((np.r_[a, b] >= rw.MARGIN - 1e-9) & (np.r_[a, b] <= 4.0 - rw.MARGIN + 1e-9))
+    # the walk's own corner turns the way the random walk does
+    p = _points(rw.draw(seed))
+    assert np.sign(_cross(u, p[2] - p[0])) == np.sign(side[0])
+
+
+def test_a_random_walks_first_corner_is_no_guess_on_one_walk_and_a_guess_on_another():
+    # docs/prepositioner.md, random walks: in the plant's model (AD8, judged at the instants) one state at the split
+    # serves both sides of random_3's first corner; none serves both of random_5's, which the time relaxation
+    # (the sound variant's way of judging a sample) still lets through
+    from cosim.battery.feasibility import corner_pair_bound
+
+    r3 = corner_pair_bound(3)
+    assert r3["t_split_s"] > 2.0                 # the walks part at the corner, not at the walk-off
+    assert not r3["infeasible"] and r3["best_bad_s"] <= min(r3["allowance_s"].values())
+    r5, r5_relaxed = corner_pair_bound(5), corner_pair_bound(5, time_relax=True)
+    assert r5["t_split_s"] == r5_relaxed["t_split_s"] > 2.0
+    assert r5["infeasible"] and not r5_relaxed["infeasible"]
+    assert r5_relaxed["best_bad_s"] <= r5["best_bad_s"]
+    assert r5["alone_bad_s"] == {k: 0.0 for k in r5["alone_bad_s"]}    # each side alone is passable

@@ -125,3 +125,37 @@ def entry(name: str) -> dict:
     return dict(e, description=(f"random polyline (seed {seed}): {legs} legs, corners r_turn {changed['r_turn']:g} m, "
                                 f"{changed['v_walk']:g} m/s"),
                 user=dict(e["user"], **changed), base=BASE, changed=changed)
+
+
+def corner_pair(seed: int) -> Tuple[str, str]:
+    """The first corner of the random walk of ``seed`` and its mirror, as two ``waypoints`` strings.
+
+    Both run the walk's first leg and turn at its first corner: the walk's own way, and mirrored about the
+    first leg.  Both are cut after the corner's next leg, at the same length, the longest that keeps both
+    :data:`MARGIN` inside the floor.  Written to 9 decimals, so that the two paths agree to about a nanometre
+    until the corner (the pair's split; :func:`controller.feasibility.split_sample` with a 1 um ``tol``).
+    """
+    p = np.array([[float(v) for v in q.split(",")] for q in draw(seed)["waypoints"].split(";")])
+    a, b, q = p[0], p[1], p[2]
+    u = (b - a) / np.linalg.norm(b - a)
+    d = q - a
+    along = (d @ u) * u
+    mirrored = a + along - (d - along)
+    lo, hi = MARGIN, min(g.FLOOR_X, g.FLOOR_Y) - MARGIN
+
+    def leg(end):
+        v = end - b
+        length = float(np.linalg.norm(v))
+        v = v / length
+        for k in range(2):
+            for edge in (lo, hi):
+                if v[k] != 0.0:
+                    t = (edge - b[k]) / v[k]
+                    if 0.0 < t < length:
+                        length = t
+        return v, length
+
+    (va, la), (vb, lb) = leg(q), leg(mirrored)
+    length = min(la, lb) - 0.01
+    head = f"{a[0]:.9f},{a[1]:.9f};{b[0]:.9f},{b[1]:.9f}"
+    return tuple(f"{head};{b[0] + length * v[0]:.9f},{b[1] + length * v[1]:.9f}" for v in (va, vb))
