@@ -17,7 +17,9 @@ def _cross(u, v):
 
 
 def _points(changed):
-    return np.array([[float(v) for v in p.split(",")] for p in changed["waypoints"].split(";")])
+    from user_model.paths import parse_waypoints
+
+    return np.array(parse_waypoints(changed["waypoints"]))
 
 
 def test_a_seed_decides_its_walk_and_twenty_seeds_give_twenty_walks():

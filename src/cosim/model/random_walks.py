@@ -135,7 +135,9 @@ def corner_pair(seed: int) -> Tuple[str, str]:
     :data:`MARGIN` inside the floor.  Written to 9 decimals, so that the two paths agree to about a nanometre
     until the corner (the pair's split; :func:`controller.feasibility.split_sample` with a 1 um ``tol``).
     """
-    p = np.array([[float(v) for v in q.split(",")] for q in draw(seed)["waypoints"].split(";")])
+    from user_model.paths import parse_waypoints
+
+    p = np.array(parse_waypoints(draw(seed)["waypoints"]))
     a, b, q = p[0], p[1], p[2]
     u = (b - a) / np.linalg.norm(b - a)
     d = q - a
