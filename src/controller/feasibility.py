@@ -487,7 +487,10 @@ def pair_bound(wa: dict, wb: dict, dt: float = 0.01, e_tol: Optional[float] = No
         ``walks``, ``t_split_s`` (the time of the last common sample), ``infeasible`` (no cell meets
         F6), ``best_bad_s`` (over the cells, the smaller of the two walks' larger bad time),
         ``allowance_s`` (per walk) and ``alone_bad_s`` (each walk's least bad time on its own, with the
-        common start).
+        common start); where the shared states are, at the last common sample with the hand at its goal:
+        ``shared_cells`` (how many cells meet F6), ``shared_directions_rad`` and ``shared_r_m`` (per such
+        cell, the direction hand -> PPU in the floor frame and the radius) and ``best_cell`` (``r_m``,
+        ``direction_rad`` of the least bad cell).
     """
     walk_a, walk_b = names
     ks = split_sample(wa, wb, split_tol)
@@ -516,4 +519,11 @@ def pair_bound(wa: dict, wb: dict, dt: float = 0.01, e_tol: Optional[float] = No
         out["alone_bad_s"][name] = float(b.min()) if np.isfinite(b.min()) else float("inf")
     out["infeasible"] = not bool(ok.any())
     out["best_bad_s"] = float(worst.min()) if np.isfinite(worst.min()) else float("inf")
+    # where the shared states are: the cells meeting F6 for both walks, and the least bad of all cells, as the
+    # direction hand -> PPU (floor frame) and the radius with the hand at its goal at the last common sample
+    out["shared_cells"] = int(ok.sum())
+    j = np.unravel_index(int(np.argmin(worst)), grid.shape)
+    out["best_cell"] = dict(r_m=float(grid.r[j]), direction_rad=float((grid.theta[j] + math.pi) % (2.0 * math.pi)))
+    out["shared_directions_rad"] = np.mod(grid.theta[ok] + math.pi, 2.0 * math.pi)
+    out["shared_r_m"] = grid.r[ok]
     return out

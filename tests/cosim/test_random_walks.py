@@ -131,3 +131,23 @@ def test_a_random_walks_first_corner_is_no_guess_on_one_walk_and_a_guess_on_anot
     assert r5["infeasible"] and not r5_relaxed["infeasible"]
     assert r5_relaxed["best_bad_s"] <= r5["best_bad_s"]
     assert r5["alone_bad_s"] == {k: 0.0 for k in r5["alone_bad_s"]}    # each side alone is passable
+    assert r5["shared_cells"] == 0 and r3["shared_cells"] > 0
+
+
+def test_the_states_that_serve_both_sides_of_random_3s_corner_are_beside_the_user_not_ahead():
+    # docs/prepositioner.md, random walks: the shared states lie to one side of the facing (50-106 degrees left on
+    # random_3), and the PPU straight ahead of the hand, method 4's start, is not among them
+    from cosim.battery.feasibility import AD8, corner_pair_bound
+    from cosim.battery.samples import walk_samples
+
+    r = corner_pair_bound(3)
+    w = walk_samples("random_3", AD8["dt"], overrides=[f"UserModel.waypoints={rw.corner_pair(3)[0]}"])
+    k = int(round(r["t_split_s"] / AD8["dt"]))
+    hand, head = np.asarray(w["hand"][k]), np.asarray(w["head"][k])
+    facing = math.atan2(hand[1] - head[1], hand[0] - head[0])
+    rel = np.degrees((r["shared_directions_rad"] - facing + math.pi) % (2 * math.pi) - math.pi)
+    assert len(rel) == r["shared_cells"] > 0
+    assert np.all((rel > 45.0) & (rel < 110.0)), (rel.min(), rel.max())
+    assert np.all((r["shared_r_m"] > 0.4) & (r["shared_r_m"] < 1.0))
+    best = math.degrees((r["best_cell"]["direction_rad"] - facing + math.pi) % (2 * math.pi) - math.pi)
+    assert 45.0 < best < 110.0
