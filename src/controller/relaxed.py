@@ -41,6 +41,15 @@ S_POLISH = 0.03
 S_FOLLOW = 0.01
 
 
+def _stayed(at, px, py, ex, ey, s) -> bool:
+    """True where the hand ``(px, py)`` and the head ``(ex, ey)`` are both within ``s`` of ``at = (hand x, hand y,
+    head x, head y)``, where they were (the relaxed level's three "has the user moved" tests, C9, C14)."""
+    hx, hy, gx, gy = at
+    s2 = s * s
+    return ((px - hx) * (px - hx) + (py - hy) * (py - hy) <= s2
+            and (ex - gx) * (ex - gx) + (ey - gy) * (ey - gy) <= s2)
+
+
 class RelaxedLevel:
     """The relaxed level's state and search (C9); mixed into the constrained planner."""
 
@@ -83,10 +92,7 @@ class RelaxedLevel:
             return False
         if self._t_search >= T_SEARCH_MAX:
             return True
-        hx, hy, gx, gy = self._full_at
-        s2 = S_SEARCH * S_SEARCH
-        return ((px - hx) * (px - hx) + (py - hy) * (py - hy) > s2
-                or (ex - gx) * (ex - gx) + (ey - gy) * (ey - gy) > s2)
+        return not _stayed(self._full_at, px, py, ex, ey, S_SEARCH)
 
     def _choice_stands(self, px, py, ex, ey):
         """True where the last relaxed choice stands at this choice (C9), between two whole grids (the
@@ -97,10 +103,7 @@ class RelaxedLevel:
         """
         if self._nb_at is None or self.v_walk >= self.v_hold:
             return False
-        hx, hy, gx, gy = self._nb_at
-        s2 = S_FOLLOW * S_FOLLOW
-        return ((px - hx) * (px - hx) + (py - hy) * (py - hy) <= s2
-                and (ex - gx) * (ex - gx) + (ey - gy) * (ey - gy) <= s2)
+        return _stayed(self._nb_at, px, py, ex, ey, S_FOLLOW)
 
     def _ahead(self, px, py):
         """The hand ``T_relax`` ahead, walking on along the heading: ``(qx, qy, walking)``."""
@@ -201,11 +204,8 @@ class RelaxedLevel:
         """Standing: True where the polish (C14) runs at this search: after a whole grid, and once the hand
         ``(px, py)`` or the head ``(ex, ey)`` has moved ``S_POLISH`` since the last polish."""
         at = self._pol_at
-        if not full and at is not None:
-            s2 = S_POLISH * S_POLISH
-            if ((px - at[0]) * (px - at[0]) + (py - at[1]) * (py - at[1]) <= s2
-                    and (ex - at[2]) * (ex - at[2]) + (ey - at[3]) * (ey - at[3]) <= s2):
-                return False
+        if not full and at is not None and _stayed(at, px, py, ex, ey, S_POLISH):
+            return False
         self._pol_at = (px, py, ex, ey)
         return True
 
