@@ -74,6 +74,31 @@ def test_a_random_walks_name_works_where_a_probes_does():
     assert pr.order_key("figure_eight_mirror") < pr.order_key("random_0")
 
 
+@pytest.mark.parametrize("seed", [3, 15])
+def test_a_speed_in_the_name_walks_the_same_polyline_at_that_speed_to_its_end(seed):
+    # random_<seed>_v<speed>: the drawn path, only the speed replaced; the run lasts until the slower user arrives
+    from cosim.battery.samples import walk_samples
+
+    slow = rw.walk_name(seed, 0.3)
+    assert slow == f"random_{seed}_v0.3" and rw.seed_of(slow) == seed and rw.speed_of(slow) == 0.3
+    drawn, at = rw.entry(f"random_{seed}")["changed"], rw.entry(slow)["changed"]
+    assert at == dict(drawn, v_walk=0.3) and drawn["v_walk"] > 0.3
+    length = float(np.sum(np.hypot(*np.diff(_points(drawn), axis=0).T)))
+    assert pr.stop_time(slow) > pr.stop_time(f"random_{seed}") + 0.75 * length * (1 / 0.3 - 1 / drawn["v_walk"])
+    s = walk_samples(slow)
+    head, t = np.asarray(s["head"]), np.asarray(s["t"])
+    assert np.hypot(*(head[-1] - _points(drawn)[-1])) < 0.02
+    speed = np.hypot(*np.diff(head, axis=0).T) / np.diff(t)
+    assert 0.27 < np.max(speed) < 0.33
+
+
+def test_a_random_walks_speed_must_be_a_walking_speed():
+    for bad in ("random_3_v0", "random_3_v2.5", "random_3_v", "random_3_v0.3333", "random_3_v-1", "random_3_vx"):
+        assert rw.seed_of(bad) is None and not pr.is_probe(bad), bad
+    assert pr.order_key("random_3") < pr.order_key("random_3_v0.25") < pr.order_key("random_3_v0.4") \
+        < pr.order_key("random_4")
+
+
 def test_the_battery_runs_random_walks_and_refuses_a_bad_count_in_one_line(ssp_dir, tmp_path, capsys):
     from cosim.cli import main
 
@@ -83,7 +108,13 @@ def test_the_battery_runs_random_walks_and_refuses_a_bad_count_in_one_line(ssp_d
     rows = [ln.split()[0] for ln in out.splitlines() if ln.startswith("random_")]
     assert rows == ["random_5", "random_6"]
     assert "constrained at 10 ms passes" in out
-    for bad in (["--random", "0"], ["--random", "1", "--random-from", "-2"]):
+    assert main(["battery", "--random", "1", "--random-from", "5", "--random-speed", "0.4", "--methods",
+                 "constrained", "--step-ms", "10", "--no-bound", "--workers", "1", "--ssp-dir", str(ssp_dir),
+                 "--out", str(tmp_path)]) == 0
+    rows = [ln.split()[0] for ln in capsys.readouterr().out.splitlines() if ln.startswith("random_")]
+    assert rows == ["random_5_v0.4"]
+    for bad in (["--random", "0"], ["--random", "1", "--random-from", "-2"], ["--random", "1", "--random-speed", "3"],
+                ["--random-speed", "0.4"]):
         assert main(["battery", *bad, "--no-bound", "--ssp-dir", str(ssp_dir), "--out", str(tmp_path)]) == 2
         err = capsys.readouterr().err
         assert err.startswith("error: ") and err.count("\n") == 1
@@ -151,3 +182,16 @@ def test_the_states_that_serve_both_sides_of_random_3s_corner_are_beside_the_use
     assert np.all((r["shared_r_m"] > 0.4) & (r["shared_r_m"] < 1.0))
     best = math.degrees((r["best_cell"]["direction_rad"] - facing + math.pi) % (2 * math.pi) - math.pi)
     assert 45.0 < best < 110.0
+
+
+def test_a_slower_walk_by_param_runs_until_the_user_arrives(ssp_dir, tmp_path):
+    # --param UserModel.v_walk=0.4 on a walk drawn faster: the run lasts as long as the same walk named at 0.4 m/s,
+    # and the user arrives at the last waypoint before it ends (not cut off halfway at the drawn walk's stop time)
+    from cosim.battery.run import run_battery
+
+    rows = run_battery(ssp_dir, tmp_path, walks=["random_5"], method_names=["constrained"], step_sizes=[0.01],
+                       workers=1, figures=False, log=lambda *a: None, overrides=["UserModel.v_walk=0.4"],
+                       probes=True)
+    assert rw.draw(5)["v_walk"] > 0.5
+    assert rows[0]["duration_s"] == pytest.approx(pr.stop_time("random_5_v0.4"), abs=0.011)
+    assert pr.stop_time("random_5_v0.4") > pr.stop_time("random_5") + 3.0

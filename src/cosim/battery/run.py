@@ -120,7 +120,7 @@ def tasks(walks: Optional[Sequence[str]] = None, method_names: Optional[Sequence
         if not (pr.is_probe(w) if probes else w in WALKS):
             other = w in WALKS if probes else pr.is_probe(w)
             hint = f" ({w!r} is a {'walk: without' if probes else 'probe: with'} --probes)" if other else ""
-            more = " and random_<seed>" if probes else ""
+            more = " and random_<seed>[_v<speed>]" if probes else ""
             raise CosimError(f"no {kind} {w!r}{hint}; {kind}s: {', '.join(pool)}{more}")
         stop = pr.stop_time(w)
         if horizon is not None:
@@ -203,6 +203,28 @@ def _run_star(args):
     return run_task(*args)
 
 
+def _stop_times(ts: Sequence[dict], overrides: Sequence[str], horizon: Optional[float]) -> Dict[str, float]:
+    """The walks whose stop time the ``UserModel.*`` of ``overrides`` lengthen (a slower ``v_walk``, longer
+    ``waypoints``), with their new stop time: the user still arrives, and stands 2 s, before the run ends (without,
+    ``--param UserModel.v_walk=0.3`` would end the run halfway along a walk).  Never shortened; at most
+    ``horizon``."""
+    from ..model.probes import walk_entry
+    from ..model.walks import stop_time_of
+    from .samples import _typed_overrides
+
+    user = {k.split(".", 1)[1]: v for k, v in _typed_overrides(list(overrides)).items() if k.startswith("UserModel.")}
+    if not user:
+        return {}
+    out = {}
+    for w in {t["walk"] for t in ts}:
+        stop = stop_time_of(dict(walk_entry(w)["user"], **user))
+        if horizon is not None:
+            stop = min(stop, horizon)
+        if stop > max(t["stop_time"] for t in ts if t["walk"] == w):
+            out[w] = stop
+    return out
+
+
 def run_battery(ssp_dir, out_dir, walks=None, method_names=None, step_sizes=None, horizon=None, seeds=None,
                 workers: int = 2, backend: str = "direct", figures: bool = True, log=print,
                 overrides: Sequence[str] = (), bound_cache: Optional[str] = None,
@@ -222,8 +244,11 @@ def run_battery(ssp_dir, out_dir, walks=None, method_names=None, step_sizes=None
     """
     out_dir = Path(out_dir)
     ts = tasks(walks, method_names, step_sizes, horizon, seeds, probes)
+    longer = _stop_times(ts, overrides, horizon)
     for t in ts:
         t["overrides"] = list(t["overrides"]) + list(overrides)
+        if t["walk"] in longer:
+            t["stop_time"] = whole_steps(longer[t["walk"]], t["step_size"])
     if probes:
         figures = False
     log(f"battery: {len(ts)} runs ({len({t['walk'] for t in ts})} walks x {len({t['method'] for t in ts})} "

@@ -22,6 +22,9 @@ def add_parser(sub) -> None:
                    "as probes, instead of the battery's walks; with --walks, after them")
     p.add_argument("--random-from", type=int, default=1, metavar="SEED",
                    help="the first random walk's seed (default 1): --random 20 runs random_1 .. random_20")
+    p.add_argument("--random-speed", type=float, nargs="+", metavar="V",
+                   help="walk the random walks at these speeds, m/s, instead of the drawn one: each seed at each "
+                   "speed (random_<seed>_v<V>), the margin against walking speed on one set of paths")
     p.add_argument("--methods", nargs="+", help="only these methods (default: all of cosim.model.scenarios.METHODS)")
     p.add_argument("--step-ms", nargs="+", type=float,
                    help="step sizes in ms (default: 1 10); a step that does not divide a walk's length runs "
@@ -85,7 +88,7 @@ def cmd_battery(args) -> int:
     from ..battery.run import run_battery
 
     from ..errors import CosimError
-    from ..model.random_walks import PREFIX
+    from ..model.random_walks import SPEEDS, walk_name
 
     step_sizes = [s * 1e-3 for s in args.step_ms] if args.step_ms else None
     walks, probes = args.walks, args.probes
@@ -93,8 +96,14 @@ def cmd_battery(args) -> int:
         if args.random < 1 or args.random_from < 0:
             raise CosimError(f"--random {args.random} --random-from {args.random_from}: at least one walk, "
                              "seeds from 0")
-        walks = list(walks or []) + [f"{PREFIX}{args.random_from + i}" for i in range(args.random)]
+        speeds = args.random_speed or [None]
+        bad = [v for v in speeds if v is not None and not SPEEDS[0] <= v <= SPEEDS[1]]
+        if bad:
+            raise CosimError(f"--random-speed {bad[0]!r}: a walking speed in [{SPEEDS[0]}, {SPEEDS[1]}] m/s")
+        walks = list(walks or []) + [walk_name(args.random_from + i, v) for i in range(args.random) for v in speeds]
         probes = True
+    elif args.random_speed:
+        raise CosimError("--random-speed: it walks the random walks, so it needs --random N")
     out = args.out or ("results/probes" if probes else "results/battery")
     rows = run_battery(args.ssp_dir, out, walks=walks, method_names=args.methods, step_sizes=step_sizes,
                        horizon=args.horizon, seeds=args.seeds, workers=args.workers, backend=args.backend,

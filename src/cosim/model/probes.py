@@ -67,14 +67,17 @@ def walk_entry(name: str) -> dict:
 
 def order_key(name: str) -> tuple:
     """Where a walk's rows go in a table: the battery's walks, then the probes, in their order; then random
-    walks by seed."""
-    from .random_walks import seed_of
+    walks by seed, each at its drawn speed first, then by speed."""
+    from .random_walks import seed_of, speed_of
 
     names = list(WALKS) + list(PROBES)
     if name in names:
         return (0, names.index(name))
     seed = seed_of(name)
-    return (1, seed) if seed is not None else (2, 0)
+    if seed is None:
+        return (2, 0)
+    v = speed_of(name)
+    return (1, seed, -1.0 if v is None else v)
 
 
 def archive_walk(name: str) -> str:

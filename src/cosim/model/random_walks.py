@@ -18,6 +18,10 @@ The draw (each quantity uniform in its range, :data:`RANGES`):
 
 A draw the user model refuses (a corner's arcs longer than their legs) is drawn again from the same
 generator, so the name still decides the walk.
+
+``random_<seed>_v<speed>`` is the same polyline walked at ``speed`` m/s instead of the drawn speed (its stop
+time follows the slower or faster walk): ``random_15_v0.3``.  The walking speed alone then varies over one set
+of paths, for the margin against walking speed (``battery --random N --random-speed 0.3 0.5``).
 """
 from __future__ import annotations
 
@@ -41,13 +45,30 @@ MARGIN = 0.6
 #: Draws a walk may take before it is given up (none has needed more than a few).
 _TRIES = 200
 
-_NAME = re.compile(r"random_(\d{1,9})$")
+#: The walking speeds a ``random_<seed>_v<speed>`` name may ask for, m/s (the user model's range).
+SPEEDS = (0.05, 2.0)
+
+_NAME = re.compile(r"random_(\d{1,9})(?:_v(\d{1,2}(?:\.\d{1,3})?))?$")
 
 
 def seed_of(name: str) -> Optional[int]:
-    """The seed of a random walk's name (``random_17`` -> 17), or None for any other name."""
+    """The seed of a random walk's name (``random_17``, ``random_17_v0.3`` -> 17), or None for any other name
+    (a speed outside :data:`SPEEDS` included)."""
     m = _NAME.match(name)
-    return int(m.group(1)) if m else None
+    if not m or (m.group(2) is not None and not SPEEDS[0] <= float(m.group(2)) <= SPEEDS[1]):
+        return None
+    return int(m.group(1))
+
+
+def speed_of(name: str) -> Optional[float]:
+    """The speed a random walk's name asks for (``random_17_v0.3`` -> 0.3), m/s; None for the drawn one."""
+    m = _NAME.match(name) if seed_of(name) is not None else None
+    return float(m.group(2)) if m and m.group(2) is not None else None
+
+
+def walk_name(seed: int, speed: Optional[float] = None) -> str:
+    """The name of the random walk of ``seed``, at ``speed`` m/s if given (:func:`seed_of`'s inverse)."""
+    return f"{PREFIX}{seed}" if speed is None else f"{PREFIX}{seed}_v{float(speed):g}"
 
 
 def draw(seed: int) -> Dict[str, object]:
@@ -120,10 +141,13 @@ def entry(name: str) -> dict:
     if seed is None:
         raise KeyError(name)
     changed = draw(seed)
+    v = speed_of(name)
+    if v is not None:
+        changed["v_walk"] = v
     legs = changed["waypoints"].count(";")
     e = dict(WALKS[BASE])
     return dict(e, description=(f"random polyline (seed {seed}): {legs} legs, corners r_turn {changed['r_turn']:g} m, "
-                                f"{changed['v_walk']:g} m/s"),
+                                f"{changed['v_walk']:g} m/s" + ("" if v is None else " (the drawn speed replaced)")),
                 user=dict(e["user"], **changed), base=BASE, changed=changed)
 
 
