@@ -114,6 +114,7 @@ def test_the_battery_runs_random_walks_and_refuses_a_bad_count_in_one_line(ssp_d
     rows = [ln.split()[0] for ln in capsys.readouterr().out.splitlines() if ln.startswith("random_")]
     assert rows == ["random_5_v0.4"]
     for bad in (["--random", "0"], ["--random", "1", "--random-from", "-2"], ["--random", "1", "--random-speed", "3"],
+                ["--random", "1", "--random-speed", "0.4125"], ["--random", "1", "--random-speed", "nan"],
                 ["--random-speed", "0.4"]):
         assert main(["battery", *bad, "--no-bound", "--ssp-dir", str(ssp_dir), "--out", str(tmp_path)]) == 2
         err = capsys.readouterr().err

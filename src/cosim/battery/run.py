@@ -210,9 +210,9 @@ def _stop_times(ts: Sequence[dict], overrides: Sequence[str], horizon: Optional[
     ``horizon``."""
     from ..model.probes import walk_entry
     from ..model.walks import stop_time_of
-    from .samples import _typed_overrides
+    from .samples import typed_overrides
 
-    user = {k.split(".", 1)[1]: v for k, v in _typed_overrides(list(overrides)).items() if k.startswith("UserModel.")}
+    user = {k.split(".", 1)[1]: v for k, v in typed_overrides(list(overrides)).items() if k.startswith("UserModel.")}
     if not user:
         return {}
     out = {}

@@ -29,7 +29,7 @@ def bound_overrides(items: Sequence[str]) -> Tuple[List[str], List[str]]:
     return used, [o for o in items if o not in used]
 
 
-def _typed_overrides(overrides: Overrides) -> Dict[str, object]:
+def typed_overrides(overrides: Overrides) -> Dict[str, object]:
     """``{"Component.name": value}`` typed by the component's signal table (as ``--param`` is typed)."""
     from interface import values as codec
 
@@ -86,7 +86,7 @@ def walk_parameters(name: str, overrides: Overrides = ()) -> Dict[str, object]:
     entry = walk_entry(name)
     p = dict(scenario_parameters(f"walk_{entry.get('base', name)}"))
     p.update({f"UserModel.{k}": v for k, v in entry.get("changed", {}).items()})
-    given = _typed_overrides(overrides)
+    given = typed_overrides(overrides)
     p.update(given)
     try:
         derived = derived_parameters(p)

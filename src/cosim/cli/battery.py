@@ -88,7 +88,7 @@ def cmd_battery(args) -> int:
     from ..battery.run import run_battery
 
     from ..errors import CosimError
-    from ..model.random_walks import SPEEDS, walk_name
+    from ..model.random_walks import SPEEDS, seed_of, walk_name
 
     step_sizes = [s * 1e-3 for s in args.step_ms] if args.step_ms else None
     walks, probes = args.walks, args.probes
@@ -97,9 +97,10 @@ def cmd_battery(args) -> int:
             raise CosimError(f"--random {args.random} --random-from {args.random_from}: at least one walk, "
                              "seeds from 0")
         speeds = args.random_speed or [None]
-        bad = [v for v in speeds if v is not None and not SPEEDS[0] <= v <= SPEEDS[1]]
+        bad = [v for v in speeds if v is not None and seed_of(walk_name(0, v)) is None]
         if bad:
-            raise CosimError(f"--random-speed {bad[0]!r}: a walking speed in [{SPEEDS[0]}, {SPEEDS[1]}] m/s")
+            raise CosimError(f"--random-speed {bad[0]!r}: a walking speed in [{SPEEDS[0]}, {SPEEDS[1]}] m/s, "
+                             "at most three decimals")
         walks = list(walks or []) + [walk_name(args.random_from + i, v) for i in range(args.random) for v in speeds]
         probes = True
     elif args.random_speed:
