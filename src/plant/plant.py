@@ -134,6 +134,8 @@ class Plant(Component):
         self.F_E_act_x = self.F_E_act_y = 0.0
         self.F_L_act_x = self.F_L_act_y = 0.0
         self.F_H_x = self.F_H_y = 0.0
+        # the clearance at t = 0 sees the head where the walk starts, not the input's start value
+        self.x_head_x, self.x_head_y = self.x_head0_x, self.x_head0_y
         self._update_outputs(self._mech.state())
         self._update_arm_outputs()
 

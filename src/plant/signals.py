@@ -12,6 +12,7 @@ _FX, _FY = g.FLOOR_X, g.FLOOR_Y
 _R0 = g.R_OPT_PAPER                      # default start radius (paper's r_opt)
 _XL0 = (2.0, 2.0)                        # PPU start: floor centre
 _XE0 = (_XL0[0] - _R0, _XL0[1])          # EE start: r_opt towards -x
+_HEAD0 = (0.7, 2.0)                      # head start: behind the EE start, facing +x
 
 PARAMETERS = flatten(
     # -- manipulator (Sec. IV.A) -------------------------------------------
@@ -109,6 +110,10 @@ PARAMETERS = flatten(
       "Radius of the circle modelling the PPU carriage and manipulator base (top view).", 0.0, 1.0),
     P("r_link", "Real", "m", 0.02,
       "Half width of the manipulator links (segments PPU-elbow-EE) for the clearance.", 0.0, 0.2),
+    vec(P, "x_head0", "m", _HEAD0,
+        "Head (body centre) position at the start, floor frame: the input x_head until the master first sets "
+        "it, so that the clearance outputs at t = 0 see the user where the walk starts (derived from the walk, "
+        "as x_E0 and x_L0 are).", -10.0, 14.0),
     # -- flags -----------------------------------------------------------------
     P("stop_tol", "Real", "m", 1.0e-3,
       "Distance of r from r_i or r_e below which at_inner_stop / at_outer_stop is set.", 0.0, 0.1),
@@ -134,7 +139,7 @@ INPUTS = flatten(
     vec(I, "F_U", "N", (0.0, 0.0),
         "Force the user's hand applies to the handle in the floor frame (F_H = -F_U, assumption A1)",
         -1.0e5, 1.0e5),
-    vec(I, "x_head", "m", (0.7, 2.0),
+    vec(I, "x_head", "m", _HEAD0,
         "True position of the user's head (body centre) in the floor frame, for the clearance",
         -10.0, 14.0),
 )

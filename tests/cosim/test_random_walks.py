@@ -196,3 +196,17 @@ def test_a_slower_walk_by_param_runs_until_the_user_arrives(ssp_dir, tmp_path):
     assert rw.draw(5)["v_walk"] > 0.5
     assert rows[0]["duration_s"] == pytest.approx(pr.stop_time("random_5_v0.4"), abs=0.011)
     assert pr.stop_time("random_5_v0.4") > pr.stop_time("random_5") + 3.0
+
+
+@pytest.mark.parametrize("backend", ["direct", "fmu"])
+def test_the_first_samples_clearance_is_the_walks_own(backend, ssp_dir):
+    # random_10 starts at (1.59, 2.46) with the PPU at (0.85, 1.45): against the plant's input start
+    # (0.7, 2.0) the links were on the body at t = 0 (clearance -0.8 cm), one sample later at 18 cm
+    from cosim.battery.run import simulate_walk
+
+    w = "random_10"
+    d = simulate_walk(ssp_dir, w, 1e-3, 0.005, ["Prepositioner.method=4", "UserModel.seed=1", *pr.overrides(w)],
+                      backend=backend)
+    c = d["Plant.clearance_user"]
+    assert abs(c[0] - c[1]) < 0.005          # nothing moves by more than mm in 1 ms
+    assert c[0] > 0.1 and not d["Plant.user_contact"][0]

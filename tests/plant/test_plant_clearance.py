@@ -30,3 +30,18 @@ def test_clearance_matches_dense_sampling_of_the_links():
         d = np.min(np.hypot(pts[:, 0] - hx, pts[:, 1] - hy))
         assert c_links == pytest.approx(d - 0.25 - 0.02, abs=1e-4)
         assert c_ppu == pytest.approx(math.hypot(hx - lx, hy - ly) - 0.4, abs=1e-12)
+
+
+def test_the_clearance_at_t0_sees_the_head_where_the_walk_starts():
+    # x_head is an input: until the master first sets it, the plant held its start value (0.7, 2.0),
+    # and the clearance outputs at t = 0 measured the links against a body there
+    from plant import Plant
+
+    head = (1.591, 2.46)
+    p = Plant(x_L0_x=0.8486, x_L0_y=1.4482, x_E0_x=1.32, x_E0_y=2.09, x_head0_x=head[0], x_head0_y=head[1])
+    e1x, e1y, e2x, e2y = kin.elbows(p.x_L_x, p.x_L_y, p.x_E_x, p.x_E_y, p.l1, p.l2)
+    c_ppu, c_links = clearances(head[0], head[1], p.r_body, p.x_L_x, p.x_L_y, p.r_ppu_body,
+                                e1x, e1y, e2x, e2y, p.x_E_x, p.x_E_y, p.r_link)
+    assert (p.x_head_x, p.x_head_y) == head
+    assert p.clearance_user == pytest.approx(min(c_ppu, c_links), abs=2e-3)
+    assert p.clearance_user > 0.1 and not p.user_contact     # the body is 0.45 m behind the hand

@@ -87,7 +87,7 @@ def scenario_parameters(name: str) -> Dict[str, object]:
     params: Dict[str, object] = {}
     params.update({f"UserModel.{k}": v for k, v in user.items()})
     params.update({"Plant.x_E0_x": e0[0], "Plant.x_E0_y": e0[1], "Plant.x_L0_x": l0[0], "Plant.x_L0_y": l0[1],
-                   "Plant.seed": 2})
+                   "Plant.x_head0_x": head0[0], "Plant.x_head0_y": head0[1], "Plant.seed": 2})
     params.update({"Admittance.x_E0_x": e0[0], "Admittance.x_E0_y": e0[1]})
     params.update({"Prepositioner.method": METHODS[sc["method"]],
                    "Prepositioner.x_E0_x": e0[0], "Prepositioner.x_E0_y": e0[1],
@@ -120,7 +120,7 @@ def consistent_parameters(name: str, overrides=None) -> Dict[str, object]:
         dependent ones derived as :func:`scenario_parameters` derives them: the end-effector start
         (plant, admittance, prepositioner, target) at the hand goal of
         :func:`user_model.user.initial_state`, the PPU start ``Prepositioner.r_opt`` ahead of it
-        (clipped into the box), the prepositioner's initial head guess at the true head, and, for
+        (clipped into the box), the plant's and the prepositioner's initial head at the true head, and, for
         a Motion Compression target (``Target.mapping == 1``), the target circle
         (``R, c_x, c_y, direction, phi0``) equal to the user's path circle.
 
@@ -156,8 +156,8 @@ def derived_parameters(params) -> Dict[str, object]:
     dict
         The end-effector start ``x_E0`` of plant, admittance, prepositioner and target at the hand
         goal of :func:`user_model.user.initial_state`, the PPU start ``x_L0`` (plant,
-        prepositioner) ``r_opt`` ahead of it (clipped into the box), the prepositioner's initial
-        head ``x_head0`` at the true head, the plant's body radius ``r_body`` (the user's), and, for a
+        prepositioner) ``r_opt`` ahead of it (clipped into the box), the plant's and the prepositioner's
+        initial head ``x_head0`` at the true head, the plant's body radius ``r_body`` (the user's), and, for a
         Motion Compression target
         (``Target.mapping == 1``), the target circle ``R, c_x, c_y, direction, phi0`` equal to the
         user's path circle.
@@ -181,7 +181,8 @@ def derived_parameters(params) -> Dict[str, object]:
         derived[f"{comp}.x_E0_x"], derived[f"{comp}.x_E0_y"] = e0
     for comp in ("Plant", "Prepositioner"):
         derived[f"{comp}.x_L0_x"], derived[f"{comp}.x_L0_y"] = l0
-    derived["Prepositioner.x_head0_x"], derived["Prepositioner.x_head0_y"] = head0
+    for comp in ("Plant", "Prepositioner"):
+        derived[f"{comp}.x_head0_x"], derived[f"{comp}.x_head0_y"] = head0
     m = UserModel(**user)
     derived["Plant.r_body"] = m.r_body          # one body: the plant's clearance sensor sees the user's disc
     if params.get("Target.mapping") == Mapping.MOTION_COMPRESSION:
