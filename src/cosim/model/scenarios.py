@@ -15,6 +15,7 @@ from __future__ import annotations
 from typing import Dict
 
 from controller.prepositioner_signals import Method
+from interface.geometry import R_OPT_PAPER
 from environment.signals import Mapping
 from user_model.scenarios import NOISY_TRACKING, S1, S2_OUTSIDE
 from user_model.user import initial_state
@@ -80,21 +81,10 @@ def scenario_parameters(name: str) -> Dict[str, object]:
     if METHODS[sc["method"]] == Method.FUSED:
         user.update(NOISY_TRACKING)
     user["seed"] = 1
-    init = initial_state(user)
-    e0 = (init["x_E_x"], init["x_E_y"])
-    l0 = (init["x_L_x"], init["x_L_y"])
-    head0 = (init["x_head_x"], init["x_head_y"])
-    params: Dict[str, object] = {}
-    params.update({f"UserModel.{k}": v for k, v in user.items()})
-    params.update({"Plant.x_E0_x": e0[0], "Plant.x_E0_y": e0[1], "Plant.x_L0_x": l0[0], "Plant.x_L0_y": l0[1],
-                   "Plant.x_head0_x": head0[0], "Plant.x_head0_y": head0[1], "Plant.seed": 2})
-    params.update({"Admittance.x_E0_x": e0[0], "Admittance.x_E0_y": e0[1]})
-    params.update({"Prepositioner.method": METHODS[sc["method"]],
-                   "Prepositioner.x_E0_x": e0[0], "Prepositioner.x_E0_y": e0[1],
-                   "Prepositioner.x_L0_x": l0[0], "Prepositioner.x_L0_y": l0[1],
-                   "Prepositioner.x_head0_x": head0[0], "Prepositioner.x_head0_y": head0[1]})
+    params: Dict[str, object] = {f"UserModel.{k}": v for k, v in user.items()}
+    params.update({"Plant.seed": 2, "Prepositioner.method": METHODS[sc["method"]]})
     params.update({f"Target.{k}": v for k, v in base["target"].items()})
-    params.update({"Target.x_E0_x": e0[0], "Target.x_E0_y": e0[1]})
+    params.update(start_pose(user))
     return params
 
 
@@ -142,6 +132,22 @@ def consistent_parameters(name: str, overrides=None) -> Dict[str, object]:
     return params
 
 
+def start_pose(user, r_opt: float = R_OPT_PAPER) -> Dict[str, object]:
+    """Where the loop starts, by ``Component.parameter``: the end-effector start ``x_E0`` of plant, admittance,
+    prepositioner and target at the hand goal of :func:`user_model.user.initial_state` for the ``UserModel``
+    parameters ``user``, the PPU start ``x_L0`` (plant, prepositioner) ``r_opt`` ahead of it (clipped into the
+    box), and the plant's and the prepositioner's head ``x_head0`` at the true head."""
+    init = initial_state(user, r_opt=r_opt)
+    out: Dict[str, object] = {}
+    for comp in ("Plant", "Admittance", "Prepositioner", "Target"):
+        out[f"{comp}.x_E0_x"], out[f"{comp}.x_E0_y"] = init["x_E_x"], init["x_E_y"]
+    for comp in ("Plant", "Prepositioner"):
+        out[f"{comp}.x_L0_x"], out[f"{comp}.x_L0_y"] = init["x_L_x"], init["x_L_y"]
+    for comp in ("Plant", "Prepositioner"):
+        out[f"{comp}.x_head0_x"], out[f"{comp}.x_head0_y"] = init["x_head_x"], init["x_head_y"]
+    return out
+
+
 def derived_parameters(params) -> Dict[str, object]:
     """The start values that follow from the user's walk, by ``Component.parameter``.
 
@@ -167,22 +173,11 @@ def derived_parameters(params) -> Dict[str, object]:
     interface.ParameterError
         If the user-model parameters are refused (e.g. a path that leaves the floor).
     """
-    from interface.geometry import R_OPT_PAPER
     from user_model.user import UserModel
 
     user = {k.split(".", 1)[1]: v for k, v in params.items() if k.startswith("UserModel.")}
     r_opt = float(params.get("Prepositioner.r_opt", R_OPT_PAPER))
-    init = initial_state(user, r_opt=r_opt)
-    e0 = (init["x_E_x"], init["x_E_y"])
-    l0 = (init["x_L_x"], init["x_L_y"])
-    head0 = (init["x_head_x"], init["x_head_y"])
-    derived: Dict[str, object] = {}
-    for comp in ("Plant", "Admittance", "Prepositioner", "Target"):
-        derived[f"{comp}.x_E0_x"], derived[f"{comp}.x_E0_y"] = e0
-    for comp in ("Plant", "Prepositioner"):
-        derived[f"{comp}.x_L0_x"], derived[f"{comp}.x_L0_y"] = l0
-    for comp in ("Plant", "Prepositioner"):
-        derived[f"{comp}.x_head0_x"], derived[f"{comp}.x_head0_y"] = head0
+    derived = start_pose(user, r_opt)
     m = UserModel(**user)
     derived["Plant.r_body"] = m.r_body          # one body: the plant's clearance sensor sees the user's disc
     if params.get("Target.mapping") == Mapping.MOTION_COMPRESSION:
