@@ -105,6 +105,7 @@ def tasks(walks: Optional[Sequence[str]] = None, method_names: Optional[Sequence
         names probes, or random walks ``random_<seed>``); each task carries its probe's ``overrides``.
     """
     from ..model import probes as pr
+    from ..model.random_walks import NAME_FORM
     from ..model.walks import STEP_SIZES, WALKS
 
     pool = pr.PROBES if probes else WALKS
@@ -120,7 +121,7 @@ def tasks(walks: Optional[Sequence[str]] = None, method_names: Optional[Sequence
         if not (pr.is_probe(w) if probes else w in WALKS):
             other = w in WALKS if probes else pr.is_probe(w)
             hint = f" ({w!r} is a {'walk: without' if probes else 'probe: with'} --probes)" if other else ""
-            more = " and random_<seed>[_v<speed>]" if probes else ""
+            more = f" and {NAME_FORM}" if probes else ""
             raise CosimError(f"no {kind} {w!r}{hint}; {kind}s: {', '.join(pool)}{more}")
         stop = pr.stop_time(w)
         if horizon is not None:

@@ -77,12 +77,13 @@ def walk_parameters(name: str, overrides: Overrides = ()) -> Dict[str, object]:
         refuses (named, with its range).
     """
     from ..model.probes import PROBES, is_probe, walk_entry
+    from ..model.random_walks import NAME_FORM
     from ..model.scenarios import derived_parameters, scenario_parameters
     from ..model.walks import WALKS
 
     if name not in WALKS and not is_probe(name):
         raise CosimError(f"no walk or probe {name!r}; walks: {', '.join(WALKS)}; probes: {', '.join(PROBES)} "
-                         "and random_<seed>")
+                         f"and {NAME_FORM}")
     entry = walk_entry(name)
     p = dict(scenario_parameters(f"walk_{entry.get('base', name)}"))
     p.update({f"UserModel.{k}": v for k, v in entry.get("changed", {}).items()})

@@ -48,7 +48,9 @@ _TRIES = 200
 #: The walking speeds a ``random_<seed>_v<speed>`` name may ask for, m/s (the user model's range).
 SPEEDS = (0.05, 2.0)
 
-_NAME = re.compile(r"random_(\d{1,9})(?:_v(\d{1,2}(?:\.\d{1,3})?))?$")
+_NAME = re.compile(re.escape(PREFIX) + r"(\d{1,9})(?:_v(\d{1,2}(?:\.\d{1,3})?))?$")
+#: What a random walk's name looks like, for the error messages that list the walks a command takes.
+NAME_FORM = f"{PREFIX}<seed>[_v<speed>]"
 
 
 def seed_of(name: str) -> Optional[int]:
